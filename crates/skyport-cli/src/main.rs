@@ -1,0 +1,260 @@
+//! `skyport`: the command-line front end. A thin layer over the `skyport` library: parse
+//! arguments, load, render with a progress bar, write images, compare images.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use skyport::compare::{compare, error_map};
+use skyport::demo::demo_scene;
+use skyport::image_io;
+use skyport::integrator::PathIntegrator;
+use skyport::render::{render, Progress, RenderSettings};
+use skyport::scene::description::SceneDescription;
+use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport::scene::{BuildOptions, Scene};
+
+#[derive(Parser)]
+#[command(name = "skyport", version, about = "A path tracer for interiors lit by a dome through portals")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a Mitsuba XML scene (or the built-in demo) to OpenEXR and PNG.
+    Render(RenderArgs),
+    /// Compare an image against a reference: MSE, RMSE, relMSE, mean ratio, non-finite pixels.
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The scene file (Mitsuba XML, 0.6 or 3.x dialect).
+    #[arg(required_unless_present = "demo")]
+    scene: Option<PathBuf>,
+    /// Render the built-in demo scene (a room lit through a skylight) instead of a file.
+    #[arg(long, conflicts_with = "scene")]
+    demo: bool,
+    /// Output image (.exr, linear float; a .png preview is written beside it).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Samples per pixel (default: the scene's sampler).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Seed of the random streams.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Image width in pixels (overrides the scene's film; give with --height).
+    #[arg(long, requires = "height")]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long, requires = "width")]
+    height: Option<u32>,
+    /// Longest path (Mitsuba's max_depth: 1 = emitters only, 2 = direct light, -1 = unbounded).
+    #[arg(long, allow_negative_numbers = true)]
+    max_depth: Option<i32>,
+    /// Environment map to use as the dome (replaces the scene's, or stands in for `sunsky`).
+    #[arg(long)]
+    env: Option<PathBuf>,
+    /// Set a scene <default> parameter, e.g. -D spp=16.
+    #[arg(short = 'D', value_name = "NAME=VALUE")]
+    define: Vec<String>,
+    /// Exposure of the PNG preview in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Do not show a progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image to measure.
+    image: PathBuf,
+    /// The reference image.
+    reference: PathBuf,
+    /// Write a false-colour map of the per-pixel relative error (PNG).
+    #[arg(long)]
+    error_map: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Compare(args) => run_compare(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load_description(args: &RenderArgs) -> Result<SceneDescription> {
+    if args.demo {
+        let (w, h) = (args.width.unwrap_or(320), args.height.unwrap_or(240));
+        return Ok(demo_scene(w, h));
+    }
+    let path = args.scene.as_ref().context("no scene given")?;
+    let mut defaults = Vec::new();
+    for d in &args.define {
+        let Some((k, v)) = d.split_once('=') else { bail!("-D expects NAME=VALUE, got '{d}'") };
+        defaults.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    let options = LoadOptions { defaults, env_override: args.env.clone(), ..Default::default() };
+    Ok(mitsuba::load(path, &options)?)
+}
+
+/// Largest image side and pixel count we accept from the command line.
+const MAX_SIDE: u32 = 32768;
+const MAX_PIXELS: u64 = 1 << 28;
+
+fn run_render(args: RenderArgs) -> Result<()> {
+    let t_load = Instant::now();
+    let mut desc = load_description(&args)?;
+    if let (Some(w), Some(h)) = (args.width, args.height) {
+        if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
+            bail!("resolution {w}x{h} is outside 1..={MAX_SIDE} per side or {MAX_PIXELS} pixels");
+        }
+        desc.film.width = w;
+        desc.film.height = h;
+        desc.film.crop = None;
+    }
+    if let Some(d) = args.max_depth {
+        desc.integrator.max_depth = d;
+    }
+    for w in &desc.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene = Scene::build(desc, &BuildOptions::default())?;
+    let load_time = t_load.elapsed();
+    let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
+    let settings = RenderSettings {
+        spp,
+        seed: args.seed,
+        threads: args.threads,
+        integrator: PathIntegrator::from_desc(&scene.settings.integrator),
+    };
+    let film = &scene.settings.film;
+    eprintln!(
+        "scene {}: {} triangles, {} spheres, {}x{} px, {spp} spp, {} (built in {:.2} s, loaded in {:.2} s)",
+        scene.settings.source.display(),
+        scene.triangles.len(),
+        scene.spheres.len(),
+        film.width,
+        film.height,
+        scene.accel_name(),
+        scene.accel_build_time().as_secs_f64(),
+        load_time.as_secs_f64()
+    );
+    let samples_per_row = match film.crop {
+        Some(c) => c.width,
+        None => film.width,
+    } as u64
+        * spp as u64;
+    let bar = BarProgress::new(args.quiet, samples_per_row);
+    let (image, stats) = render(&scene, &settings, &bar).map_err(anyhow::Error::msg)?;
+    bar.finish();
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args));
+    write_outputs(&output, &image, args.exposure)?;
+    eprintln!(
+        "rendered in {:.2} s: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",
+        stats.time.as_secs_f64(),
+        stats.samples_per_second() / 1e6,
+        stats.rays_per_second() / 1e6,
+        stats.rays,
+        stats.shadow_rays,
+        if stats.dropped_samples > 0 { format!(", {} non-finite samples dropped", stats.dropped_samples) } else { String::new() }
+    );
+    eprintln!("wrote {}", output.display());
+    Ok(())
+}
+
+fn default_output(args: &RenderArgs) -> PathBuf {
+    match &args.scene {
+        Some(s) if !args.demo => PathBuf::from(s.file_stem().unwrap_or_default()).with_extension("exr"),
+        _ => PathBuf::from("demo.exr"),
+    }
+}
+
+fn write_outputs(output: &Path, image: &skyport::film::Image, exposure: f32) -> Result<()> {
+    let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "exr" => {
+            image_io::write_exr(output, image.width, image.height, &image.pixels)?;
+            image_io::write_png(&output.with_extension("png"), image.width, image.height, &image.pixels, exposure)?;
+        }
+        "png" => image_io::write_png(output, image.width, image.height, &image.pixels, exposure)?,
+        _ => bail!("output {} must end in .exr or .png", output.display()),
+    }
+    Ok(())
+}
+
+fn run_compare(args: CompareArgs) -> Result<()> {
+    let (aw, ah, a) = image_io::read_rgb(&args.image)?;
+    let (bw, bh, b) = image_io::read_rgb(&args.reference)?;
+    if (aw, ah) != (bw, bh) {
+        bail!("{} is {aw}x{ah} but the reference {} is {bw}x{bh}", args.image.display(), args.reference.display());
+    }
+    let m = compare(&a, &b).map_err(anyhow::Error::msg)?;
+    println!("MSE        {:.6e}", m.mse);
+    println!("RMSE       {:.6e}", m.rmse);
+    println!("relMSE     {:.6e}", m.rel_mse);
+    println!("mean ratio {:.6}", m.mean_ratio);
+    println!("non-finite {}", m.non_finite);
+    if let Some(path) = &args.error_map {
+        image_io::write_png(path, aw, ah, &error_map(&a, &b), 0.0)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// indicatif progress in samples (updated per finished row), with the ray throughput so far.
+struct BarProgress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    samples_per_row: u64,
+}
+
+impl BarProgress {
+    fn new(quiet: bool, samples_per_row: u64) -> Self {
+        let bar = (!quiet).then(|| {
+            let b = ProgressBar::new(0);
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {percent:>3}% {human_pos}/{human_len} samples, ETA {eta} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.enable_steady_tick(Duration::from_millis(250));
+            b
+        });
+        Self { bar, start: Instant::now(), samples_per_row }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for BarProgress {
+    fn rows_done(&self, done: u64, total: u64, rays: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total * self.samples_per_row);
+            b.set_position(done * self.samples_per_row);
+            let secs = self.start.elapsed().as_secs_f64().max(1e-6);
+            b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
+        }
+    }
+}

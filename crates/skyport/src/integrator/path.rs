@@ -1,0 +1,244 @@
+//! Unidirectional path tracing with next-event estimation, combined with BSDF sampling by
+//! multiple importance sampling (Veach 1997, ch. 9, power heuristic with beta = 2), Russian
+//! roulette and `max_depth` with exactly Mitsuba 3's meaning (`path.cpp`).
+
+use glam::Vec3;
+use portal_sampling::frame::Frame;
+use portal_sampling::mis::power_heuristic;
+
+use super::DomeSampling;
+use crate::geometry::mesh::NO_EMITTER;
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::{Ray, SurfaceInteraction};
+use crate::lights::LightRef;
+use crate::sampler::Sampler;
+use crate::scene::description::IntegratorDesc;
+use crate::scene::Scene;
+use crate::Rgb;
+
+/// Ray counts of one or more paths.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PathCounters {
+    /// Closest-hit rays traced (camera and continuation rays).
+    pub rays: u64,
+    /// Shadow rays traced.
+    pub shadow_rays: u64,
+}
+
+/// The path tracer's settings.
+#[derive(Clone, Debug)]
+pub struct PathIntegrator {
+    /// Longest path in vertices (Mitsuba: 1 = emitters seen directly, 2 = direct lighting);
+    /// `None` for unbounded.
+    pub max_depth: Option<u32>,
+    /// Depth from which Russian roulette may end paths.
+    pub rr_depth: u32,
+    /// Camera rays that hit an emitter directly see black.
+    pub hide_emitters: bool,
+    /// How next-event estimation samples the dome.
+    pub dome_sampling: DomeSampling,
+}
+
+/// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
+#[derive(Clone, Copy)]
+struct PrevVertex {
+    p: Vec3,
+    bsdf_pdf: f32,
+    delta: bool,
+}
+
+/// A light sample as seen from a shading point.
+struct LightSample {
+    wi: Vec3,
+    radiance: Rgb,
+    /// Solid-angle pdf including the light selection probability.
+    pdf: f32,
+}
+
+impl PathIntegrator {
+    /// The integrator a scene asks for, with the dome's own sampling.
+    pub fn from_desc(desc: &IntegratorDesc) -> Self {
+        Self {
+            max_depth: u32::try_from(desc.max_depth).ok(),
+            rr_depth: desc.rr_depth,
+            hide_emitters: desc.hide_emitters,
+            dome_sampling: DomeSampling::Dome,
+        }
+    }
+
+    /// Radiance arriving along `ray` (an estimate with one path).
+    pub fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, counters: &mut PathCounters) -> Rgb {
+        let max_depth = self.max_depth.unwrap_or(u32::MAX);
+        let mut l = Rgb::ZERO;
+        if max_depth == 0 {
+            return l;
+        }
+        let mut beta = Rgb::ONE;
+        let mut eta = 1.0f32;
+        let mut depth = 0u32;
+        let mut prev: Option<PrevVertex> = None;
+        loop {
+            counters.rays += 1;
+            let show_emitters = depth > 0 || !self.hide_emitters;
+            let Some(si) = scene.intersect(&ray, f32::INFINITY, sampler.next_u64()) else {
+                if let (Some(dome), true) = (&scene.lights.dome, show_emitters) {
+                    let weight = match prev {
+                        Some(pv) if !pv.delta => power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.dome_pdf(scene, pv.p, ray.d)),
+                        _ => 1.0,
+                    };
+                    l += beta * dome.radiance(ray.d) * weight;
+                }
+                break;
+            };
+            let wo_world = -ray.d;
+            if si.emitter != NO_EMITTER && show_emitters {
+                let le = scene.emitted(&si, wo_world);
+                if le != Rgb::ZERO {
+                    let weight = match prev {
+                        Some(pv) if !pv.delta => {
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.area_pdf(scene, &si, pv.p, ray.d))
+                        }
+                        _ => 1.0,
+                    };
+                    l += beta * le * weight;
+                }
+            }
+            if depth + 1 >= max_depth {
+                break;
+            }
+            let material = &scene.materials[si.material as usize];
+            let frame = Frame::from_normal(si.ns);
+            let wo = frame.to_local(wo_world);
+
+            // Next-event estimation. The random numbers are drawn whether or not they are
+            // used, so that each path consumes its stream in the same pattern.
+            let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            if material.has_smooth_component() {
+                if let Some(ls) = self.sample_light(scene, &si, u_light, u_light_extra, u_light2, sampler, counters) {
+                    let wi = frame.to_local(ls.wi);
+                    if same_side_consistent(&si, wo_world, ls.wi, wo, wi) {
+                        let f = material.eval(si.uv, wo, wi);
+                        if f != Rgb::ZERO {
+                            let weight = power_heuristic(1.0, ls.pdf, 1.0, material.pdf(si.uv, wo, wi));
+                            l += beta * f * ls.radiance * (weight / ls.pdf);
+                        }
+                    }
+                }
+            }
+
+            // BSDF sampling.
+            let (u_lobe, u_bsdf) = (sampler.next_1d(), sampler.next_2d());
+            let Some(bs) = material.sample(si.uv, wo, u_lobe, u_bsdf) else { break };
+            let wi_world = frame.to_world(bs.wi);
+            if !same_side_consistent(&si, wo_world, wi_world, wo, bs.wi) {
+                break;
+            }
+            beta *= bs.weight;
+            eta *= bs.eta;
+            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta });
+            ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
+            depth += 1;
+
+            // Russian roulette (Mitsuba 3: survival probability max(beta) * eta^2, at most 0.95).
+            let beta_max = beta.max_element();
+            if !(beta_max > 0.0) || !beta_max.is_finite() {
+                break;
+            }
+            let u_rr = sampler.next_1d();
+            if depth >= self.rr_depth {
+                let q = (beta_max * eta * eta).min(0.95);
+                if u_rr >= q {
+                    break;
+                }
+                beta /= q;
+            }
+        }
+        l
+    }
+
+    /// Solid-angle pdf with which next-event estimation would pick dome direction `d` at `p`.
+    fn dome_pdf(&self, scene: &Scene, p: Vec3, d: Vec3) -> f32 {
+        match &scene.lights.dome {
+            Some(dome) => scene.lights.selection_probability() * self.dome_sampling.pdf(dome, p, d),
+            None => 0.0,
+        }
+    }
+
+    /// Solid-angle pdf with which next-event estimation would pick the area-light point `si`
+    /// from `p` along `d`.
+    fn area_pdf(&self, scene: &Scene, si: &SurfaceInteraction, p: Vec3, d: Vec3) -> f32 {
+        let light = &scene.lights.areas[si.emitter as usize];
+        let cos = si.ng.dot(d).abs();
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        let dist2 = (si.p - p).length_squared();
+        scene.lights.selection_probability() * dist2 / (cos * light.area())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn sample_light(
+        &self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        u_select: f32,
+        u_extra: f32,
+        u: glam::Vec2,
+        sampler: &mut Sampler,
+        counters: &mut PathCounters,
+    ) -> Option<LightSample> {
+        let lights = &scene.lights;
+        let selection = lights.selection_probability();
+        match lights.choose(u_select)? {
+            LightRef::Dome => {
+                let dome = lights.dome.as_ref()?;
+                let s = self.dome_sampling.sample(dome, si.p, u_extra, u)?;
+                if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
+                    return None;
+                }
+                counters.shadow_rays += 1;
+                let shadow = Ray::new(offset_ray_origin(si.p, si.ng, s.direction), s.direction);
+                if scene.occluded(&shadow, f32::INFINITY, sampler.next_u64()) {
+                    return None;
+                }
+                Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection })
+            }
+            LightRef::Area(i) => {
+                let light = &lights.areas[i as usize];
+                let s = light.sample(&scene.triangles, &scene.spheres, u_extra, u)?;
+                let to_light = s.p - si.p;
+                let dist2 = to_light.length_squared();
+                if !(dist2 > 0.0) {
+                    return None;
+                }
+                let wi = to_light / dist2.sqrt();
+                let cos_light = -s.n.dot(wi);
+                if cos_light <= 0.0 {
+                    return None;
+                }
+                counters.shadow_rays += 1;
+                let origin = offset_ray_origin(si.p, si.ng, wi);
+                let target = offset_ray_origin(s.p, s.n, -wi);
+                let span = target - origin;
+                let len = span.length();
+                if !(len > 0.0) || span.dot(wi) <= 0.0 {
+                    return None;
+                }
+                if scene.occluded(&Ray::new(origin, span / len), len * (1.0 - 1e-4), sampler.next_u64()) {
+                    return None;
+                }
+                Some(LightSample { wi, radiance: light.radiance, pdf: s.pdf_area * dist2 / cos_light * selection })
+            }
+        }
+    }
+}
+
+/// Rejects directions whose side of the geometric surface disagrees with their side of the
+/// shading frame (reflection seen as transmission or vice versa), the usual guard against
+/// light leaks from shading normals (Veach 1997, section 5.3).
+#[inline]
+fn same_side_consistent(si: &SurfaceInteraction, wo_world: Vec3, wi_world: Vec3, wo: Vec3, wi: Vec3) -> bool {
+    let geometric_reflection = si.ng.dot(wo_world) * si.ng.dot(wi_world) > 0.0;
+    let shading_reflection = wo.z * wi.z > 0.0;
+    geometric_reflection == shading_reflection
+}

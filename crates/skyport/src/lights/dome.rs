@@ -1,0 +1,175 @@
+//! The dome: radiance arriving from infinitely far away, uniform (`constant`) or from a
+//! latitude-longitude image (`envmap`), with its own importance sampling.
+
+use std::f32::consts::{FRAC_1_PI, PI};
+use std::sync::Arc;
+
+use glam::{Mat3, Vec2, Vec3};
+use portal_sampling::distribution::Distribution2D;
+use portal_sampling::warp;
+
+use crate::materials::Bitmap;
+use crate::scene::description::DomeDesc;
+use crate::spectrum::luminance;
+use crate::{Rgb, SceneError};
+
+/// A direction sampled on the dome.
+#[derive(Clone, Copy, Debug)]
+pub struct DomeSample {
+    /// Unit direction towards the dome, world space.
+    pub direction: Vec3,
+    /// Solid-angle pdf.
+    pub pdf: f32,
+    /// Radiance arriving from that direction.
+    pub radiance: Rgb,
+}
+
+/// An environment light at infinity.
+pub enum Dome {
+    /// The same radiance from every direction.
+    Constant {
+        /// Radiance.
+        radiance: Rgb,
+    },
+    /// A latitude-longitude image.
+    EnvMap(EnvMap),
+}
+
+impl Dome {
+    /// Builds the dome and, for an image, its sampling distribution.
+    pub fn new(desc: &DomeDesc) -> Result<Dome, SceneError> {
+        Ok(match desc {
+            DomeDesc::Constant { radiance } => Dome::Constant { radiance: *radiance },
+            DomeDesc::EnvMap { image, scale, to_world, source } => {
+                Dome::EnvMap(EnvMap::new(image.clone(), *scale, Mat3::from_mat4(*to_world)).map_err(|m| SceneError::new(source, None, m))?)
+            }
+        })
+    }
+
+    /// Radiance arriving from world direction `d` (unit).
+    #[inline]
+    pub fn radiance(&self, d: Vec3) -> Rgb {
+        match self {
+            Dome::Constant { radiance } => *radiance,
+            Dome::EnvMap(m) => m.radiance(d),
+        }
+    }
+
+    /// Samples a direction with the dome's own strategy: uniform over the sphere for a
+    /// constant dome, the image's luminance distribution for an env map.
+    pub fn sample(&self, u: Vec2) -> Option<DomeSample> {
+        match self {
+            Dome::Constant { radiance } => {
+                let direction = warp::sample_uniform_sphere(u);
+                Some(DomeSample { direction, pdf: warp::uniform_sphere_pdf(), radiance: *radiance })
+            }
+            Dome::EnvMap(m) => m.sample(u),
+        }
+    }
+
+    /// Solid-angle pdf of [`Dome::sample`] producing `d`.
+    pub fn pdf(&self, d: Vec3) -> f32 {
+        match self {
+            Dome::Constant { .. } => warp::uniform_sphere_pdf(),
+            Dome::EnvMap(m) => m.pdf(d),
+        }
+    }
+}
+
+/// A lat-long environment image with Mitsuba's orientation: in map space, +Y is up (row 0),
+/// and the image's u coordinate is `atan2(x, -z) / 2 pi` (Mitsuba 3 `envmap.cpp`).
+pub struct EnvMap {
+    image: Arc<Bitmap>,
+    scale: f32,
+    to_world: Mat3,
+    to_local: Mat3,
+    distribution: Distribution2D,
+}
+
+impl EnvMap {
+    /// Builds the sampling distribution: texel luminance times sin(theta) of the texel row,
+    /// so that sampling is proportional to radiance per solid angle (pbrt-v3, section 14.2.4).
+    pub fn new(image: Arc<Bitmap>, scale: f32, to_world: Mat3) -> Result<EnvMap, String> {
+        let (w, h) = (image.width as usize, image.height as usize);
+        if w == 0 || h == 0 || image.texels.len() != w * h {
+            return Err("environment image is empty or inconsistent".into());
+        }
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err(format!("environment scale {scale} is not a finite non-negative number"));
+        }
+        if !to_world.is_finite() || (to_world.determinant().abs() - 1.0).abs() > 1e-3 {
+            return Err("environment to_world must be a rotation".into());
+        }
+        let mut weights = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let sin_theta = ((y as f32 + 0.5) / h as f32 * PI).sin();
+            for x in 0..w {
+                weights.push(luminance(image.texels[y * w + x]).max(0.0) * sin_theta);
+            }
+        }
+        let distribution = Distribution2D::new(&weights, w, h).map_err(|e| format!("environment distribution: {e}"))?;
+        Ok(EnvMap { image, scale, to_world, to_local: to_world.inverse(), distribution })
+    }
+
+    /// Map-space direction to the image's (u, v) in [0,1)^2, v = 0 at the top row.
+    #[inline]
+    pub fn direction_to_uv(d: Vec3) -> Vec2 {
+        let u = (d.x.atan2(-d.z) * (0.5 * FRAC_1_PI)).rem_euclid(1.0);
+        let v = d.y.clamp(-1.0, 1.0).acos() * FRAC_1_PI;
+        Vec2::new(u, v)
+    }
+
+    /// Inverse of [`EnvMap::direction_to_uv`].
+    #[inline]
+    pub fn uv_to_direction(uv: Vec2) -> Vec3 {
+        let (sin_t, cos_t) = (uv.y * PI).sin_cos();
+        let (sin_p, cos_p) = (uv.x * 2.0 * PI).sin_cos();
+        Vec3::new(sin_t * sin_p, cos_t, -sin_t * cos_p)
+    }
+
+    /// Radiance from world direction `d`, bilinearly interpolated (wrapping in u, clamped in v).
+    pub fn radiance(&self, d: Vec3) -> Rgb {
+        let uv = Self::direction_to_uv(self.to_local * d);
+        self.lookup(uv) * self.scale
+    }
+
+    fn lookup(&self, uv: Vec2) -> Rgb {
+        let (w, h) = (self.image.width as i64, self.image.height as i64);
+        let x = uv.x * w as f32 - 0.5;
+        let y = (uv.y * h as f32 - 0.5).clamp(0.0, (h - 1) as f32);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let y1 = (y0 + 1).min(h - 1);
+        let t = |x: i64, y: i64| self.image.texels[(y * w + x.rem_euclid(w)) as usize];
+        t(x0, y0).lerp(t(x0 + 1, y0), fx).lerp(t(x0, y1).lerp(t(x0 + 1, y1), fx), fy)
+    }
+
+    /// Samples a direction proportionally to luminance (per solid angle).
+    pub fn sample(&self, u: Vec2) -> Option<DomeSample> {
+        let (uv, pdf_uv) = self.distribution.sample(u)?;
+        let sin_theta = (uv.y * PI).sin();
+        if sin_theta <= 0.0 || pdf_uv <= 0.0 {
+            return None;
+        }
+        let direction = self.to_world * Self::uv_to_direction(uv);
+        // d omega = 2 pi^2 sin(theta) du dv.
+        let pdf = pdf_uv / (2.0 * PI * PI * sin_theta);
+        Some(DomeSample { direction, pdf, radiance: self.lookup(uv) * self.scale })
+    }
+
+    /// Solid-angle pdf of [`EnvMap::sample`] producing world direction `d`.
+    pub fn pdf(&self, d: Vec3) -> f32 {
+        let uv = Self::direction_to_uv(self.to_local * d);
+        let sin_theta = (uv.y * PI).sin();
+        if sin_theta <= 0.0 {
+            return 0.0;
+        }
+        self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta)
+    }
+
+    /// The map-to-world rotation.
+    pub fn to_world(&self) -> Mat3 {
+        self.to_world
+    }
+}

@@ -1,0 +1,219 @@
+//! The renderable scene (geometry, materials, lights, camera) and the loaders that build it.
+
+pub mod description;
+pub mod mitsuba;
+pub mod obj;
+pub mod ply;
+
+use glam::{Vec2, Vec3};
+use portal_sampling::rng::hash_u64s;
+
+use crate::camera::Camera;
+use crate::geometry::mesh::NO_EMITTER;
+use crate::geometry::{accel, Accel, AccelKind, Ray, Sphere, SurfaceInteraction, TriangleHit, TriangleSoup};
+use crate::lights::{AreaLight, Dome, Lights};
+use crate::materials::Material;
+use crate::{Diagnostic, Rgb, SceneError};
+pub use description::SceneDescription;
+
+/// Options that change how a description becomes a scene.
+#[derive(Clone, Debug, Default)]
+pub struct BuildOptions {
+    /// Which acceleration structure to use.
+    pub accel: AccelKind,
+}
+
+/// A scene ready to render.
+pub struct Scene {
+    /// The description it was built from (settings, film, camera, ...), without its meshes.
+    pub settings: SceneSettings,
+    /// The camera.
+    pub camera: Camera,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// All triangles.
+    pub triangles: TriangleSoup,
+    /// Analytic spheres (intersected by brute force: scenes have few).
+    pub spheres: Vec<Sphere>,
+    /// Lights.
+    pub lights: Lights,
+    accel: Box<dyn Accel>,
+    /// Warnings from loading and building.
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// The description's settings, kept after its meshes moved into the scene.
+#[derive(Clone, Debug)]
+pub struct SceneSettings {
+    /// The scene file.
+    pub source: std::path::PathBuf,
+    /// Film.
+    pub film: description::FilmDesc,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Integrator settings.
+    pub integrator: description::IntegratorDesc,
+    /// Portals as written in the scene.
+    pub portals: Vec<description::PortalDesc>,
+}
+
+impl Scene {
+    /// Builds geometry, acceleration structure and light distributions from a description.
+    pub fn build(desc: SceneDescription, options: &BuildOptions) -> Result<Scene, SceneError> {
+        let SceneDescription { source, camera, film, spp, integrator, materials, meshes, spheres, dome, portals, mut warnings } =
+            desc;
+        if meshes.is_empty() && spheres.is_empty() && dome.is_none() {
+            return Err(SceneError::new(&source, None, "the scene is empty: it has no shapes and no emitters"));
+        }
+        if film.width == 0 || film.height == 0 {
+            return Err(SceneError::new(&source, None, format!("zero image resolution {}x{}", film.width, film.height)));
+        }
+        let camera = Camera::new(&camera, &film).map_err(|m| SceneError::new(&source, None, m))?;
+        let mut triangles = TriangleSoup::default();
+        let mut areas: Vec<AreaLight> = Vec::new();
+        for mesh in &meshes {
+            if mesh.material as usize >= materials.len() {
+                return Err(SceneError::new(&source, None, format!("mesh '{}' refers to a missing material", mesh.name)));
+            }
+            let emitter = match mesh.emission {
+                Some(radiance) if radiance.max_element() > 0.0 => {
+                    areas.push(AreaLight::triangles(radiance));
+                    (areas.len() - 1) as u32
+                }
+                _ => NO_EMITTER,
+            };
+            let first = triangles.len();
+            let skipped = triangles.push_mesh(mesh, emitter);
+            if skipped > 0 {
+                warnings.push(Diagnostic::new(
+                    &source,
+                    None,
+                    format!("mesh '{}': skipped {skipped} triangles with bad indices or non-finite vertices", mesh.name),
+                ));
+            }
+            if emitter != NO_EMITTER {
+                areas[emitter as usize].set_triangles(&triangles, first..triangles.len());
+            }
+        }
+        let mut scene_spheres = Vec::new();
+        for s in &spheres {
+            let emitter = match s.emission {
+                Some(radiance) if radiance.max_element() > 0.0 => {
+                    areas.push(AreaLight::sphere(radiance, scene_spheres.len() as u32));
+                    (areas.len() - 1) as u32
+                }
+                _ => NO_EMITTER,
+            };
+            scene_spheres.push(Sphere { center: s.center, radius: s.radius, flip_normals: s.flip_normals, material: s.material, emitter });
+        }
+        for (i, a) in areas.iter_mut().enumerate() {
+            a.finish(&scene_spheres).map_err(|m| SceneError::new(&source, None, format!("area light {i}: {m}")))?;
+        }
+        let dome = dome.map(|d| Dome::new(&d)).transpose()?;
+        if dome.is_none() && areas.is_empty() {
+            warnings.push(Diagnostic::new(&source, None, "the scene has no emitters: the image will be black"));
+        }
+        let masked: Vec<bool> = triangles.materials.iter().map(|&m| materials[m as usize].opacity.is_some()).collect();
+        let accel = accel::build(options.accel, &triangles.positions, &masked);
+        Ok(Scene {
+            settings: SceneSettings { source, film, spp, integrator, portals },
+            camera,
+            materials,
+            triangles,
+            spheres: scene_spheres,
+            lights: Lights::new(dome, areas),
+            accel,
+            warnings,
+        })
+    }
+
+    /// The acceleration structure's name.
+    pub fn accel_name(&self) -> &'static str {
+        self.accel.name()
+    }
+
+    /// Time the acceleration structure took to build.
+    pub fn accel_build_time(&self) -> std::time::Duration {
+        self.accel.build_time()
+    }
+
+    /// The closest surface along `ray` within `t_max`. Masked surfaces are crossed
+    /// stochastically with probability 1 - opacity, decided by a hash of `mask_seed` (from the
+    /// path's sampler) and the triangle, so the expected image equals Mitsuba's `mask`.
+    pub fn intersect(&self, ray: &Ray, t_max: f32, mask_seed: u64) -> Option<SurfaceInteraction> {
+        let filter = |h: &TriangleHit| self.mask_accepts(h, mask_seed);
+        let tri = self.accel.intersect(ray, t_max, &filter);
+        let mut best_t = tri.map_or(t_max, |h| h.t);
+        let mut best_sphere = None;
+        for (i, s) in self.spheres.iter().enumerate() {
+            if let Some(t) = s.intersect(ray.o, ray.d, 0.0, best_t) {
+                if self.materials[s.material as usize].opacity.is_none() {
+                    best_t = t;
+                    best_sphere = Some(i);
+                }
+            }
+        }
+        if let Some(i) = best_sphere {
+            let s = &self.spheres[i];
+            let p = ray.at(best_t);
+            let (n, uv) = s.normal_uv(p);
+            return Some(SurfaceInteraction { t: best_t, p, ng: n, ns: n, uv, material: s.material, emitter: s.emitter });
+        }
+        tri.map(|h| self.triangle_interaction(&h))
+    }
+
+    /// True when something blocks `ray` before `t_max`.
+    pub fn occluded(&self, ray: &Ray, t_max: f32, mask_seed: u64) -> bool {
+        let filter = |h: &TriangleHit| self.mask_accepts(h, mask_seed);
+        if self.accel.occluded(ray, t_max, &filter) {
+            return true;
+        }
+        self.spheres.iter().any(|s| s.intersect(ray.o, ray.d, 0.0, t_max).is_some())
+    }
+
+    fn mask_accepts(&self, h: &TriangleHit, mask_seed: u64) -> bool {
+        let i = h.prim as usize;
+        let [uv0, uv1, uv2] = self.triangles.uvs[i];
+        let uv = uv0 * (1.0 - h.b1 - h.b2) + uv1 * h.b1 + uv2 * h.b2;
+        let opacity = self.materials[self.triangles.materials[i] as usize].opacity(uv);
+        if opacity >= 1.0 {
+            return true;
+        }
+        let coin = (hash_u64s(&[mask_seed, h.prim as u64]) >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+        coin < opacity
+    }
+
+    fn triangle_interaction(&self, h: &TriangleHit) -> SurfaceInteraction {
+        let i = h.prim as usize;
+        let [p0, p1, p2] = self.triangles.positions[i];
+        let b0 = 1.0 - h.b1 - h.b2;
+        let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
+        let mut ng = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let ns = match self.triangles.normals[i] {
+            Some([n0, n1, n2]) => {
+                let n = (n0 * b0 + n1 * h.b1 + n2 * h.b2).normalize_or_zero();
+                if n == Vec3::ZERO {
+                    ng
+                } else {
+                    // With vertex normals, they define the front side (pbrt-v4, section 6.5.3).
+                    if n.dot(ng) < 0.0 {
+                        ng = -ng;
+                    }
+                    n
+                }
+            }
+            None => ng,
+        };
+        let [uv0, uv1, uv2] = self.triangles.uvs[i];
+        let uv: Vec2 = uv0 * b0 + uv1 * h.b1 + uv2 * h.b2;
+        SurfaceInteraction { t: h.t, p, ng, ns, uv, material: self.triangles.materials[i], emitter: self.triangles.emitters[i] }
+    }
+
+    /// Radiance leaving an area-light surface point towards `wo` (zero on the back side).
+    pub fn emitted(&self, si: &SurfaceInteraction, wo: Vec3) -> Rgb {
+        if si.emitter == NO_EMITTER || si.ng.dot(wo) <= 0.0 {
+            return Rgb::ZERO;
+        }
+        self.lights.areas[si.emitter as usize].radiance
+    }
+}

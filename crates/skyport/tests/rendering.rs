@@ -1,0 +1,181 @@
+//! End-to-end checks of the renderer: white furnace, exact direct lighting in box-room,
+//! env-map and camera orientation, determinism across thread counts.
+
+mod common;
+
+use std::f32::consts::PI;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use skyport::demo::{demo_scene, look_at};
+use skyport::integrator::PathIntegrator;
+use skyport::lights::dome::EnvMap;
+use skyport::materials::{Bitmap, Bsdf, Material, Texture};
+use skyport::render::{render, NoProgress, RenderSettings};
+use skyport::scene::description::*;
+use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport::scene::{BuildOptions, Scene};
+use skyport::Rgb;
+
+fn settings(scene: &Scene, spp: u32, seed: u64, threads: usize) -> RenderSettings {
+    RenderSettings { spp, seed, threads, integrator: PathIntegrator::from_desc(&scene.settings.integrator) }
+}
+
+fn furnace_scene(material: Material) -> Scene {
+    let desc = SceneDescription {
+        source: "furnace".into(),
+        camera: CameraDesc { to_world: look_at(Vec3::new(0.0, 0.0, -4.0), Vec3::ZERO, Vec3::Y), fov_degrees: 35.0, fov_axis: FovAxis::X },
+        film: FilmDesc { width: 24, height: 24, crop: None, filter: FilterDesc::Box },
+        spp: 64,
+        integrator: IntegratorDesc { max_depth: -1, rr_depth: 5, hide_emitters: false },
+        materials: vec![material],
+        meshes: vec![],
+        spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: false, material: 0, emission: None }],
+        dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
+        portals: vec![],
+        warnings: vec![],
+    };
+    Scene::build(desc, &BuildOptions::default()).expect("furnace scene builds")
+}
+
+/// White furnace: a sphere of albedo 1 under a uniform dome of radiance 1 is invisible: every
+/// pixel estimates 1. Checked per pixel against its own standard error and for the image mean.
+fn assert_furnace(name: &str, material: Material) {
+    let scene = furnace_scene(material);
+    let (img, _) = render(&scene, &settings(&scene, 64, 7, 0), &NoProgress).unwrap();
+    let mut worst = 0.0f64;
+    for (p, v) in img.pixels.iter().zip(&img.variance) {
+        for k in 0..3 {
+            let se = (v[k] as f64).sqrt();
+            let err = (p[k] as f64 - 1.0).abs();
+            if se < 1e-6 {
+                assert!(err < 1e-4, "{name}: zero-variance pixel is {} instead of 1", p[k]);
+            } else {
+                worst = worst.max(err / se);
+            }
+        }
+    }
+    // 24*24*3 pixel channels: a 6-sigma excursion has probability ~1e-9 each.
+    assert!(worst < 6.0, "{name}: a pixel is {worst:.1} standard errors from 1");
+    let (mean, se) = (img.mean(), img.mean_standard_error());
+    assert!((mean - 1.0).abs() < 4.0 * se + 1e-6, "{name}: image mean {mean} is not 1 (se {se})");
+}
+
+#[test]
+fn white_furnace_diffuse() {
+    assert_furnace("diffuse", Material::diffuse(Rgb::ONE));
+}
+
+#[test]
+fn white_furnace_mirror() {
+    let bsdf = Bsdf::Conductor { eta: Rgb::ZERO, k: Rgb::ONE, specular_reflectance: Texture::Constant(Rgb::ONE) };
+    let (eta, k) = skyport::materials::conductor_ior("none").unwrap();
+    let bsdf = match bsdf {
+        Bsdf::Conductor { specular_reflectance, .. } => Bsdf::Conductor { eta, k, specular_reflectance },
+        b => b,
+    };
+    assert_furnace("conductor none", Material { bsdf, two_sided: false, opacity: None });
+}
+
+#[test]
+fn white_furnace_dielectric() {
+    let one = Texture::Constant(Rgb::ONE);
+    let bsdf = Bsdf::Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one };
+    assert_furnace("dielectric", Material { bsdf, two_sided: false, opacity: None });
+}
+
+#[test]
+fn white_furnace_thin_dielectric() {
+    let one = Texture::Constant(Rgb::ONE);
+    let bsdf = Bsdf::ThinDielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one };
+    assert_furnace("thindielectric", Material { bsdf, two_sided: false, opacity: None });
+}
+
+/// box-room/SOURCE.md: exact irradiance on the floor under a uniform dome of radiance 1,
+/// direct light only. With a floor albedo of 0.5 the reflected radiance is 0.5 / pi * E.
+#[test]
+fn box_room_direct_lighting_matches_exact_irradiance() {
+    let Some(shared) = common::shared_scenes() else { return };
+    let desc = mitsuba::load(&shared.join("box-room/scene.xml"), &LoadOptions::default()).expect("box-room loads");
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.max_depth = Some(2);
+    for (point, e_exact) in [(Vec3::new(1.5, 0.0, 2.0), 0.218254), (Vec3::new(2.0, 0.0, 2.0), 0.262926)] {
+        let expected = 0.5 / PI as f64 * e_exact;
+        let origin = point + Vec3::new(0.0, 1.0, 0.0);
+        let (mean, se) = common::estimate_radiance(&scene, &integrator, origin, -Vec3::Y, 200_000, 11);
+        assert!((mean - expected).abs() < 4.0 * se, "floor {point}: {mean} +- {se}, exact {expected}");
+        // The tolerance must be meaningful: well under 1% of the value.
+        assert!(se < 0.004 * expected, "standard error {se} too large for a useful test");
+    }
+}
+
+/// Orientation: an env map that is black but for one bright texel must appear where
+/// Mitsuba's lat-long convention puts it, and the camera's image left must be its local +X.
+#[test]
+fn env_map_and_camera_orientation_match_mitsuba() {
+    let (w, h) = (64u32, 32u32);
+    let mut texels = vec![Rgb::ZERO; (w * h) as usize];
+    // The texel whose centre is direction d (Mitsuba: u = atan2(x, -z) / 2pi, v = acos(y) / pi).
+    let d = Vec3::new(0.5, 0.2, 0.8).normalize();
+    let uv = EnvMap::direction_to_uv(d);
+    let (tx, ty) = ((uv.x * w as f32) as u32, (uv.y * h as f32) as u32);
+    texels[(ty * w + tx) as usize] = Rgb::splat(1000.0);
+    let centre = EnvMap::uv_to_direction(glam::Vec2::new((tx as f32 + 0.5) / w as f32, (ty as f32 + 0.5) / h as f32));
+    let image = Arc::new(Bitmap { width: w, height: h, texels });
+    // Camera at the origin looking along +z: local +X (the image's left) is world +x.
+    let desc = SceneDescription {
+        source: "orientation".into(),
+        camera: CameraDesc { to_world: look_at(Vec3::ZERO, Vec3::Z, Vec3::Y), fov_degrees: 100.0, fov_axis: FovAxis::X },
+        film: FilmDesc { width: 64, height: 64, crop: None, filter: FilterDesc::Box },
+        spp: 4,
+        integrator: IntegratorDesc::default(),
+        materials: vec![],
+        meshes: vec![],
+        spheres: vec![],
+        dome: Some(DomeDesc::EnvMap { image, scale: 1.0, to_world: Mat4::IDENTITY, source: "test".into() }),
+        portals: vec![],
+        warnings: vec![],
+    };
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let (img, _) = render(&scene, &settings(&scene, 4, 1, 0), &NoProgress).unwrap();
+    let (mut bx, mut by, mut best) = (0, 0, 0.0);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            if img.pixel(x, y).x > best {
+                best = img.pixel(x, y).x;
+                (bx, by) = (x, y);
+            }
+        }
+    }
+    assert!(best > 0.0, "the bright texel is not visible");
+    // Where a pinhole camera (x left, y up, z forward) sees `centre`.
+    let t = (100.0f32.to_radians() * 0.5).tan();
+    let px = (1.0 - centre.x / centre.z / t) * 0.5 * 64.0;
+    let py = (1.0 - centre.y / centre.z / t) * 0.5 * 64.0;
+    assert!((bx as f32 + 0.5 - px).abs() <= 2.0 && (by as f32 + 0.5 - py).abs() <= 2.0, "bright pixel at ({bx}, {by}), expected near ({px}, {py})");
+    assert!(px < 32.0 && py < 32.0, "+x must be on the image's left, +y at the top");
+}
+
+/// The shared sun map: SOURCE.md gives the sun direction in Mitsuba's convention.
+#[test]
+fn sun_direction_of_shared_sky_matches_its_source() {
+    let Some(shared) = common::shared_scenes() else { return };
+    let img = skyport::image_io::read_image(&shared.join("env/rustig_koppie_puresky_1k.hdr"), skyport::image_io::ColorEncoding::Linear).unwrap();
+    let (i, _) = img.texels.iter().enumerate().max_by(|a, b| skyport::spectrum::luminance(*a.1).total_cmp(&skyport::spectrum::luminance(*b.1))).unwrap();
+    let (x, y) = ((i as u32 % img.width) as f32, (i as u32 / img.width) as f32);
+    let d = EnvMap::uv_to_direction(glam::Vec2::new((x + 0.5) / img.width as f32, (y + 0.5) / img.height as f32));
+    let expected = Vec3::new(-0.506, 0.473, 0.721).normalize();
+    assert!(d.dot(expected) > 0.9995, "sun towards {d}, SOURCE.md says {expected}");
+}
+
+/// The same seed gives bit-identical images with 1 and 2 threads.
+#[test]
+fn deterministic_across_thread_counts() {
+    let scene = Scene::build(demo_scene(40, 30), &BuildOptions::default()).unwrap();
+    let (a, _) = render(&scene, &settings(&scene, 4, 42, 1), &NoProgress).unwrap();
+    let (b, _) = render(&scene, &settings(&scene, 4, 42, 2), &NoProgress).unwrap();
+    assert!(a.pixels.iter().zip(&b.pixels).all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)));
+    let (c, _) = render(&scene, &settings(&scene, 4, 43, 2), &NoProgress).unwrap();
+    assert_ne!(a.pixels, c.pixels, "a different seed must give a different image");
+}
