@@ -103,7 +103,7 @@ fn box_room_direct_lighting_matches_exact_irradiance() {
     for (point, e_exact) in [(Vec3::new(1.5, 0.0, 2.0), 0.218254), (Vec3::new(2.0, 0.0, 2.0), 0.262926)] {
         let expected = 0.5 / PI as f64 * e_exact;
         let origin = point + Vec3::new(0.0, 1.0, 0.0);
-        let (mean, se) = common::estimate_radiance(&scene, &integrator, origin, -Vec3::Y, 200_000, 11);
+        let (mean, se) = common::estimate_radiance(&scene, &integrator, origin, -Vec3::Y, 1_000_000, 11);
         assert!((mean - expected).abs() < 4.0 * se, "floor {point}: {mean} +- {se}, exact {expected}");
         // The tolerance must be meaningful: well under 1% of the value.
         assert!(se < 0.004 * expected, "standard error {se} too large for a useful test");

@@ -95,6 +95,14 @@ impl ObvhsAccel {
         Self { bvh, tris, ids, build_time: start.elapsed() }
     }
 
+    /// The BVH ray. obvhs picks slab order from `direction < 0` but inverts `-0.0` to a
+    /// large negative number, so a `-0.0` component makes every box miss; adding `+0.0`
+    /// turns `-0.0` into `+0.0` and leaves every other value unchanged (IEEE 754).
+    #[inline]
+    fn bvh_ray(ray: &Ray, t_max: f32) -> BvhRay {
+        BvhRay::new(Vec3A::from(ray.o), Vec3A::from(ray.d + Vec3::ZERO), 0.0, t_max)
+    }
+
     #[inline]
     fn candidate(&self, wray: &WatertightRay, slot: usize, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
         let [p0, p1, p2] = self.tris[slot];
@@ -118,7 +126,7 @@ impl Accel for ObvhsAccel {
             return None;
         }
         let wray = WatertightRay::new(ray.o, ray.d);
-        let bray = BvhRay::new(Vec3A::from(ray.o), Vec3A::from(ray.d), 0.0, t_max);
+        let bray = Self::bvh_ray(ray, t_max);
         let mut best: Option<TriangleHit> = None;
         let mut hit = RayHit::none();
         self.bvh.ray_traverse(bray, &mut hit, |r, slot| match self.candidate(&wray, slot, r.tmax, filter) {
@@ -136,11 +144,32 @@ impl Accel for ObvhsAccel {
             return false;
         }
         let wray = WatertightRay::new(ray.o, ray.d);
-        let bray = BvhRay::new(Vec3A::from(ray.o), Vec3A::from(ray.d), 0.0, t_max);
+        let bray = Self::bvh_ray(ray, t_max);
         !self.bvh.ray_traverse_miss(bray, |r, slot| self.candidate(&wray, slot, r.tmax, filter).map_or(f32::INFINITY, |h| h.t))
     }
 
     fn build_time(&self) -> Duration {
         self.build_time
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn floor() -> Vec<[Vec3; 3]> {
+        let q = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 4.0), Vec3::new(0.0, 0.0, 4.0)];
+        vec![[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    }
+
+    #[test]
+    fn axis_aligned_rays_hit_flat_geometry() {
+        let accel = ObvhsAccel::new(&floor(), &[false, false]);
+        for d in [Vec3::new(0.0, -1.0, 0.0), -Vec3::Y, Vec3::new(1e-3, -1.0, 0.0).normalize()] {
+            let ray = Ray::new(Vec3::new(1.5, 1.0, 2.0), d);
+            let hit = accel.intersect(&ray, f32::INFINITY, &|_| true);
+            assert!(hit.is_some_and(|h| (h.t - 1.0).abs() < 1e-3), "{d}: {hit:?}");
+            assert!(accel.occluded(&ray, f32::INFINITY, &|_| true));
+        }
     }
 }
