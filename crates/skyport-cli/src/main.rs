@@ -11,9 +11,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use skyport::compare::{compare, error_map};
 use skyport::demo::demo_scene;
 use skyport::image_io;
-use skyport::integrator::PathIntegrator;
+use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
+use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::Diagnostic;
+use skyport::glam::Vec3;
 use skyport::render::{render, Progress, RenderSettings};
-use skyport::scene::description::SceneDescription;
+use skyport::scene::description::{PortalDesc, SceneDescription};
 use skyport::scene::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
@@ -67,6 +70,22 @@ struct RenderArgs {
     /// Set a scene <default> parameter, e.g. -D spp=16.
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     define: Vec<String>,
+    /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle or
+    /// mix (default: mix when the scene has portals, else dome).
+    #[arg(long, value_parser = parse_strategy)]
+    dome_sampling: Option<DomeStrategy>,
+    /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else
+    /// the measured default).
+    #[arg(long)]
+    portal_weight: Option<f32>,
+    /// How to pick among several portals: uniform, solid-angle or radiance (solid angle
+    /// times the dome radiance seen through the portal).
+    #[arg(long, default_value = "radiance", value_parser = parse_pick)]
+    portal_pick: PortalPick,
+    /// Add a portal: four corners x0,y0,z0,...,x3,y3,z3, counter-clockwise seen from inside
+    /// (normal into the room). May be repeated.
+    #[arg(long, value_name = "12 NUMBERS", allow_negative_numbers = true)]
+    portal: Vec<String>,
     /// Exposure of the PNG preview in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
@@ -101,10 +120,49 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_description(args: &RenderArgs) -> Result<SceneDescription> {
+fn parse_strategy(s: &str) -> Result<DomeStrategy, String> {
+    DomeStrategy::from_name(s).ok_or_else(|| {
+        let names: Vec<_> = DomeStrategy::ALL.iter().map(|s| s.name()).collect();
+        format!("unknown dome sampling '{s}' (one of: {})", names.join(", "))
+    })
+}
+
+fn parse_pick(s: &str) -> Result<PortalPick, String> {
+    match s {
+        "uniform" => Ok(PortalPick::Uniform),
+        "solid-angle" => Ok(PortalPick::SolidAngle),
+        "radiance" => Ok(PortalPick::SolidAngleRadiance),
+        _ => Err(format!("unknown portal pick '{s}' (one of: uniform, solid-angle, radiance)")),
+    }
+}
+
+/// Parses `--portal`'s twelve comma-separated numbers.
+fn parse_portal(text: &str, index: usize) -> Result<PortalDesc> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--portal '{text}': not a list of numbers"))?;
+    if values.len() != 12 || values.iter().any(|v| !v.is_finite()) {
+        bail!("--portal '{text}': expected 12 finite numbers (four corners x,y,z), got {}", values.len());
+    }
+    let c = |i: usize| Vec3::new(values[3 * i], values[3 * i + 1], values[3 * i + 2]);
+    Ok(PortalDesc { corners: [c(0), c(1), c(2), c(3)], origin: Diagnostic::new("command line", None, format!("--portal #{}", index + 1)) })
+}
+
+/// The scene description and the scene's own portal weight, if it sets one.
+fn load_description(args: &RenderArgs) -> Result<(SceneDescription, Option<f32>)> {
+    let (mut desc, weight) = load_scene_file(args)?;
+    for (i, p) in args.portal.iter().enumerate() {
+        desc.portals.push(parse_portal(p, i)?);
+    }
+    Ok((desc, weight))
+}
+
+fn load_scene_file(args: &RenderArgs) -> Result<(SceneDescription, Option<f32>)> {
     if args.demo {
         let (w, h) = (args.width.unwrap_or(320), args.height.unwrap_or(240));
-        return Ok(demo_scene(w, h));
+        return Ok((demo_scene(w, h), None));
     }
     let path = args.scene.as_ref().context("no scene given")?;
     let mut defaults = Vec::new();
@@ -112,8 +170,9 @@ fn load_description(args: &RenderArgs) -> Result<SceneDescription> {
         let Some((k, v)) = d.split_once('=') else { bail!("-D expects NAME=VALUE, got '{d}'") };
         defaults.push((k.trim().to_string(), v.trim().to_string()));
     }
-    let options = LoadOptions { defaults, env_override: args.env.clone(), ..Default::default() };
-    Ok(mitsuba::load(path, &options)?)
+    let options = LoadOptions { defaults, env_override: args.env.clone() };
+    let (desc, extras) = mitsuba::load_with_extras(path, &options)?;
+    Ok((desc, extras.portal_weight))
 }
 
 /// Largest image side and pixel count we accept from the command line.
@@ -122,7 +181,7 @@ const MAX_PIXELS: u64 = 1 << 28;
 
 fn run_render(args: RenderArgs) -> Result<()> {
     let t_load = Instant::now();
-    let mut desc = load_description(&args)?;
+    let (mut desc, scene_portal_weight) = load_description(&args)?;
     if let (Some(w), Some(h)) = (args.width, args.height) {
         if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
             bail!("resolution {w}x{h} is outside 1..={MAX_SIDE} per side or {MAX_PIXELS} pixels");
@@ -134,26 +193,33 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if let Some(d) = args.max_depth {
         desc.integrator.max_depth = d;
     }
-    for w in &desc.warnings {
-        eprintln!("warning: {w}");
-    }
     let scene = Scene::build(desc, &BuildOptions::default())?;
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
-    let settings = RenderSettings {
-        spp,
-        seed: args.seed,
-        threads: args.threads,
-        integrator: PathIntegrator::from_desc(&scene.settings.integrator),
-    };
+    let strategy = args.dome_sampling.unwrap_or(if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix });
+    if strategy.uses_portals() && scene.portals.is_empty() {
+        eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
+    }
+    let portal_weight = args.portal_weight.or(scene_portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
+    if !(0.0..=1.0).contains(&portal_weight) {
+        bail!("portal weight {portal_weight} is outside [0, 1]");
+    }
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.dome_sampling = scene.dome_sampling(strategy, args.portal_pick, portal_weight);
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let settings = RenderSettings { spp, seed: args.seed, threads: args.threads, integrator };
     let film = &scene.settings.film;
     eprintln!(
-        "scene {}: {} triangles, {} spheres, {}x{} px, {spp} spp, {} (built in {:.2} s, loaded in {:.2} s)",
+        "scene {}: {} triangles, {} spheres, {} portals, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",
         scene.settings.source.display(),
         scene.triangles.len(),
         scene.spheres.len(),
+        scene.portals.len(),
         film.width,
         film.height,
+        settings.integrator.dome_sampling.strategy().name(),
         scene.accel_name(),
         scene.accel_build_time().as_secs_f64(),
         load_time.as_secs_f64()

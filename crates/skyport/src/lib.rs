@@ -24,4 +24,5 @@ pub mod scene;
 pub mod spectrum;
 
 pub use diagnostics::{Diagnostic, SceneError};
+pub use glam;
 pub use spectrum::Rgb;

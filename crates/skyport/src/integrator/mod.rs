@@ -4,5 +4,5 @@
 pub mod dome_sampling;
 pub mod path;
 
-pub use dome_sampling::DomeSampling;
+pub use dome_sampling::{DomeSampling, DomeStrategy, PortalPick};
 pub use path::{PathCounters, PathIntegrator};

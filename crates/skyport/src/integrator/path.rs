@@ -62,7 +62,7 @@ impl PathIntegrator {
             max_depth: u32::try_from(desc.max_depth).ok(),
             rr_depth: desc.rr_depth,
             hide_emitters: desc.hide_emitters,
-            dome_sampling: DomeSampling::Dome,
+            dome_sampling: DomeSampling::dome(),
         }
     }
 

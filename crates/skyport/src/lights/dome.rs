@@ -168,6 +168,11 @@ impl EnvMap {
         self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta)
     }
 
+    /// Width and height of the image in texels.
+    pub fn resolution(&self) -> (u32, u32) {
+        (self.image.width, self.image.height)
+    }
+
     /// The map-to-world rotation.
     pub fn to_world(&self) -> Mat3 {
         self.to_world

@@ -7,10 +7,12 @@ pub mod ply;
 
 use glam::{Vec2, Vec3};
 use portal_sampling::rng::hash_u64s;
+use portal_sampling::{Portal, PortalSet};
 
 use crate::camera::Camera;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::{accel, Accel, AccelKind, Ray, Sphere, SurfaceInteraction, TriangleHit, TriangleSoup};
+use crate::integrator::{DomeSampling, DomeStrategy, PortalPick};
 use crate::lights::{AreaLight, Dome, Lights};
 use crate::materials::Material;
 use crate::{Diagnostic, Rgb, SceneError};
@@ -37,6 +39,8 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Lights.
     pub lights: Lights,
+    /// The valid portals (invalid ones are reported in `warnings` and left out).
+    pub portals: PortalSet,
     accel: Box<dyn Accel>,
     /// Warnings from loading and building.
     pub warnings: Vec<Diagnostic>,
@@ -115,16 +119,71 @@ impl Scene {
         }
         let masked: Vec<bool> = triangles.materials.iter().map(|&m| materials[m as usize].opacity.is_some()).collect();
         let accel = accel::build(options.accel, &triangles.positions, &masked);
-        Ok(Scene {
+        let mut valid_portals = Vec::new();
+        for desc in &portals {
+            match Portal::from_corners(desc.corners) {
+                Ok(p) => valid_portals.push(p),
+                Err(e) => warnings.push(Diagnostic { message: format!("{}: {e}; this portal is ignored", desc.origin.message), ..desc.origin.clone() }),
+            }
+        }
+        if !valid_portals.is_empty() && dome.is_none() {
+            warnings.push(Diagnostic::new(&source, None, "the scene has portals but no dome light: they have no effect"));
+        }
+        let mut scene = Scene {
             settings: SceneSettings { source, film, spp, integrator, portals },
             camera,
             materials,
             triangles,
             spheres: scene_spheres,
             lights: Lights::new(dome, areas),
+            portals: PortalSet::new(valid_portals),
             accel,
             warnings,
-        })
+        };
+        scene.check_portals_face_visible_points();
+        Ok(scene)
+    }
+
+    /// Warns about portals that no camera-visible surface point faces: most likely their
+    /// normal points out of the room. Such a portal costs samples but cannot bias the image.
+    fn check_portals_face_visible_points(&mut self) {
+        if self.portals.is_empty() {
+            return;
+        }
+        const GRID: u32 = 24;
+        let film = &self.settings.film;
+        let mut faced = vec![false; self.portals.len()];
+        for j in 0..GRID {
+            for i in 0..GRID {
+                let pos = Vec2::new((i as f32 + 0.5) / GRID as f32 * film.width as f32, (j as f32 + 0.5) / GRID as f32 * film.height as f32);
+                let ray = self.camera.generate_ray(pos);
+                let Some(si) = self.intersect(&ray, f32::INFINITY, 0) else { continue };
+                for (k, portal) in self.portals.portals().iter().enumerate() {
+                    faced[k] |= portal.faces(si.p);
+                }
+            }
+        }
+        for (k, desc) in self.settings.portals.iter().enumerate().filter(|(k, _)| *k < faced.len()) {
+            if !faced[k] {
+                self.warnings.push(Diagnostic {
+                    message: format!(
+                        "{}: no surface the camera sees is on this portal's inner side; is its normal pointing out of the room? (it cannot make the image wrong, only noisier)",
+                        desc.origin.message
+                    ),
+                    ..desc.origin.clone()
+                });
+            }
+        }
+    }
+
+    /// The dome sampling strategy `strategy` over this scene's portals.
+    pub fn dome_sampling(&self, strategy: DomeStrategy, pick: PortalPick, portal_weight: f32) -> DomeSampling {
+        match &self.lights.dome {
+            Some(dome) if strategy.uses_portals() && !self.portals.is_empty() => {
+                DomeSampling::new(strategy, self.portals.clone(), dome, pick, portal_weight)
+            }
+            _ => DomeSampling::dome(),
+        }
     }
 
     /// The acceleration structure's name.
