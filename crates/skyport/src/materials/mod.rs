@@ -1,0 +1,436 @@
+//! Materials: textures and BSDFs, evaluated in the local shading frame (z = shading normal).
+//!
+//! Conventions (Mitsuba 3's): `wo` points away from the surface towards the viewer (the
+//! negated incoming ray), `wi` towards the light; both are unit vectors in the local frame.
+//! [`Material::eval`] returns `f(wo, wi) * |cos theta_i|` and [`Material::sample`] returns the
+//! sampled `wi` with the weight `f * |cos theta_i| / pdf`.
+//!
+//! Each BSDF follows the Mitsuba 3 plugin of the same name, one private module per family
+//! (Fresnel terms, microfacet distributions, conductors, dielectrics, coated "plastic"
+//! materials); this module dispatches and handles the two-sided logic.
+
+mod conductor;
+mod dielectric;
+mod fresnel;
+mod ior;
+mod microfacet;
+mod plastic;
+pub mod texture;
+mod warp;
+
+use std::f32::consts::FRAC_1_PI;
+
+use glam::{Vec2, Vec3};
+use warp::{square_to_cosine_hemisphere, square_to_cosine_hemisphere_pdf};
+
+use crate::Rgb;
+use conductor::RoughConductor;
+pub use ior::{conductor_ior, dielectric_ior};
+use plastic::{Plastic, RoughPlastic};
+pub use texture::{Bitmap, Texture};
+
+/// Index of a material in the scene's material list.
+pub type MaterialId = u32;
+
+/// The result of sampling a BSDF.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// Sampled direction towards the light, local frame, unit length.
+    pub wi: Vec3,
+    /// `f * |cos theta_i| / pdf` (for a delta component: the component's weight).
+    pub weight: Rgb,
+    /// Solid-angle pdf of `wi` (for a delta component: the probability of choosing it).
+    pub pdf: f32,
+    /// True when `wi` came from a Dirac delta component (mirror, smooth glass).
+    pub delta: bool,
+    /// Relative index of refraction along the sampled direction (1 for reflection).
+    pub eta: f32,
+}
+
+/// Microfacet normal distribution family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MicrofacetKind {
+    /// Trowbridge-Reitz / GGX.
+    Ggx,
+    /// Beckmann.
+    Beckmann,
+}
+
+/// A microfacet distribution with (possibly anisotropic) roughness.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Microfacet {
+    /// The family.
+    pub kind: MicrofacetKind,
+    /// Roughness along the local x axis.
+    pub alpha_u: f32,
+    /// Roughness along the local y axis.
+    pub alpha_v: f32,
+}
+
+/// The scattering model of a surface (the Mitsuba plugins of the same names).
+#[derive(Clone, Debug)]
+pub enum Bsdf {
+    /// Lambertian reflection (`diffuse`; also `roughdiffuse`, approximated).
+    Diffuse {
+        /// Albedo.
+        reflectance: Texture,
+    },
+    /// Smooth metal (`conductor`): mirror reflection with the conductor Fresnel term.
+    Conductor {
+        /// Real part of the complex index of refraction, relative to the exterior.
+        eta: Rgb,
+        /// Imaginary part (absorption).
+        k: Rgb,
+        /// Extra multiplier (not physical; Mitsuba's `specular_reflectance`).
+        specular_reflectance: Texture,
+    },
+    /// Rough metal (`roughconductor`).
+    RoughConductor {
+        /// Microfacet distribution.
+        distribution: Microfacet,
+        /// Real part of the complex index of refraction, relative to the exterior.
+        eta: Rgb,
+        /// Imaginary part (absorption).
+        k: Rgb,
+        /// Extra multiplier.
+        specular_reflectance: Texture,
+    },
+    /// Smooth glass interface (`dielectric`).
+    Dielectric {
+        /// Interior over exterior index of refraction.
+        eta: f32,
+        /// Multiplier of the reflected part.
+        specular_reflectance: Texture,
+        /// Multiplier of the transmitted part.
+        specular_transmittance: Texture,
+    },
+    /// Thin glass sheet (`thindielectric`): reflection and straight transmission.
+    ThinDielectric {
+        /// Interior over exterior index of refraction.
+        eta: f32,
+        /// Multiplier of the reflected part.
+        specular_reflectance: Texture,
+        /// Multiplier of the transmitted part.
+        specular_transmittance: Texture,
+    },
+    /// Diffuse base under a smooth dielectric coating (`plastic`).
+    Plastic {
+        /// Interior over exterior index of refraction of the coating.
+        eta: f32,
+        /// Albedo of the diffuse base.
+        diffuse_reflectance: Texture,
+        /// Multiplier of the specular reflection.
+        specular_reflectance: Texture,
+        /// Mitsuba's `nonlinear`: account for colour shifts from internal scattering.
+        nonlinear: bool,
+    },
+    /// Diffuse base under a rough dielectric coating (`roughplastic`).
+    RoughPlastic {
+        /// Microfacet distribution of the coating.
+        distribution: Microfacet,
+        /// Interior over exterior index of refraction of the coating.
+        eta: f32,
+        /// Albedo of the diffuse base.
+        diffuse_reflectance: Texture,
+        /// Multiplier of the specular reflection.
+        specular_reflectance: Texture,
+        /// Mitsuba's `nonlinear`.
+        nonlinear: bool,
+    },
+}
+
+/// A surface material: a BSDF plus how its back face and its alpha mask behave.
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// The BSDF.
+    pub bsdf: Bsdf,
+    /// Mitsuba's `twosided`: the back face behaves like the front (otherwise a
+    /// reflection-only BSDF is black from behind).
+    pub two_sided: bool,
+    /// Mitsuba's `mask`: opacity in [0, 1]; where it is below 1 the surface is
+    /// stochastically transparent.
+    pub opacity: Option<Texture>,
+}
+
+impl Material {
+    /// A two-sided Lambertian material of constant albedo.
+    pub fn diffuse(albedo: Rgb) -> Self {
+        Self {
+            bsdf: Bsdf::Diffuse {
+                reflectance: Texture::Constant(albedo),
+            },
+            two_sided: true,
+            opacity: None,
+        }
+    }
+
+    /// `f(wo, wi) * |cos theta_i|` of the non-delta components.
+    pub fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
+        let value = match self.orient(wo, wi) {
+            Some((wo, wi)) => self.bsdf.eval(uv, wo, wi),
+            None => Rgb::ZERO,
+        };
+        if value.is_finite() {
+            value.max(Rgb::ZERO)
+        } else {
+            Rgb::ZERO
+        }
+    }
+
+    /// Solid-angle pdf with which [`Material::sample`] produces `wi` through non-delta components.
+    ///
+    /// For a material mixing a delta and a smooth lobe (`plastic`) this is the probability of
+    /// choosing the smooth lobe times its density, so it integrates to less than one.
+    pub fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
+        let pdf = match self.orient(wo, wi) {
+            Some((wo, wi)) => self.bsdf.pdf(wo, wi),
+            None => 0.0,
+        };
+        if is_positive_finite(pdf) {
+            pdf
+        } else {
+            0.0
+        }
+    }
+
+    /// Samples a direction `wi`; `u_lobe` chooses among components, `u` warps within one.
+    ///
+    /// Delta samples (`delta = true`) carry the probability of their lobe as `pdf`; smooth
+    /// samples carry `pdf(wi)` and `weight = eval(wi) / pdf(wi)`. `None` when nothing is
+    /// scattered (seen from behind, sampled below the surface, degenerate input).
+    pub fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        if !wo.is_finite() {
+            return None;
+        }
+        let flip = !self.bsdf.is_inherently_two_sided() && wo.z < 0.0;
+        if flip && !self.two_sided {
+            return None;
+        }
+        let local_wo = if flip { flip_z(wo) } else { wo };
+        let mut s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
+        if flip {
+            s.wi = flip_z(s.wi);
+        }
+        let valid = s.wi.is_finite() && s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0;
+        valid.then(|| BsdfSample {
+            weight: s.weight.max(Rgb::ZERO),
+            ..s
+        })
+    }
+
+    /// True when the material has a non-delta component, so that light sampling can help.
+    pub fn has_smooth_component(&self) -> bool {
+        !matches!(
+            self.bsdf,
+            Bsdf::Conductor { .. } | Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
+        )
+    }
+
+    /// True when the material can transmit light to the other side of the surface.
+    pub fn has_transmission(&self) -> bool {
+        self.bsdf.is_inherently_two_sided()
+    }
+
+    /// Opacity at `uv` (1 when the material has no mask).
+    pub fn opacity(&self, uv: Vec2) -> f32 {
+        self.opacity.as_ref().map_or(1.0, |t| t.eval(uv).x.clamp(0.0, 1.0))
+    }
+
+    /// Brings `(wo, wi)` to the front side for two-sided materials; `None` when a one-sided
+    /// reflective material is seen from behind. Dielectrics are left as they are: they tell
+    /// inside from outside by the sign of `wo.z`.
+    fn orient(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3)> {
+        if wo.z >= 0.0 || self.bsdf.is_inherently_two_sided() {
+            Some((wo, wi))
+        } else if self.two_sided {
+            Some((flip_z(wo), flip_z(wi)))
+        } else {
+            None
+        }
+    }
+}
+
+/// `x > 0` and finite (false for NaN).
+#[inline]
+pub(crate) fn is_positive_finite(x: f32) -> bool {
+    x > 0.0 && x.is_finite()
+}
+
+/// Mirror image through the tangent plane.
+#[inline]
+fn flip_z(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, -v.z)
+}
+
+/// A [`Bsdf`] with its parameters borrowed into the model that evaluates it.
+enum Model<'a> {
+    /// Lambertian.
+    Diffuse(&'a Texture),
+    /// Delta mirror with conductor Fresnel.
+    Conductor { eta: Rgb, k: Rgb, specular: &'a Texture },
+    /// Microfacet metal.
+    RoughConductor(RoughConductor<'a>),
+    /// Smooth glass interface.
+    Dielectric {
+        eta: f32,
+        reflectance: &'a Texture,
+        transmittance: &'a Texture,
+    },
+    /// Thin glass sheet.
+    ThinDielectric {
+        eta: f32,
+        reflectance: &'a Texture,
+        transmittance: &'a Texture,
+    },
+    /// Smooth coating over a diffuse base.
+    Plastic(Plastic<'a>),
+    /// Rough coating over a diffuse base.
+    RoughPlastic(RoughPlastic<'a>),
+}
+
+impl Bsdf {
+    /// Dielectrics scatter from both faces by construction and are never flipped.
+    fn is_inherently_two_sided(&self) -> bool {
+        matches!(self, Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. })
+    }
+
+    /// The model of this BSDF.
+    fn model(&self) -> Model<'_> {
+        match self {
+            Bsdf::Diffuse { reflectance } => Model::Diffuse(reflectance),
+            Bsdf::Conductor {
+                eta,
+                k,
+                specular_reflectance,
+            } => Model::Conductor {
+                eta: *eta,
+                k: *k,
+                specular: specular_reflectance,
+            },
+            Bsdf::RoughConductor {
+                distribution,
+                eta,
+                k,
+                specular_reflectance,
+            } => Model::RoughConductor(RoughConductor {
+                distribution,
+                eta: *eta,
+                k: *k,
+                specular: specular_reflectance,
+            }),
+            Bsdf::Dielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            } => Model::Dielectric {
+                eta: *eta,
+                reflectance: specular_reflectance,
+                transmittance: specular_transmittance,
+            },
+            Bsdf::ThinDielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            } => Model::ThinDielectric {
+                eta: *eta,
+                reflectance: specular_reflectance,
+                transmittance: specular_transmittance,
+            },
+            Bsdf::Plastic {
+                eta,
+                diffuse_reflectance,
+                specular_reflectance,
+                nonlinear,
+            } => Model::Plastic(Plastic {
+                eta: *eta,
+                diffuse: diffuse_reflectance,
+                specular: specular_reflectance,
+                nonlinear: *nonlinear,
+            }),
+            Bsdf::RoughPlastic {
+                distribution,
+                eta,
+                diffuse_reflectance,
+                specular_reflectance,
+                nonlinear,
+            } => Model::RoughPlastic(RoughPlastic {
+                distribution,
+                eta: *eta,
+                diffuse: diffuse_reflectance,
+                specular: specular_reflectance,
+                nonlinear: *nonlinear,
+            }),
+        }
+    }
+
+    /// `f cos θi` in the (oriented) local frame.
+    fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
+        match self.model() {
+            Model::Diffuse(reflectance) => {
+                if wo.z <= 0.0 || wi.z <= 0.0 {
+                    return Rgb::ZERO;
+                }
+                // Lambert: ρ / π · cos θi.
+                reflectance.eval(uv) * (wi.z * FRAC_1_PI)
+            }
+            Model::RoughConductor(m) => m.eval(uv, wo, wi),
+            Model::Plastic(m) => m.eval(uv, wo, wi),
+            Model::RoughPlastic(m) => m.eval(uv, wo, wi),
+            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
+        }
+    }
+
+    /// Solid-angle pdf of the non-delta components in the (oriented) local frame.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self.model() {
+            Model::Diffuse(_) => {
+                if wo.z <= 0.0 || wi.z <= 0.0 {
+                    return 0.0;
+                }
+                square_to_cosine_hemisphere_pdf(wi)
+            }
+            Model::RoughConductor(m) => m.pdf(wo, wi),
+            Model::Plastic(m) => m.pdf(wo, wi),
+            Model::RoughPlastic(m) => m.pdf(wo, wi),
+            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
+        }
+    }
+
+    /// Samples in the (oriented) local frame.
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        match self.model() {
+            Model::Diffuse(reflectance) => {
+                if wo.z <= 0.0 {
+                    return None;
+                }
+                // Cosine-weighted hemisphere (Malley's method): weight = ρ.
+                let wi = square_to_cosine_hemisphere(u);
+                let pdf = square_to_cosine_hemisphere_pdf(wi);
+                if wi.z <= 0.0 || !is_positive_finite(pdf) {
+                    return None;
+                }
+                Some(BsdfSample {
+                    wi,
+                    weight: reflectance.eval(uv),
+                    pdf,
+                    delta: false,
+                    eta: 1.0,
+                })
+            }
+            Model::Conductor { eta, k, specular } => conductor::sample_smooth(uv, wo, eta, k, specular),
+            Model::RoughConductor(m) => m.sample(uv, wo, u),
+            Model::Dielectric {
+                eta,
+                reflectance,
+                transmittance,
+            } => dielectric::sample_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
+            Model::ThinDielectric {
+                eta,
+                reflectance,
+                transmittance,
+            } => dielectric::sample_thin_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
+            Model::Plastic(m) => m.sample(uv, wo, u_lobe, u),
+            Model::RoughPlastic(m) => m.sample(uv, wo, u_lobe, u),
+        }
+    }
+}

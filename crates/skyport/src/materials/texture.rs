@@ -1,0 +1,131 @@
+//! Textures: constants and bitmaps (bilinear, repeat), evaluated at surface uv.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::sync::{Arc, Weak};
+
+use glam::Vec2;
+
+use crate::spectrum::luminance;
+use crate::Rgb;
+
+/// A decoded image in linear RGB, row 0 at the top.
+#[derive(Clone, Debug)]
+pub struct Bitmap {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Row-major texels, `width * height` of them, linear RGB.
+    pub texels: Vec<Rgb>,
+}
+
+impl Bitmap {
+    /// The texel at column `x`, row `y` (row 0 at the top), with wrap-around.
+    #[inline]
+    pub fn texel(&self, x: i64, y: i64) -> Rgb {
+        let w = self.width as i64;
+        let h = self.height as i64;
+        let xi = x.rem_euclid(w) as usize;
+        let yi = y.rem_euclid(h) as usize;
+        self.texels[yi * self.width as usize + xi]
+    }
+
+    /// Bilinear lookup at uv with the OBJ convention (v = 0 at the bottom row), repeating.
+    pub fn eval_bilinear(&self, uv: Vec2) -> Rgb {
+        let x = uv.x * self.width as f32 - 0.5;
+        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        if !x.is_finite() || !y.is_finite() {
+            return self.texel(0, 0);
+        }
+        let x0 = x.floor();
+        let y0 = y.floor();
+        let fx = x - x0;
+        let fy = y - y0;
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let a = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
+        let b = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        a.lerp(b, fy)
+    }
+}
+
+/// A spatially varying colour.
+#[derive(Clone, Debug)]
+pub enum Texture {
+    /// The same value everywhere.
+    Constant(Rgb),
+    /// An image mapped by the surface's uv coordinates.
+    Bitmap(Arc<Bitmap>),
+}
+
+impl Texture {
+    /// The value at `uv`.
+    #[inline]
+    pub fn eval(&self, uv: Vec2) -> Rgb {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Bitmap(b) => b.eval_bilinear(uv),
+        }
+    }
+
+    /// Mitsuba 3's `Texture::mean()`: the channel mean of a constant, the mean texel luminance
+    /// of a bitmap (computed once per bitmap and thread, then cached).
+    pub(crate) fn mean(&self) -> f32 {
+        match self {
+            Texture::Constant(c) => (c.x + c.y + c.z) / 3.0,
+            Texture::Bitmap(b) => cached_bitmap_mean(b),
+        }
+    }
+}
+
+thread_local! {
+    /// Mean luminance per bitmap, keyed by address. The `Weak` pins the allocation, so an
+    /// address cannot be reused by another bitmap while its entry exists.
+    static BITMAP_MEANS: RefCell<HashMap<usize, (Weak<Bitmap>, f32)>> = RefCell::new(HashMap::new());
+}
+
+/// The mean texel luminance of `bitmap`, from the per-thread cache.
+fn cached_bitmap_mean(bitmap: &Arc<Bitmap>) -> f32 {
+    let key = Arc::as_ptr(bitmap) as usize;
+    BITMAP_MEANS.with(|cell| {
+        let mut cache = cell.borrow_mut();
+        if let Some((_, mean)) = cache.get(&key) {
+            return *mean;
+        }
+        if cache.len() >= 256 {
+            cache.retain(|_, (weak, _)| weak.strong_count() > 0);
+        }
+        let n = bitmap.texels.len().max(1) as f64;
+        let mean = (bitmap.texels.iter().map(|&t| luminance(t) as f64).sum::<f64>() / n) as f32;
+        let mean = if mean.is_finite() { mean } else { 0.0 };
+        cache.insert(key, (Arc::downgrade(bitmap), mean));
+        mean
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_as_mitsuba() {
+        assert!((Texture::Constant(Rgb::new(0.2, 0.4, 0.9)).mean() - 0.5).abs() < 1e-6);
+        let texels = vec![Rgb::ONE, Rgb::ZERO, Rgb::new(1.0, 0.0, 0.0), Rgb::new(0.0, 1.0, 0.0)];
+        let bitmap = Arc::new(Bitmap {
+            width: 2,
+            height: 2,
+            texels,
+        });
+        let expected = (1.0 + 0.212_671 + 0.715_160) / 4.0;
+        let t = Texture::Bitmap(bitmap.clone());
+        assert!((t.mean() - expected).abs() < 1e-6);
+        // Cached: a second query (and one through another handle) gives the same value.
+        assert_eq!(Texture::Bitmap(bitmap).mean(), t.mean());
+        let other = Texture::Bitmap(Arc::new(Bitmap {
+            width: 1,
+            height: 1,
+            texels: vec![Rgb::splat(0.25)],
+        }));
+        assert!((other.mean() - 0.25).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,659 @@
+//! BSDF sampling tests, modelled on Mitsuba 3's BSDF test suite: chi-square goodness of fit of
+//! `sample()` against `pdf()`, pdf normalisation, sample/pdf/eval consistency, energy
+//! conservation and known Fresnel values.
+//!
+//! All random numbers come from fixed seeds, so the outcome is deterministic.
+
+use glam::{Vec2, Vec3};
+use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
+use portal_sampling::rng::Pcg32;
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::Rgb;
+
+// ---------------------------------------------------------------------------------------------
+// Directions
+// ---------------------------------------------------------------------------------------------
+
+/// A generator with a fixed seed.
+fn seeded(seed: u64) -> Pcg32 {
+    Pcg32::new(seed, 0xb5df)
+}
+
+/// Direction at polar angle `theta_deg` from the normal, azimuth `phi` (radians).
+fn dir(theta_deg: f32, phi: f32) -> Vec3 {
+    let t = theta_deg.to_radians();
+    Vec3::new(t.sin() * phi.cos(), t.sin() * phi.sin(), t.cos())
+}
+
+/// The viewer directions tested for every BSDF: near normal, 45°, grazing (85°). The
+/// azimuth is off-axis so that anisotropic lobes are seen obliquely.
+fn front_directions() -> [Vec3; 3] {
+    [dir(3.0, 0.4), dir(45.0, 0.9), dir(85.0, 2.2)]
+}
+
+fn flip(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, -v.z)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Chi-square test over the sphere (`portal_sampling::chi2`, after Mitsuba 3's `ChiSquareTest`)
+// ---------------------------------------------------------------------------------------------
+
+/// Family-wise significance level; each test uses the Šidák-corrected level.
+const SIGNIFICANCE: f64 = 0.01;
+/// Number of chi-square tests in this file (for the Šidák correction).
+const CHI2_TESTS: usize = 48;
+/// Non-delta samples per chi-square test.
+const CHI2_SAMPLES: usize = 1_000_000;
+
+/// Chi-square test of `sample()`'s non-delta directions against `pdf()` over the sphere
+/// (64 bins in cos θ × 128 in φ, equal solid angle), and the normalisation test:
+/// `P = ∫ pdf dω` must equal the probability that `sample()` returns a non-delta direction.
+///
+/// The chi-square test sees only non-delta samples (a draw that fails or hits a delta lobe
+/// is redrawn), so they are tested against the conditional density `pdf / P`; the mass `P`
+/// is tested on its own: the redraw count gives a (negative-binomial) estimate of it, whose
+/// standard error is `P sqrt((1 - P) / N)`; tolerance 4 standard errors plus 1e-4 (the
+/// quadrature error bound of `integrate_over_sphere` is 1e-6).
+fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
+    let uv = Vec2::new(0.3, 0.7);
+    let pdf = |w: Vec3| f64::from(m.pdf(uv, wo, w));
+    let integral = integrate_over_sphere(pdf, 16);
+    assert!(integral > 0.0, "{name}, wo = {wo}: pdf vanishes");
+    assert!(integral <= 1.0 + 1e-4, "{name}, wo = {wo}: ∫pdf = {integral} > 1");
+
+    let mut redraw = seeded(seed ^ 0x5eed_5eed);
+    let mut draws = 0_usize;
+    let result = ChiSquareTest::sphere(64, 128).run(
+        CHI2_SAMPLES,
+        seed,
+        |mut u, mut u_lobe| loop {
+            draws += 1;
+            match m.sample(uv, wo, u_lobe, u) {
+                Some(s) if !s.delta => return Some(s.wi),
+                _ if draws > 1000 * CHI2_SAMPLES => return None,
+                _ => (u, u_lobe) = (redraw.next_vec2(), redraw.next_f32()),
+            }
+        },
+        |w| pdf(w) / integral,
+    );
+    assert!(
+        result.passes_sidak(SIGNIFICANCE, CHI2_TESTS),
+        "{name}, wo = {wo}: {result}"
+    );
+
+    let p_smooth = CHI2_SAMPLES as f64 / draws as f64;
+    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4;
+    assert!(
+        (integral - p_smooth).abs() <= tol,
+        "{name}, wo = {wo}: ∫pdf = {integral:.5} but P(non-delta sample) = {p_smooth:.5} (tol {tol:.1e})"
+    );
+}
+
+/// `sample().pdf == pdf(sample().wi)` and `sample().weight == eval(wi) / pdf(wi)` for
+/// non-delta samples; finite values everywhere.
+fn check_consistency(name: &str, m: &Material, wo: Vec3, seed: u64) {
+    let mut rng = seeded(seed);
+    let uv = Vec2::new(0.3, 0.7);
+    let mut checked = 0;
+    for _ in 0..20_000 {
+        let Some(s) = m.sample(uv, wo, rng.next_f32(), rng.next_vec2()) else {
+            continue;
+        };
+        assert!(s.wi.is_finite() && s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0);
+        assert!((s.wi.length() - 1.0).abs() < 1e-4, "{name}: |wi| = {}", s.wi.length());
+        if s.delta {
+            continue;
+        }
+        checked += 1;
+        let pdf = m.pdf(uv, wo, s.wi);
+        let eval = m.eval(uv, wo, s.wi);
+        assert!(
+            (pdf - s.pdf).abs() <= 1e-3 * s.pdf,
+            "{name}, wo = {wo}, wi = {}: sample pdf {} vs pdf() {pdf}",
+            s.wi,
+            s.pdf
+        );
+        let expected = eval / pdf;
+        assert!(
+            (expected - s.weight).abs().max_element() <= 1e-3 * expected.max_element().max(1e-3),
+            "{name}, wo = {wo}, wi = {}: weight {} vs eval/pdf {expected}",
+            s.wi,
+            s.weight
+        );
+    }
+    assert!(checked > 0 || !m.has_smooth_component(), "{name}: no smooth samples");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Materials under test
+// ---------------------------------------------------------------------------------------------
+
+fn white() -> Texture {
+    Texture::Constant(Rgb::ONE)
+}
+
+fn material(bsdf: Bsdf, two_sided: bool) -> Material {
+    Material {
+        bsdf,
+        two_sided,
+        opacity: None,
+    }
+}
+
+fn diffuse(albedo: f32) -> Material {
+    material(
+        Bsdf::Diffuse {
+            reflectance: Texture::Constant(Rgb::splat(albedo)),
+        },
+        true,
+    )
+}
+
+fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str) -> Material {
+    let (eta, k) = conductor_ior(metal).unwrap();
+    material(
+        Bsdf::RoughConductor {
+            distribution: Microfacet { kind, alpha_u, alpha_v },
+            eta,
+            k,
+            specular_reflectance: white(),
+        },
+        true,
+    )
+}
+
+fn plastic(diffuse: f32, nonlinear: bool) -> Material {
+    material(
+        Bsdf::Plastic {
+            eta: 1.49,
+            diffuse_reflectance: Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)),
+            specular_reflectance: white(),
+            nonlinear,
+        },
+        false,
+    )
+}
+
+fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
+    material(
+        Bsdf::RoughPlastic {
+            distribution: Microfacet {
+                kind,
+                alpha_u: alpha,
+                alpha_v: alpha,
+            },
+            eta: 1.49,
+            diffuse_reflectance: Texture::Constant(Rgb::splat(diffuse)),
+            specular_reflectance: white(),
+            nonlinear: false,
+        },
+        false,
+    )
+}
+
+fn dielectric(eta: f32) -> Material {
+    material(
+        Bsdf::Dielectric {
+            eta,
+            specular_reflectance: white(),
+            specular_transmittance: white(),
+        },
+        false,
+    )
+}
+
+fn thin_dielectric(eta: f32) -> Material {
+    material(
+        Bsdf::ThinDielectric {
+            eta,
+            specular_reflectance: white(),
+            specular_transmittance: white(),
+        },
+        false,
+    )
+}
+
+/// The roughness settings of the microfacet tests (incl. anisotropic ones).
+const ROUGHNESS: [(f32, f32); 4] = [(0.1, 0.1), (0.3, 0.3), (0.7, 0.7), (0.1, 0.4)];
+
+/// Every material with a non-delta component, with a label; `true` when it is two-sided.
+fn smooth_materials() -> Vec<(String, Material)> {
+    let mut out = vec![("diffuse".to_string(), diffuse(0.7))];
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        for (au, av) in ROUGHNESS {
+            out.push((
+                format!("roughconductor {kind:?} {au}/{av}"),
+                rough_conductor(kind, au, av, "Au"),
+            ));
+        }
+    }
+    out.push(("plastic".into(), plastic(0.6, false)));
+    out.push(("plastic nonlinear".into(), plastic(0.9, true)));
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        out.push((format!("roughplastic {kind:?}"), rough_plastic(kind, 0.3, 0.5)));
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sampling tests
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn chi2_diffuse() {
+    let m = diffuse(0.7);
+    for (i, wo) in front_directions().into_iter().enumerate() {
+        check_sampling("diffuse", &m, wo, 10 + i as u64);
+    }
+    // Two-sided: from below, the lobe is mirrored into the lower hemisphere.
+    check_sampling("diffuse (below)", &m, flip(dir(45.0, 0.9)), 13);
+}
+
+#[test]
+fn chi2_rough_conductor_ggx() {
+    for (j, (au, av)) in ROUGHNESS.into_iter().enumerate() {
+        let m = rough_conductor(MicrofacetKind::Ggx, au, av, "Cu");
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(&format!("GGX {au}/{av}"), &m, wo, 100 + 10 * j as u64 + i as u64);
+        }
+    }
+    let m = rough_conductor(MicrofacetKind::Ggx, 0.3, 0.3, "Cu");
+    check_sampling("GGX 0.3 (below)", &m, flip(dir(45.0, 0.9)), 150);
+}
+
+#[test]
+fn chi2_rough_conductor_beckmann() {
+    for (j, (au, av)) in ROUGHNESS.into_iter().enumerate() {
+        let m = rough_conductor(MicrofacetKind::Beckmann, au, av, "Al");
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64);
+        }
+    }
+    let m = rough_conductor(MicrofacetKind::Beckmann, 0.3, 0.3, "Al");
+    check_sampling("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250);
+}
+
+#[test]
+fn chi2_plastic_diffuse_part() {
+    for (name, m) in [
+        ("plastic", plastic(0.6, false)),
+        ("plastic nonlinear", plastic(0.9, true)),
+    ] {
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(name, &m, wo, 300 + i as u64);
+        }
+    }
+}
+
+#[test]
+fn chi2_rough_plastic() {
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        for alpha in [0.1_f32, 0.4] {
+            let m = rough_plastic(kind, alpha, 0.5);
+            for (i, wo) in front_directions().into_iter().enumerate() {
+                check_sampling(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64);
+            }
+        }
+    }
+}
+
+#[test]
+fn sample_pdf_eval_consistency() {
+    for (i, (name, m)) in smooth_materials().into_iter().enumerate() {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            check_consistency(&name, &m, wo, 1000 + 10 * i as u64 + j as u64);
+            if m.two_sided {
+                check_consistency(
+                    &format!("{name} (below)"),
+                    &m,
+                    flip(wo),
+                    5000 + 10 * i as u64 + j as u64,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn one_sided_materials_are_black_from_behind() {
+    for (name, mut m) in smooth_materials() {
+        m.two_sided = false;
+        let wo = flip(dir(30.0, 0.2));
+        let mut rng = seeded(7);
+        for _ in 0..100 {
+            assert!(
+                m.sample(Vec2::ZERO, wo, rng.next_f32(), rng.next_vec2()).is_none(),
+                "{name}"
+            );
+        }
+        assert_eq!(m.eval(Vec2::ZERO, wo, flip(dir(20.0, 1.0))), Rgb::ZERO, "{name}");
+        assert_eq!(m.eval(Vec2::ZERO, wo, dir(20.0, 1.0)), Rgb::ZERO, "{name}");
+        assert_eq!(m.pdf(Vec2::ZERO, wo, flip(dir(20.0, 1.0))), 0.0, "{name}");
+    }
+}
+
+#[test]
+fn component_flags() {
+    let (eta, k) = conductor_ior("Ag").unwrap();
+    let conductor = material(
+        Bsdf::Conductor {
+            eta,
+            k,
+            specular_reflectance: white(),
+        },
+        false,
+    );
+    assert!(!conductor.has_smooth_component() && !conductor.has_transmission());
+    assert!(!dielectric(1.5).has_smooth_component() && dielectric(1.5).has_transmission());
+    assert!(!thin_dielectric(1.5).has_smooth_component() && thin_dielectric(1.5).has_transmission());
+    for (name, m) in smooth_materials() {
+        assert!(m.has_smooth_component() && !m.has_transmission(), "{name}");
+    }
+    // Delta-only materials have nothing to evaluate.
+    let (wo, wi) = (dir(30.0, 0.0), dir(30.0, std::f32::consts::PI));
+    for m in [&conductor, &dielectric(1.5), &thin_dielectric(1.5)] {
+        assert_eq!(m.eval(Vec2::ZERO, wo, wi), Rgb::ZERO);
+        assert_eq!(m.pdf(Vec2::ZERO, wo, wi), 0.0);
+    }
+}
+
+#[test]
+fn no_nan_or_inf_anywhere() {
+    let mut mats = smooth_materials();
+    let (eta, k) = conductor_ior("Cu").unwrap();
+    mats.push((
+        "conductor".into(),
+        material(
+            Bsdf::Conductor {
+                eta,
+                k,
+                specular_reflectance: white(),
+            },
+            true,
+        ),
+    ));
+    mats.push(("dielectric".into(), dielectric(1.5)));
+    mats.push(("thindielectric".into(), thin_dielectric(1.5)));
+    mats.push(("dielectric eta 1".into(), dielectric(1.0)));
+    mats.push(("dielectric eta 0".into(), dielectric(0.0)));
+    mats.push((
+        "roughconductor alpha 0".into(),
+        rough_conductor(MicrofacetKind::Ggx, 0.0, 0.0, "Au"),
+    ));
+    mats.push((
+        "roughplastic alpha 0".into(),
+        rough_plastic(MicrofacetKind::Beckmann, 0.0, 1.0),
+    ));
+    mats.push((
+        "roughplastic alpha 3".into(),
+        rough_plastic(MicrofacetKind::Ggx, 3.0, 1.0),
+    ));
+    let mut rng = seeded(99);
+    let mut dirs = vec![
+        Vec3::Z,
+        -Vec3::Z,
+        Vec3::X,
+        Vec3::new(1.0, 0.0, 1e-7).normalize(),
+        Vec3::new(0.6, 0.8, -1e-8),
+    ];
+    for _ in 0..200 {
+        let z = 2.0 * rng.next_f32() - 1.0;
+        let phi = 2.0 * std::f32::consts::PI * rng.next_f32();
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        dirs.push(Vec3::new(s * phi.cos(), s * phi.sin(), z));
+    }
+    let us = [0.0_f32, 0.5, 0.999_999_9];
+    for (name, m) in &mats {
+        for &wo in &dirs {
+            for &wi in dirs.iter().step_by(7) {
+                let e = m.eval(Vec2::ZERO, wo, wi);
+                let p = m.pdf(Vec2::ZERO, wo, wi);
+                assert!(
+                    e.is_finite() && e.min_element() >= 0.0,
+                    "{name}: eval({wo}, {wi}) = {e}"
+                );
+                assert!(p.is_finite() && p >= 0.0, "{name}: pdf({wo}, {wi}) = {p}");
+            }
+            for &a in &us {
+                for &b in &us {
+                    for &c in &us {
+                        if let Some(s) = m.sample(Vec2::ZERO, wo, a, Vec2::new(b, c)) {
+                            assert!(
+                                s.wi.is_finite() && s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0,
+                                "{name}: sample({wo}) = {s:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Energy
+// ---------------------------------------------------------------------------------------------
+
+/// Monte Carlo albedo (mean sample weight per channel, 0 for failed samples) and its
+/// standard error. `transform` may rescale a sample's weight first.
+fn albedo(m: &Material, wo: Vec3, n: usize, seed: u64, transform: impl Fn(&BsdfSample) -> Rgb) -> (Rgb, Rgb) {
+    let mut rng = seeded(seed);
+    let (mut sum, mut sum2) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+    for _ in 0..n {
+        let w = m
+            .sample(Vec2::new(0.3, 0.7), wo, rng.next_f32(), rng.next_vec2())
+            .map_or(Rgb::ZERO, |s| transform(&s))
+            .as_dvec3();
+        sum += w;
+        sum2 += w * w;
+    }
+    let mean = sum / n as f64;
+    let var = (sum2 / n as f64 - mean * mean).max(glam::DVec3::ZERO);
+    (mean.as_vec3(), (var / n as f64).as_vec3().map(f32::sqrt))
+}
+
+fn weight(s: &BsdfSample) -> Rgb {
+    s.weight
+}
+
+/// Allowance for `roughplastic`'s documented approximation (smooth-interface transmittance
+/// instead of Mitsuba's tabulated rough one): the rough specular albedo exceeds the smooth
+/// Fresnel term a little where that is convex; the largest excess measured over
+/// α ∈ [0.01, 1], θo ∈ [0°, 85°] is 0.3%.
+const ROUGH_PLASTIC_EXCESS: f32 = 5e-3;
+
+/// Allowance for `plastic`, which (as Mitsuba's) takes the internal diffuse reflectance from
+/// the Egan & Hilgeman fit: at η = 1.5 it is 0.08% above the value reciprocity demands
+/// (0.5968 vs 0.5963), which makes a white plastic reflect up to 0.12% too much.
+const PLASTIC_FIT_EXCESS: f32 = 2e-3;
+
+#[test]
+fn energy_bounded_with_unit_reflectance() {
+    let mut mats: Vec<(String, Material, f32)> = Vec::new();
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        for (au, av) in ROUGHNESS {
+            let m = rough_conductor(kind, au, av, "none");
+            mats.push((format!("roughconductor none {kind:?} {au}/{av}"), m, 0.0));
+        }
+        for alpha in [0.1, 0.3, 0.5] {
+            let m = rough_plastic(kind, alpha, 1.0);
+            mats.push((format!("roughplastic {kind:?} {alpha}"), m, ROUGH_PLASTIC_EXCESS));
+        }
+    }
+    for nonlinear in [false, true] {
+        let m = material(
+            Bsdf::Plastic {
+                eta: 1.5,
+                diffuse_reflectance: white(),
+                specular_reflectance: white(),
+                nonlinear,
+            },
+            false,
+        );
+        mats.push((format!("plastic nonlinear={nonlinear}"), m, PLASTIC_FIT_EXCESS));
+    }
+    for (i, (name, m, allowance)) in mats.iter().enumerate() {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            let (a, se) = albedo(m, wo, 200_000, 7000 + 10 * i as u64 + j as u64, weight);
+            assert!(
+                (a - 4.0 * se).max_element() <= 1.0 + allowance,
+                "{name}, wo = {wo}: albedo {a} (standard error {se}) exceeds 1"
+            );
+        }
+    }
+}
+
+#[test]
+fn energy_conserved() {
+    // Diffuse with albedo 1 and the perfect mirror reflect everything.
+    let (eta, k) = conductor_ior("none").unwrap();
+    let mirror = material(
+        Bsdf::Conductor {
+            eta,
+            k,
+            specular_reflectance: white(),
+        },
+        false,
+    );
+    for (name, m) in [("diffuse", diffuse(1.0)), ("conductor none", mirror)] {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            let (a, se) = albedo(&m, wo, 100_000, 8000 + j as u64, weight);
+            assert!(
+                (a - Rgb::ONE).abs().max_element() <= 4.0 * se.max_element() + 1e-5,
+                "{name}: {a} ± {se}"
+            );
+        }
+    }
+    // Thin dielectric: R' + T' = 1 from either side.
+    let thin = thin_dielectric(1.5);
+    for (j, wo) in front_directions().into_iter().enumerate() {
+        for w in [wo, flip(wo)] {
+            let (a, se) = albedo(&thin, w, 100_000, 8100 + j as u64, weight);
+            assert!(
+                (a - Rgb::ONE).abs().max_element() <= 4.0 * se.max_element() + 1e-5,
+                "thin: {a} ± {se}"
+            );
+        }
+    }
+    // Smooth dielectric: R + T = 1 from outside and inside once the radiance scaling
+    // eta_ti² = 1 / bs.eta² of refracted samples is undone; with it, the mean weight is
+    // R + T / bs.eta² (so > 1 from inside, as radiance concentrates in the denser medium).
+    let undo = |s: &BsdfSample| s.weight * s.eta * s.eta;
+    for eta in [1.33_f32, 1.5, 2.4] {
+        let glass = dielectric(eta);
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            for w in [wo, flip(wo)] {
+                let (a, se) = albedo(&glass, w, 100_000, 8200 + j as u64, undo);
+                assert!(
+                    (a - Rgb::ONE).abs().max_element() <= 4.0 * se.max_element() + 1e-5,
+                    "glass {eta}, wo {w}: R + T = {a} ± {se}"
+                );
+                // And the raw radiance-mode weights: E[w] = R + (1 - R) eta_ti².
+                let (raw, se) = albedo(&glass, w, 100_000, 8300 + j as u64, weight);
+                let r = fresnel_reference(w.z, eta);
+                let eta_ti = if w.z > 0.0 { 1.0 / eta } else { eta };
+                let expected = r + (1.0 - r) * eta_ti * eta_ti;
+                assert!(
+                    (raw.x - expected).abs() <= 4.0 * se.x + 1e-4,
+                    "glass {eta}, wo {w}: {raw} vs {expected}"
+                );
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fresnel through the public interface
+// ---------------------------------------------------------------------------------------------
+
+/// Textbook unpolarised dielectric Fresnel reflectance (f64), for `cos_i` signed as in the
+/// renderer (negative = from inside).
+fn fresnel_reference(cos_i: f32, eta: f32) -> f32 {
+    let (cos_i, eta) = (cos_i as f64, eta as f64);
+    let (n1, n2) = if cos_i > 0.0 { (1.0, eta) } else { (eta, 1.0) };
+    let ci = cos_i.abs();
+    let st = n1 / n2 * (1.0 - ci * ci).max(0.0).sqrt();
+    if st >= 1.0 {
+        return 1.0;
+    }
+    let ct = (1.0 - st * st).sqrt();
+    let rs = (n1 * ci - n2 * ct) / (n1 * ci + n2 * ct);
+    let rp = (n2 * ci - n1 * ct) / (n2 * ci + n1 * ct);
+    (0.5 * (rs * rs + rp * rp)) as f32
+}
+
+#[test]
+fn fresnel_known_values() {
+    // Dielectric at normal incidence: ((η - 1) / (η + 1))², the probability of reflection.
+    for eta in [1.33_f32, 1.5, 2.419] {
+        let r0 = ((eta - 1.0) / (eta + 1.0)).powi(2);
+        let s = dielectric(eta).sample(Vec2::ZERO, Vec3::Z, 0.0, Vec2::ZERO).unwrap();
+        assert!(s.delta && (s.pdf - r0).abs() < 1e-6 && s.wi == Vec3::Z, "{eta}: {s:?}");
+        // The refracted lobe gets the rest and scales radiance by 1/η².
+        let t = dielectric(eta).sample(Vec2::ZERO, Vec3::Z, 0.999, Vec2::ZERO).unwrap();
+        assert!((t.pdf - (1.0 - r0)).abs() < 1e-6 && (t.wi + Vec3::Z).length() < 1e-6);
+        assert!((t.weight.x - 1.0 / (eta * eta)).abs() < 1e-6 && t.eta == eta);
+        // Thin sheet: 2R / (1 + R).
+        let thin = thin_dielectric(eta)
+            .sample(Vec2::ZERO, Vec3::Z, 0.0, Vec2::ZERO)
+            .unwrap();
+        assert!((thin.pdf - 2.0 * r0 / (1.0 + r0)).abs() < 1e-6);
+    }
+    // At oblique angles, from both sides, against the textbook formula.
+    for eta in [1.33_f32, 1.5] {
+        for theta in [10.0_f32, 30.0, 40.0, 60.0, 80.0] {
+            for wo in [dir(theta, 0.3), flip(dir(theta, 0.3))] {
+                let s = dielectric(eta).sample(Vec2::ZERO, wo, 0.0, Vec2::ZERO).unwrap();
+                let r = fresnel_reference(wo.z, eta);
+                assert!((s.pdf - r).abs() < 2e-5, "eta {eta}, wo {wo}: {} vs {r}", s.pdf);
+            }
+        }
+    }
+    // Total internal reflection beyond the critical angle: reflection with probability 1.
+    let eta = 1.5_f32;
+    let critical = (1.0 / eta).asin().to_degrees();
+    for theta in [critical + 0.5, 60.0, 89.0] {
+        let wo = flip(dir(theta, 1.0));
+        for u in [0.0_f32, 0.5, 0.999_999] {
+            let s = dielectric(eta).sample(Vec2::ZERO, wo, u, Vec2::ZERO).unwrap();
+            assert_eq!(s.pdf, 1.0);
+            assert!(s.wi.z < 0.0 && (s.wi - Vec3::new(-wo.x, -wo.y, wo.z)).length() < 1e-6);
+            assert_eq!(s.weight, Rgb::ONE);
+        }
+    }
+    // Conductor at normal incidence: ((η - 1)² + k²) / ((η + 1)² + k²) per channel.
+    for metal in ["Au", "Cu", "Al", "Ag", "Cr", "W", "Ni", "Ti", "Pt", "Fe"] {
+        let (eta, k) = conductor_ior(metal).unwrap();
+        let m = material(
+            Bsdf::Conductor {
+                eta,
+                k,
+                specular_reflectance: white(),
+            },
+            false,
+        );
+        let s = m.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap();
+        assert!(s.delta && s.pdf == 1.0 && s.wi == Vec3::Z);
+        for c in 0..3 {
+            let expected = ((eta[c] - 1.0).powi(2) + k[c] * k[c]) / ((eta[c] + 1.0).powi(2) + k[c] * k[c]);
+            assert!(
+                (s.weight[c] - expected).abs() < 1e-5,
+                "{metal}[{c}]: {} vs {expected}",
+                s.weight[c]
+            );
+        }
+    }
+    // Gold is yellow, silver is neutral and bright.
+    let (eta, k) = conductor_ior("Au").unwrap();
+    let gold = material(
+        Bsdf::Conductor {
+            eta,
+            k,
+            specular_reflectance: white(),
+        },
+        false,
+    );
+    let g = gold.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap().weight;
+    assert!(g.x > g.y && g.y > g.z);
+}
