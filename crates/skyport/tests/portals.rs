@@ -1,0 +1,130 @@
+//! Portals are a sampling strategy only: every dome strategy converges to the same image,
+//! including when an opening has no portal, and each matches the exact direct lighting.
+
+mod common;
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+use skyport::diagnostics::Diagnostic;
+use skyport::film::Image;
+use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::render::{render, NoProgress, RenderSettings};
+use skyport::scene::description::PortalDesc;
+use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport::scene::{BuildOptions, Scene};
+
+fn load(file: &str, width: u32, height: u32, max_depth: Option<i32>) -> Option<skyport::scene::SceneDescription> {
+    let shared = common::shared_scenes()?;
+    let mut desc = mitsuba::load(&shared.join(file), &LoadOptions::default()).expect("scene loads");
+    desc.film.width = width;
+    desc.film.height = height;
+    if let Some(d) = max_depth {
+        desc.integrator.max_depth = d;
+    }
+    Some(desc)
+}
+
+fn render_with(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5);
+    assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
+    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
+}
+
+/// Means and standard errors over a grid of image blocks (pixels are independent, so the
+/// block's variance is the sum of its pixels' variances over the squared pixel count).
+fn block_means(img: &Image, blocks: u32) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for by in 0..blocks {
+        for bx in 0..blocks {
+            let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
+            for y in by * img.height / blocks..(by + 1) * img.height / blocks {
+                for x in bx * img.width / blocks..(bx + 1) * img.width / blocks {
+                    let i = (y * img.width + x) as usize;
+                    sum += img.pixels[i].x as f64;
+                    var += img.variance[i].x as f64;
+                    n += 1.0;
+                }
+            }
+            out.push((sum / n, var.sqrt() / n));
+        }
+    }
+    out
+}
+
+/// Every block of `a` agrees with the same block of `b` within 4.5 combined standard errors.
+fn assert_images_agree(name: &str, a: &Image, b: &Image) {
+    let (ma, mb) = (block_means(a, 4), block_means(b, 4));
+    for (k, ((xa, sa), (xb, sb))) in ma.iter().zip(&mb).enumerate() {
+        let se = (sa * sa + sb * sb).sqrt();
+        let z = (xa - xb) / se;
+        assert!(z.abs() < 4.5, "{name}: block {k}: {xa:.5} vs {xb:.5} (z = {z:.2}, se {se:.2e})");
+        // The test must be able to see a 3% error in every block.
+        assert!(se < 0.01 * xb.abs().max(1e-3), "{name}: block {k}: standard error {se:.2e} too large to be useful");
+    }
+}
+
+#[test]
+fn every_strategy_converges_to_the_dome_image_on_box_room() {
+    let Some(desc) = load("box-room/scene-with-portals.xml", 48, 36, None) else { return };
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    assert_eq!(scene.portals.len(), 2);
+    let reference = render_with(&scene, DomeStrategy::Dome, 1024, 1);
+    for (strategy, spp) in [(DomeStrategy::PortalArea, 256), (DomeStrategy::PortalSolidAngle, 256), (DomeStrategy::Mix, 256)] {
+        let img = render_with(&scene, strategy, spp, 2);
+        assert_images_agree(strategy.name(), &img, &reference);
+    }
+}
+
+/// The window alone has a portal: the skylight's light must still arrive (through BSDF
+/// sampling, and through the dome half of the mixture).
+#[test]
+fn an_opening_without_portal_still_receives_light() {
+    let Some(mut desc) = load("box-room/scene.xml", 48, 36, None) else { return };
+    let window = [Vec3::new(4.0, 0.9, 1.0), Vec3::new(4.0, 0.9, 3.0), Vec3::new(4.0, 2.1, 3.0), Vec3::new(4.0, 2.1, 1.0)];
+    desc.portals = vec![PortalDesc { corners: window, origin: Diagnostic::new("test", None, "window") }];
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let reference = render_with(&scene, DomeStrategy::Dome, 1024, 3);
+    for strategy in [DomeStrategy::PortalSolidAngle, DomeStrategy::Mix] {
+        let img = render_with(&scene, strategy, 512, 4);
+        assert_images_agree(&format!("{} with the window portal only", strategy.name()), &img, &reference);
+    }
+}
+
+/// box-room/SOURCE.md's exact floor irradiance, for each strategy (direct light only).
+#[test]
+fn each_strategy_matches_the_exact_floor_irradiance() {
+    let Some(desc) = load("box-room/scene-with-portals.xml", 8, 6, Some(2)) else { return };
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    for strategy in DomeStrategy::ALL {
+        let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+        integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5);
+        let n = if strategy == DomeStrategy::Dome { 1_000_000 } else { 100_000 };
+        for (point, e_exact) in [(Vec3::new(1.5, 0.0, 2.0), 0.218254), (Vec3::new(2.0, 0.0, 2.0), 0.262926)] {
+            let expected = 0.5 / PI as f64 * e_exact;
+            let (mean, se) = common::estimate_radiance(&scene, &integrator, point + Vec3::Y, -Vec3::Y, n, 5);
+            assert!((mean - expected).abs() < 4.0 * se, "{}: floor {point}: {mean} +- {se}, exact {expected}", strategy.name());
+            assert!(se < 0.004 * expected, "{}: standard error {se} too large", strategy.name());
+        }
+    }
+}
+
+/// A portal that faces away from every visible point gets a warning, and a degenerate one is
+/// reported and ignored; neither changes the image's expectation.
+#[test]
+fn bad_portals_are_reported() {
+    let Some(mut desc) = load("box-room/scene.xml", 32, 24, None) else { return };
+    // The skylight with its corners in the wrong order: the normal points up, out of the room.
+    let outward = [Vec3::new(1.0, 3.0, 1.5), Vec3::new(1.0, 3.0, 2.5), Vec3::new(2.0, 3.0, 2.5), Vec3::new(2.0, 3.0, 1.5)];
+    let degenerate = [Vec3::new(1.0, 3.0, 1.5); 4];
+    desc.portals = vec![
+        PortalDesc { corners: outward, origin: Diagnostic::new("test.xml", Some(7), "portal 'outward'") },
+        PortalDesc { corners: degenerate, origin: Diagnostic::new("test.xml", Some(9), "portal 'flat'") },
+    ];
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let text: Vec<String> = scene.warnings.iter().map(|w| w.to_string()).collect();
+    assert!(text.iter().any(|w| w.starts_with("test.xml:7: portal 'outward'") && w.contains("inner side")), "{text:?}");
+    assert!(text.iter().any(|w| w.starts_with("test.xml:9: portal 'flat'") && w.contains("ignored")), "{text:?}");
+    assert_eq!(scene.portals.len(), 1);
+}
