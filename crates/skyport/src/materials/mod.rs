@@ -16,12 +16,12 @@ mod ior;
 mod microfacet;
 mod plastic;
 pub mod texture;
-mod warp;
+
 
 use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec2, Vec3};
-use warp::{square_to_cosine_hemisphere, square_to_cosine_hemisphere_pdf};
+use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 
 use crate::Rgb;
 use conductor::RoughConductor;
@@ -207,7 +207,7 @@ impl Material {
             return None;
         }
         let local_wo = if flip { flip_z(wo) } else { wo };
-        let mut s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
+        let s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
         if flip {
             s.wi = flip_z(s.wi);
         }
@@ -387,7 +387,7 @@ impl Bsdf {
                 if wo.z <= 0.0 || wi.z <= 0.0 {
                     return 0.0;
                 }
-                square_to_cosine_hemisphere_pdf(wi)
+                cosine_hemisphere_pdf(wi)
             }
             Model::RoughConductor(m) => m.pdf(wo, wi),
             Model::Plastic(m) => m.pdf(wo, wi),
@@ -404,8 +404,8 @@ impl Bsdf {
                     return None;
                 }
                 // Cosine-weighted hemisphere (Malley's method): weight = ρ.
-                let wi = square_to_cosine_hemisphere(u);
-                let pdf = square_to_cosine_hemisphere_pdf(wi);
+                let wi = sample_cosine_hemisphere(u);
+                let pdf = cosine_hemisphere_pdf(wi);
                 if wi.z <= 0.0 || !is_positive_finite(pdf) {
                     return None;
                 }

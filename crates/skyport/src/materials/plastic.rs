@@ -10,7 +10,7 @@
 
 use std::f32::consts::FRAC_1_PI;
 
-use super::warp::{square_to_cosine_hemisphere, square_to_cosine_hemisphere_pdf};
+use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect, reflect_about};
@@ -108,7 +108,7 @@ impl Plastic<'_> {
         if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
             return 0.0;
         }
-        (1.0 - self.p_spec(wo)) * square_to_cosine_hemisphere_pdf(wi)
+        (1.0 - self.p_spec(wo)) * cosine_hemisphere_pdf(wi)
     }
 
     /// Chooses the specular delta (weight `F specular / p_spec`) or a cosine-weighted diffuse
@@ -129,8 +129,8 @@ impl Plastic<'_> {
                 eta: 1.0,
             });
         }
-        let wi = square_to_cosine_hemisphere(u);
-        let pdf = (1.0 - p_spec) * square_to_cosine_hemisphere_pdf(wi);
+        let wi = sample_cosine_hemisphere(u);
+        let pdf = (1.0 - p_spec) * cosine_hemisphere_pdf(wi);
         if wi.z <= 0.0 || !is_positive_finite(pdf) {
             return None;
         }
@@ -201,7 +201,7 @@ impl RoughPlastic<'_> {
             return 0.0;
         }
         let p_spec = self.p_spec(wo);
-        p_spec * self.distribution.pdf_reflection(wo, wi) + (1.0 - p_spec) * square_to_cosine_hemisphere_pdf(wi)
+        p_spec * self.distribution.pdf_reflection(wo, wi) + (1.0 - p_spec) * cosine_hemisphere_pdf(wi)
     }
 
     /// Picks a lobe with `u_lobe`, samples it with `u`; weight = `eval / pdf` of the mixture.
@@ -213,7 +213,7 @@ impl RoughPlastic<'_> {
             let (m, _) = self.distribution.sample_normal(wo, u)?;
             reflect_about(wo, m)
         } else {
-            square_to_cosine_hemisphere(u)
+            sample_cosine_hemisphere(u)
         };
         if wi.z <= 0.0 {
             return None;
