@@ -207,7 +207,7 @@ impl Material {
             return None;
         }
         let local_wo = if flip { flip_z(wo) } else { wo };
-        let s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
+        let mut s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
         if flip {
             s.wi = flip_z(s.wi);
         }
