@@ -1,0 +1,314 @@
+//! BSDF and texture plugins: `diffuse`, `roughdiffuse` (approximated), `conductor`,
+//! `roughconductor`, `dielectric`, `thindielectric`, `plastic`, `roughplastic`, and the
+//! wrappers `twosided` and `mask`; `bitmap` textures.
+
+use std::sync::Arc;
+
+use super::values::{Props, Val};
+use super::xml::Elem;
+use super::{Builder, TexMode};
+use crate::image_io::ColorEncoding;
+use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use crate::spectrum::luminance;
+use crate::{Rgb, SceneError};
+
+/// Every texture slot of a material, for replacing image placeholders after loading.
+pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture)) {
+    if let Some(o) = &mut m.opacity {
+        f(o);
+    }
+    match &mut m.bsdf {
+        Bsdf::Diffuse { reflectance } => f(reflectance),
+        Bsdf::Conductor { specular_reflectance, .. } | Bsdf::RoughConductor { specular_reflectance, .. } => {
+            f(specular_reflectance)
+        }
+        Bsdf::Dielectric { specular_reflectance, specular_transmittance, .. }
+        | Bsdf::ThinDielectric { specular_reflectance, specular_transmittance, .. } => {
+            f(specular_reflectance);
+            f(specular_transmittance);
+        }
+        Bsdf::Plastic { diffuse_reflectance, specular_reflectance, .. }
+        | Bsdf::RoughPlastic { diffuse_reflectance, specular_reflectance, .. } => {
+            f(diffuse_reflectance);
+            f(specular_reflectance);
+        }
+    }
+}
+
+impl<'a> Builder<'a> {
+    /// The material of a `<bsdf>` element, built once per element.
+    pub(super) fn material_id(&mut self, e: &'a Elem) -> Result<MaterialId, SceneError> {
+        let key = e as *const Elem;
+        if let Some(&id) = self.material_memo.get(&key) {
+            return Ok(id);
+        }
+        let m = self.material(e)?;
+        let id = self.materials.len() as MaterialId;
+        self.materials.push(m);
+        self.material_memo.insert(key, id);
+        Ok(id)
+    }
+
+    /// Mitsuba's default for shapes without a BSDF: one-sided diffuse of albedo 0.5.
+    pub(super) fn default_material(&mut self) -> MaterialId {
+        *self.default_material.get_or_insert_with(|| {
+            self.materials.push(Material {
+                bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) },
+                two_sided: false,
+                opacity: None,
+            });
+            (self.materials.len() - 1) as MaterialId
+        })
+    }
+
+    fn material(&mut self, e: &'a Elem) -> Result<Material, SceneError> {
+        let key = e as *const Elem;
+        if self.building.contains(&key) {
+            return Err(e.err(format!("{} refers to itself (reference cycle)", e.describe())));
+        }
+        self.building.push(key);
+        let m = self.material_inner(e);
+        self.building.pop();
+        m
+    }
+
+    fn material_inner(&mut self, e: &'a Elem) -> Result<Material, SceneError> {
+        let ty = e.req_attr("type")?;
+        let p = Props::new(e, &self.ids, &mut self.warnings)?;
+        let plain = |bsdf| Material { bsdf, two_sided: false, opacity: None };
+        let m = match ty {
+            "twosided" => {
+                let inner = self.single_nested_bsdf(&p, 1)?;
+                let mut m = self.material(inner)?;
+                m.two_sided = true;
+                m
+            }
+            "mask" => {
+                let inner = self.single_nested_bsdf(&p, 1)?;
+                let opacity = match p.get("opacity") {
+                    Some(_) => self.texture(&p, "opacity", TexMode::Luminance, 1.0)?,
+                    None => Texture::Constant(Rgb::splat(0.5)),
+                };
+                let mut m = self.material(inner)?;
+                if m.opacity.is_some() {
+                    return Err(e.err("<bsdf type=\"mask\">: nested masks are not supported"));
+                }
+                m.opacity = Some(match opacity {
+                    Texture::Constant(c) => Texture::Constant(Rgb::splat(luminance(c).clamp(0.0, 1.0))),
+                    t => t,
+                });
+                m
+            }
+            "bumpmap" | "normalmap" => {
+                let inner = self.single_nested_bsdf(&p, 1)?;
+                p.ignore_all();
+                self.warnings.push(e.diag(format!("<bsdf type=\"{ty}\"> not supported: using the nested BSDF without it")));
+                self.material(inner)?
+            }
+            "diffuse" => plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? }),
+            "roughdiffuse" => {
+                p.ignore(&["alpha", "use_fast_approx"]);
+                self.warnings.push(e.diag(
+                    "<bsdf type=\"roughdiffuse\">: Oren–Nayar not implemented, using Lambertian".to_string(),
+                ));
+                plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })
+            }
+            "conductor" | "roughconductor" => {
+                let (eta, k) = self.conductor_ior(&p)?;
+                let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
+                if ty == "conductor" {
+                    plain(Bsdf::Conductor { eta, k, specular_reflectance })
+                } else {
+                    p.ignore(&["sample_visible"]);
+                    let distribution = microfacet(&p, true)?;
+                    plain(Bsdf::RoughConductor { distribution, eta, k, specular_reflectance })
+                }
+            }
+            "dielectric" | "thindielectric" => {
+                let eta = ior_ratio(&p)?;
+                let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
+                let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
+                if ty == "dielectric" {
+                    plain(Bsdf::Dielectric { eta, specular_reflectance, specular_transmittance })
+                } else {
+                    plain(Bsdf::ThinDielectric { eta, specular_reflectance, specular_transmittance })
+                }
+            }
+            "plastic" | "roughplastic" => {
+                let eta = ior_ratio(&p)?;
+                let diffuse_reflectance = self.texture(&p, "diffuse_reflectance", TexMode::Rgb, 0.5)?;
+                let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
+                let nonlinear = p.bool_or("nonlinear", false)?;
+                if ty == "plastic" {
+                    plain(Bsdf::Plastic { eta, diffuse_reflectance, specular_reflectance, nonlinear })
+                } else {
+                    p.ignore(&["sample_visible"]);
+                    let distribution = microfacet(&p, false)?;
+                    plain(Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear })
+                }
+            }
+            other => {
+                return Err(e.err(format!(
+                    "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
+                     roughconductor, dielectric, thindielectric, plastic, roughplastic, twosided, mask)"
+                )))
+            }
+        };
+        p.finish(&mut self.warnings)?;
+        Ok(m)
+    }
+
+    fn single_nested_bsdf(&self, p: &Props<'a>, n: usize) -> Result<&'a Elem, SceneError> {
+        let nested = p.objects("bsdf");
+        match nested.len() {
+            1 => Ok(nested[0]),
+            0 => Err(p.plugin.err(format!("{} needs a nested <bsdf>", p.plugin.describe()))),
+            k => Err(p.plugin.err(format!(
+                "{} has {k} nested BSDFs; {n} supported (different front and back BSDFs are not)",
+                p.plugin.describe()
+            ))),
+        }
+    }
+
+    /// The (eta, k) of a conductor relative to the exterior.
+    fn conductor_ior(&mut self, p: &Props<'a>) -> Result<(Rgb, Rgb), SceneError> {
+        let eta = p.color("eta")?;
+        let k = p.color("k")?;
+        let (eta, k) = if eta.is_some() || k.is_some() {
+            if let Some((_, m)) = p.string("material")? {
+                self.warnings.push(m.diag("conductor: \"material\" ignored because eta/k are given"));
+            }
+            (eta.unwrap_or(Rgb::ZERO), k.unwrap_or(Rgb::ONE))
+        } else {
+            // Mitsuba 0.6 defaults to copper, Mitsuba 3 to a perfect mirror.
+            let default = if p.plugin.legacy { "Cu" } else { "none" };
+            let (name, at) = match p.string("material")? {
+                Some((n, e)) => (n.to_string(), e),
+                None => (default.to_string(), p.plugin),
+            };
+            conductor_ior(&name).ok_or_else(|| at.err(format!("{}: unknown conductor material \"{name}\"", p.plugin.describe())))?
+        };
+        if eta.min_element() < 0.0 || k.min_element() < 0.0 {
+            return Err(p.plugin.err(format!("{}: eta and k must not be negative", p.plugin.describe())));
+        }
+        let ext = match p.get("ext_eta") {
+            None => 1.0,
+            Some(_) => ior_value(p, "ext_eta", 1.0)?,
+        };
+        Ok((eta / ext, k / ext))
+    }
+
+    /// A texture parameter: a constant colour, a nested texture or a reference to one.
+    pub(super) fn texture(&mut self, p: &Props<'a>, name: &str, mode: TexMode, default: f32) -> Result<Texture, SceneError> {
+        let Some(prop) = p.get(name) else { return Ok(Texture::Constant(Rgb::splat(default))) };
+        let tex = match &prop.val {
+            Val::Obj(t) if t.tag == "texture" => self.bitmap_texture(t, mode)?,
+            _ => {
+                let c = p.color(name)?.expect("present");
+                if c.min_element() < 0.0 {
+                    return Err(prop.elem.err(format!("{}: \"{name}\" must not be negative", p.plugin.describe())));
+                }
+                Texture::Constant(c)
+            }
+        };
+        Ok(tex)
+    }
+
+    fn bitmap_texture(&mut self, t: &'a Elem, mode: TexMode) -> Result<Texture, SceneError> {
+        let ty = t.req_attr("type")?;
+        if ty != "bitmap" {
+            return Err(t.err(format!("unsupported texture type \"{ty}\" (only bitmap is supported)")));
+        }
+        let p = Props::new(t, &self.ids, &mut self.warnings)?;
+        let (filename, at) = p
+            .string("filename")?
+            .ok_or_else(|| t.err("<texture type=\"bitmap\"> is missing the \"filename\" parameter"))?;
+        let path = self.resolve_file(at, filename, "texture")?;
+        let encoding = if p.bool_or("raw", false)? { ColorEncoding::Linear } else { ColorEncoding::Auto };
+        for key in ["wrap_mode", "wrap_mode_u", "wrap_mode_v"] {
+            if let Some((w, e)) = p.string(key)? {
+                if w != "repeat" {
+                    self.warnings.push(e.diag(format!("bitmap: {key} \"{w}\" not supported, using repeat")));
+                }
+            }
+        }
+        let mode = match p.string("channel")? {
+            None => mode,
+            Some((c, e)) => match c.to_ascii_lowercase().as_str() {
+                "r" => TexMode::Channel(0),
+                "g" => TexMode::Channel(1),
+                "b" => TexMode::Channel(2),
+                "a" => TexMode::Channel(3),
+                other => return Err(e.err(format!("bitmap: unknown channel \"{other}\" (r, g, b or a)"))),
+            },
+        };
+        if let Some((_, e)) = p.transform("to_world")? {
+            self.warnings.push(e.diag("bitmap: uv transform (to_world) not supported, ignored"));
+        }
+        p.ignore(&["filter_type", "max_anisotropy", "cache", "format", "gamma"]);
+        p.finish(&mut self.warnings)?;
+        let placeholder: Arc<Bitmap> = self.textures.request(path, encoding, mode, t.diag(""));
+        Ok(Texture::Bitmap(placeholder))
+    }
+}
+
+/// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names).
+fn ior_ratio(p: &Props) -> Result<f32, SceneError> {
+    let int = ior_value(p, "int_ior", dielectric_ior("bk7").unwrap_or(1.5046))?;
+    let ext = ior_value(p, "ext_ior", dielectric_ior("air").unwrap_or(1.000_277))?;
+    Ok(int / ext)
+}
+
+fn ior_value(p: &Props, name: &str, default: f32) -> Result<f32, SceneError> {
+    let Some(prop) = p.get(name) else { return Ok(default) };
+    let v = match &prop.val {
+        Val::Str(s) => dielectric_ior(s).ok_or_else(|| {
+            prop.elem.err(format!("{}: unknown index of refraction name \"{s}\" for \"{name}\"", p.plugin.describe()))
+        })?,
+        _ => p.float(name)?.expect("present"),
+    };
+    if v <= 0.0 {
+        return Err(prop.elem.err(format!("{}: \"{name}\" must be positive", p.plugin.describe())));
+    }
+    Ok(v)
+}
+
+/// `distribution` and `alpha` (or `alpha_u`/`alpha_v` where `anisotropic`).
+fn microfacet(p: &Props, anisotropic: bool) -> Result<Microfacet, SceneError> {
+    let kind = match p.string("distribution")? {
+        None => MicrofacetKind::Beckmann,
+        Some((d, e)) => match d {
+            "ggx" => MicrofacetKind::Ggx,
+            "beckmann" => MicrofacetKind::Beckmann,
+            other => return Err(e.err(format!("unsupported microfacet distribution \"{other}\" (ggx or beckmann)"))),
+        },
+    };
+    let alpha = |name: &str| -> Result<Option<f32>, SceneError> {
+        if let Some(prop) = p.get(name) {
+            if let Val::Obj(_) = prop.val {
+                return Err(prop.elem.err(format!("{}: textured roughness \"{name}\" is not supported", p.plugin.describe())));
+            }
+        }
+        let v = p.float(name)?;
+        if let Some(v) = v {
+            if v < 0.0 {
+                return Err(p.plugin.err(format!("{}: \"{name}\" must not be negative", p.plugin.describe())));
+            }
+        }
+        Ok(v)
+    };
+    let a = alpha("alpha")?;
+    let (au, av) = if anisotropic { (alpha("alpha_u")?, alpha("alpha_v")?) } else { (None, None) };
+    let (alpha_u, alpha_v) = match (a, au, av) {
+        (Some(a), None, None) => (a, a),
+        (None, Some(u), Some(v)) => (u, v),
+        (None, None, None) => (0.1, 0.1),
+        _ => {
+            return Err(p.plugin.err(format!(
+                "{}: give either alpha or both alpha_u and alpha_v",
+                p.plugin.describe()
+            )))
+        }
+    };
+    Ok(Microfacet { kind, alpha_u, alpha_v })
+}
