@@ -12,6 +12,7 @@ pub mod camera;
 pub mod compare;
 pub mod demo;
 pub mod diagnostics;
+pub mod experiment;
 pub mod film;
 pub mod geometry;
 pub mod image_io;

@@ -40,9 +40,11 @@ fn furnace_scene(material: Material) -> Scene {
 
 /// White furnace: a sphere of albedo 1 under a uniform dome of radiance 1 is invisible: every
 /// pixel estimates 1. Checked per pixel against its own standard error and for the image mean.
+/// 256 spp: with fewer, the rare Russian-roulette events of the delta BSDFs make the sampled
+/// variance (and so the standard error) unreliable.
 fn assert_furnace(name: &str, material: Material) {
     let scene = furnace_scene(material);
-    let (img, _) = render(&scene, &settings(&scene, 64, 7, 0), &NoProgress).unwrap();
+    let (img, _) = render(&scene, &settings(&scene, 256, 7, 0), &NoProgress).unwrap();
     let mut worst = 0.0f64;
     for (p, v) in img.pixels.iter().zip(&img.variance) {
         for k in 0..3 {

@@ -47,12 +47,15 @@ struct PrevVertex {
     delta: bool,
 }
 
-/// A light sample as seen from a shading point.
+/// A light sample as seen from a shading point, before its shadow ray is traced.
 struct LightSample {
     wi: Vec3,
     radiance: Rgb,
     /// Solid-angle pdf including the light selection probability.
     pdf: f32,
+    /// The shadow ray and how far it must be free.
+    shadow: Ray,
+    t_max: f32,
 }
 
 impl PathIntegrator {
@@ -113,12 +116,15 @@ impl PathIntegrator {
             // Next-event estimation. The random numbers are drawn whether or not they are
             // used, so that each path consumes its stream in the same pattern.
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            let mask_seed = sampler.next_u64();
             if material.has_smooth_component() {
-                if let Some(ls) = self.sample_light(scene, &si, u_light, u_light_extra, u_light2, sampler, counters) {
+                if let Some(ls) = self.sample_light(scene, &si, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
-                    if same_side_consistent(&si, wo_world, ls.wi, wo, wi) {
-                        let f = material.eval(si.uv, wo, wi);
-                        if f != Rgb::ZERO {
+                    // The BSDF first: a shadow ray is only traced where it can contribute.
+                    let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval(si.uv, wo, wi) } else { Rgb::ZERO };
+                    if f != Rgb::ZERO {
+                        counters.shadow_rays += 1;
+                        if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
                             let weight = power_heuristic(1.0, ls.pdf, 1.0, material.pdf(si.uv, wo, wi));
                             l += beta * f * ls.radiance * (weight / ls.pdf);
                         }
@@ -176,17 +182,8 @@ impl PathIntegrator {
         scene.lights.selection_probability() * dist2 / (cos * light.area())
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn sample_light(
-        &self,
-        scene: &Scene,
-        si: &SurfaceInteraction,
-        u_select: f32,
-        u_extra: f32,
-        u: glam::Vec2,
-        sampler: &mut Sampler,
-        counters: &mut PathCounters,
-    ) -> Option<LightSample> {
+    /// Samples a light and a point or direction on it, with the shadow ray that must be free.
+    fn sample_light(&self, scene: &Scene, si: &SurfaceInteraction, u_select: f32, u_extra: f32, u: glam::Vec2) -> Option<LightSample> {
         let lights = &scene.lights;
         let selection = lights.selection_probability();
         match lights.choose(u_select)? {
@@ -196,12 +193,8 @@ impl PathIntegrator {
                 if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
                     return None;
                 }
-                counters.shadow_rays += 1;
                 let shadow = Ray::new(offset_ray_origin(si.p, si.ng, s.direction), s.direction);
-                if scene.occluded(&shadow, f32::INFINITY, sampler.next_u64()) {
-                    return None;
-                }
-                Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection })
+                Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection, shadow, t_max: f32::INFINITY })
             }
             LightRef::Area(i) => {
                 let light = &lights.areas[i as usize];
@@ -216,7 +209,6 @@ impl PathIntegrator {
                 if cos_light <= 0.0 {
                     return None;
                 }
-                counters.shadow_rays += 1;
                 let origin = offset_ray_origin(si.p, si.ng, wi);
                 let target = offset_ray_origin(s.p, s.n, -wi);
                 let span = target - origin;
@@ -224,10 +216,13 @@ impl PathIntegrator {
                 if !(len > 0.0) || span.dot(wi) <= 0.0 {
                     return None;
                 }
-                if scene.occluded(&Ray::new(origin, span / len), len * (1.0 - 1e-4), sampler.next_u64()) {
-                    return None;
-                }
-                Some(LightSample { wi, radiance: light.radiance, pdf: s.pdf_area * dist2 / cos_light * selection })
+                Some(LightSample {
+                    wi,
+                    radiance: light.radiance,
+                    pdf: s.pdf_area * dist2 / cos_light * selection,
+                    shadow: Ray::new(origin, span / len),
+                    t_max: len * (1.0 - 1e-4),
+                })
             }
         }
     }
