@@ -183,19 +183,19 @@ fn parse_portal(text: &str, index: usize) -> Result<PortalDesc> {
     Ok(PortalDesc { corners: [c(0), c(1), c(2), c(3)], origin: Diagnostic::new("command line", None, format!("--portal #{}", index + 1)) })
 }
 
-/// The scene description and the scene's own portal weight, if it sets one.
-fn load_description(args: &RenderArgs) -> Result<(SceneDescription, Option<f32>)> {
-    let (mut desc, weight) = load_scene_file(args)?;
+/// The scene description with the command line's portals added.
+fn load_description(args: &RenderArgs) -> Result<SceneDescription> {
+    let mut desc = load_scene_file(args)?;
     for (i, p) in args.portal.iter().enumerate() {
         desc.portals.push(parse_portal(p, i)?);
     }
-    Ok((desc, weight))
+    Ok(desc)
 }
 
-fn load_scene_file(args: &RenderArgs) -> Result<(SceneDescription, Option<f32>)> {
+fn load_scene_file(args: &RenderArgs) -> Result<SceneDescription> {
     if args.demo {
         let (w, h) = (args.width.unwrap_or(320), args.height.unwrap_or(240));
-        return Ok((demo_scene(w, h), None));
+        return Ok(demo_scene(w, h));
     }
     let path = args.scene.as_ref().context("no scene given")?;
     let mut defaults = Vec::new();
@@ -204,8 +204,7 @@ fn load_scene_file(args: &RenderArgs) -> Result<(SceneDescription, Option<f32>)>
         defaults.push((k.trim().to_string(), v.trim().to_string()));
     }
     let options = LoadOptions { defaults, env_override: args.env.clone() };
-    let (desc, extras) = mitsuba::load_with_extras(path, &options)?;
-    Ok((desc, extras.portal_weight))
+    Ok(mitsuba::load(path, &options)?)
 }
 
 /// Largest image side and pixel count we accept from the command line.
@@ -214,7 +213,7 @@ const MAX_PIXELS: u64 = 1 << 28;
 
 fn run_render(args: RenderArgs) -> Result<()> {
     let t_load = Instant::now();
-    let (mut desc, scene_portal_weight) = load_description(&args)?;
+    let mut desc = load_description(&args)?;
     if let (Some(w), Some(h)) = (args.width, args.height) {
         check_resolution(w, h)?;
         desc.film.width = w;
@@ -231,7 +230,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if strategy.uses_portals() && scene.portals.is_empty() {
         eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
     }
-    let portal_weight = args.portal_weight.or(scene_portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
+    let portal_weight = args.portal_weight.or(scene.settings.portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
     if !(0.0..=1.0).contains(&portal_weight) {
         bail!("portal weight {portal_weight} is outside [0, 1]");
     }

@@ -102,6 +102,7 @@ pub fn demo_scene(width: u32, height: u32) -> SceneDescription {
             corners: [v(sx0, h, sz0), v(sx1, h, sz0), v(sx1, h, sz1), v(sx0, h, sz1)],
             origin: Diagnostic::new(&source, None, "skylight portal"),
         }],
+        portal_weight: None,
         warnings: Vec::new(),
     }
 }

@@ -33,6 +33,7 @@ fn furnace_scene(material: Material) -> Scene {
         spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: false, material: 0, emission: None }],
         dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
         portals: vec![],
+        portal_weight: None,
         warnings: vec![],
     };
     Scene::build(desc, &BuildOptions::default()).expect("furnace scene builds")
@@ -137,6 +138,7 @@ fn env_map_and_camera_orientation_match_mitsuba() {
         spheres: vec![],
         dome: Some(DomeDesc::EnvMap { image, scale: 1.0, to_world: Mat4::IDENTITY, source: "test".into() }),
         portals: vec![],
+        portal_weight: None,
         warnings: vec![],
     };
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use skyport::image_io::{self, ColorEncoding, ImageError};
 use skyport::materials::{Bsdf, MicrofacetKind, Texture};
 use skyport::scene::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
-use skyport::scene::mitsuba::{load, load_with_extras, LoadOptions};
+use skyport::scene::mitsuba::{load, LoadOptions};
 use skyport::scene::{obj, ply};
 use skyport::{Rgb, SceneError};
 
@@ -416,9 +416,9 @@ fn legacy_names_map_to_mitsuba_3() {
 #[test]
 fn v3_features_and_transform_order() {
     let path = fixture("v3-main.xml");
-    let (scene, extras) = load_with_extras(&path, &LoadOptions::default()).unwrap();
+    let scene = load(&path, &LoadOptions::default()).unwrap();
     let src = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(extras.portal_weight, Some(0.75));
+    assert_eq!(scene.portal_weight, Some(0.75));
     assert_eq!(scene.spp, 8);
     assert_eq!((scene.film.width, scene.film.height), (32, 32));
     // lookat along +Z with up +Y is the identity.

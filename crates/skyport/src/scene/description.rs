@@ -180,6 +180,9 @@ pub struct SceneDescription {
     pub dome: Option<DomeDesc>,
     /// Portals over the openings.
     pub portals: Vec<PortalDesc>,
+    /// The scene's `portal_weight` (Mitsuba 3): probability of portal sampling in the
+    /// mixture strategy.
+    pub portal_weight: Option<f32>,
     /// Warnings collected while loading (unknown parameters, approximations).
     pub warnings: Vec<Diagnostic>,
 }

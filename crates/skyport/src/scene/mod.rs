@@ -59,12 +59,14 @@ pub struct SceneSettings {
     pub integrator: description::IntegratorDesc,
     /// Portals as written in the scene.
     pub portals: Vec<description::PortalDesc>,
+    /// The scene's portal probability for the mixture strategy, if it sets one.
+    pub portal_weight: Option<f32>,
 }
 
 impl Scene {
     /// Builds geometry, acceleration structure and light distributions from a description.
     pub fn build(desc: SceneDescription, options: &BuildOptions) -> Result<Scene, SceneError> {
-        let SceneDescription { source, camera, film, spp, integrator, materials, meshes, spheres, dome, portals, mut warnings } =
+        let SceneDescription { source, camera, film, spp, integrator, materials, meshes, spheres, dome, portals, portal_weight, mut warnings } =
             desc;
         if meshes.is_empty() && spheres.is_empty() && dome.is_none() {
             return Err(SceneError::new(&source, None, "the scene is empty: it has no shapes and no emitters"));
@@ -130,7 +132,7 @@ impl Scene {
             warnings.push(Diagnostic::new(&source, None, "the scene has portals but no dome light: they have no effect"));
         }
         let mut scene = Scene {
-            settings: SceneSettings { source, film, spp, integrator, portals },
+            settings: SceneSettings { source, film, spp, integrator, portals, portal_weight },
             camera,
             materials,
             triangles,

@@ -48,21 +48,8 @@ pub struct LoadOptions {
     pub env_override: Option<PathBuf>,
 }
 
-/// Scene settings the loader reads that [`SceneDescription`] has no field for yet.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SceneExtras {
-    /// Scene-level `<float name="portal_weight" value="..."/>` (Mitsuba 3 portal PR): the
-    /// share of dome samples to draw through the portals.
-    pub portal_weight: Option<f32>,
-}
-
 /// Loads a Mitsuba XML scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, SceneError> {
-    load_with_extras(path, options).map(|(scene, _)| scene)
-}
-
-/// Loads a Mitsuba XML scene, also returning the settings [`SceneDescription`] cannot hold.
-pub fn load_with_extras(path: &Path, options: &LoadOptions) -> Result<(SceneDescription, SceneExtras), SceneError> {
     let mut ctx = xml::ParseContext::new(&options.defaults);
     let root = xml::parse_scene_file(path, &mut ctx)?;
     let mut ids = Ids::new();
@@ -89,7 +76,7 @@ pub fn load_with_extras(path: &Path, options: &LoadOptions) -> Result<(SceneDesc
     let mut sensor = None;
     let mut jobs = Vec::new();
     let mut spheres: Vec<SphereDesc> = Vec::new();
-    let mut extras = SceneExtras::default();
+    let mut portal_weight = None;
     let scene_props = Props::new_values_only(&root, &mut b.warnings)?;
     for child in &root.children {
         match child.tag.as_str() {
@@ -141,7 +128,7 @@ pub fn load_with_extras(path: &Path, options: &LoadOptions) -> Result<(SceneDesc
             let at = root.children.iter().find(|c| c.attr("name") == Some("portal_weight")).unwrap_or(&root);
             return Err(at.err(format!("portal_weight {v} must be in [0, 1]")));
         }
-        extras.portal_weight = Some(v);
+        portal_weight = Some(v);
     }
     scene_props.finish(&mut b.warnings)?;
 
@@ -193,9 +180,10 @@ pub fn load_with_extras(path: &Path, options: &LoadOptions) -> Result<(SceneDesc
         spheres,
         dome,
         portals: b.portals,
+        portal_weight,
         warnings: b.warnings,
     };
-    Ok((scene, extras))
+    Ok(scene)
 }
 
 /// How a bitmap's channels become a texture.

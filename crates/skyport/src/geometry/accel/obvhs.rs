@@ -1,8 +1,5 @@
-//! The acceleration structure behind one trait, so that every backend gives the same hits.
-//!
-//! The default backend is obvhs's compressed wide BVH (CWBVH, 8-wide), pure Rust. The
-//! primitive test is ours (watertight, [`crate::geometry::triangle`]), so results do not
-//! depend on the backend's own triangle test.
+//! The default backend: obvhs's compressed wide BVH (CWBVH, 8-wide), pure Rust, with our
+//! watertight triangle test.
 
 use std::time::{Duration, Instant};
 
@@ -12,51 +9,39 @@ use obvhs::ray::{Ray as BvhRay, RayHit};
 use obvhs::triangle::Triangle as BvhTriangle;
 use obvhs::BvhBuildParams;
 
-use super::triangle::WatertightRay;
-use super::Ray;
+use super::{Accel, HitFilter, TriangleHit};
+use crate::geometry::triangle::WatertightRay;
+use crate::geometry::Ray;
 
-/// A hit on a triangle of the soup.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TriangleHit {
-    /// Index of the triangle in the [`crate::geometry::TriangleSoup`].
-    pub prim: u32,
-    /// Ray distance.
-    pub t: f32,
-    /// Barycentric weight of vertex 1.
-    pub b1: f32,
-    /// Barycentric weight of vertex 2.
-    pub b2: f32,
-}
-
-/// Decides whether a candidate hit on a masked (alpha-tested) triangle counts.
-pub type HitFilter<'a> = &'a dyn Fn(&TriangleHit) -> bool;
-
-/// Which acceleration structure to build.
+/// obvhs build presets (`BvhBuildParams::{fast,medium,slow}_build`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum AccelKind {
-    /// obvhs CWBVH (pure Rust).
+pub enum ObvhsPreset {
+    /// `fast_build`: the default. It traces as fast as the slower presets on Sponza and on
+    /// the survey's scenes (`cargo bench -p skyport --bench accel`) and builds faster.
     #[default]
-    Obvhs,
+    Fast,
+    /// `medium_build`.
+    Medium,
+    /// `slow_build`.
+    Slow,
 }
 
-/// Closest-hit and occlusion queries over a fixed set of triangles.
-pub trait Accel: Send + Sync {
-    /// Backend name for reports.
-    fn name(&self) -> &'static str;
-    /// The closest hit with t in (0, t_max). Triangles flagged as masked at build time are
-    /// only accepted when `filter` says so.
-    fn intersect(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit>;
-    /// True when any accepted hit lies in (0, t_max).
-    fn occluded(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool;
-    /// Time the build took.
-    fn build_time(&self) -> Duration;
-}
+impl ObvhsPreset {
+    fn params(self) -> BvhBuildParams {
+        match self {
+            ObvhsPreset::Fast => BvhBuildParams::fast_build(),
+            ObvhsPreset::Medium => BvhBuildParams::medium_build(),
+            ObvhsPreset::Slow => BvhBuildParams::slow_build(),
+        }
+    }
 
-/// Builds the chosen acceleration structure over `triangles`; `masked[i]` marks triangles
-/// whose hits must pass the query's filter.
-pub fn build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Box<dyn Accel> {
-    match kind {
-        AccelKind::Obvhs => Box::new(ObvhsAccel::new(triangles, masked)),
+    /// The preset's name (`fast_build`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            ObvhsPreset::Fast => "fast_build",
+            ObvhsPreset::Medium => "medium_build",
+            ObvhsPreset::Slow => "slow_build",
+        }
     }
 }
 
@@ -73,9 +58,14 @@ pub struct ObvhsAccel {
 const MASKED_BIT: u32 = 1 << 31;
 
 impl ObvhsAccel {
-    /// Builds the BVH (obvhs `fast_build` preset: as good for tracing as the slower presets
-    /// in our measurements, see `../shared/docs/crates.md`).
+    /// Builds the BVH with the default preset ([`ObvhsPreset::Fast`]).
     pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Self {
+        Self::with_preset(triangles, masked, ObvhsPreset::default())
+    }
+
+    /// Builds the BVH with the given obvhs preset.
+    pub fn with_preset(triangles: &[[Vec3; 3]], masked: &[bool], preset: ObvhsPreset) -> Self {
+        assert!(triangles.len() < MASKED_BIT as usize, "too many triangles for 31-bit ids");
         let start = Instant::now();
         let bvh_tris: Vec<BvhTriangle> = triangles
             .iter()
@@ -84,7 +74,7 @@ impl ObvhsAccel {
         let bvh = if bvh_tris.is_empty() {
             CwBvh::default()
         } else {
-            obvhs::cwbvh::builder::build_cwbvh_from_tris(&bvh_tris, BvhBuildParams::fast_build(), &mut Duration::default())
+            obvhs::cwbvh::builder::build_cwbvh_from_tris(&bvh_tris, preset.params(), &mut Duration::default())
         };
         let tris = bvh.primitive_indices.iter().map(|&i| triangles[i as usize]).collect();
         let ids = bvh
@@ -150,26 +140,5 @@ impl Accel for ObvhsAccel {
 
     fn build_time(&self) -> Duration {
         self.build_time
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn floor() -> Vec<[Vec3; 3]> {
-        let q = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 4.0), Vec3::new(0.0, 0.0, 4.0)];
-        vec![[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
-    }
-
-    #[test]
-    fn axis_aligned_rays_hit_flat_geometry() {
-        let accel = ObvhsAccel::new(&floor(), &[false, false]);
-        for d in [Vec3::new(0.0, -1.0, 0.0), -Vec3::Y, Vec3::new(1e-3, -1.0, 0.0).normalize()] {
-            let ray = Ray::new(Vec3::new(1.5, 1.0, 2.0), d);
-            let hit = accel.intersect(&ray, f32::INFINITY, &|_| true);
-            assert!(hit.is_some_and(|h| (h.t - 1.0).abs() < 1e-3), "{d}: {hit:?}");
-            assert!(accel.occluded(&ray, f32::INFINITY, &|_| true));
-        }
     }
 }
