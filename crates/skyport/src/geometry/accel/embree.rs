@@ -277,7 +277,8 @@ impl Accel for EmbreeAccel {
     }
 
     fn intersect(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
-        if !(t_max > 0.0) {
+        // Also rejects NaN.
+        if t_max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         let mut fc = FilterContext::new(filter, &self.ids[1]);
@@ -296,7 +297,7 @@ impl Accel for EmbreeAccel {
     }
 
     fn occluded(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool {
-        if !(t_max > 0.0) {
+        if t_max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
         let mut fc = FilterContext::new(filter, &self.ids[1]);

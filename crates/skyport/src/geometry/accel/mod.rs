@@ -152,8 +152,10 @@ mod tests {
         true
     }
 
-    fn builders() -> Vec<(&'static str, Box<dyn Fn(&[[Vec3; 3]], &[bool]) -> Box<dyn Accel>>)> {
-        let b: Vec<(&'static str, Box<dyn Fn(&[[Vec3; 3]], &[bool]) -> Box<dyn Accel>>)> =
+    type Builder = Box<dyn Fn(&[[Vec3; 3]], &[bool]) -> Box<dyn Accel>>;
+
+    fn builders() -> Vec<(&'static str, Builder)> {
+        let b: Vec<(&'static str, Builder)> =
             vec![("obvhs", Box::new(|t, m| Box::new(ObvhsAccel::new(t, m))))];
         #[cfg(feature = "embree")]
         let b = {
