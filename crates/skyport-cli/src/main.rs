@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use skyport::compare::{compare, error_map};
 use skyport::experiment::{markdown_table, render_strategy, run_strategy, side_by_side, RunSettings};
 use skyport::demo::demo_scene;
+use skyport::geometry::AccelKind;
 use skyport::image_io;
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
@@ -118,6 +119,10 @@ struct RenderArgs {
     /// (normal into the room). May be repeated.
     #[arg(long, value_name = "12 NUMBERS", allow_negative_numbers = true)]
     portal: Vec<String>,
+    /// Acceleration structure: obvhs (default, pure Rust) or embree (a build with
+    /// `--features embree`, which needs libembree-dev).
+    #[arg(long, default_value = "obvhs")]
+    accel: AccelKind,
     /// Exposure of the PNG preview in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
@@ -214,6 +219,7 @@ const MAX_PIXELS: u64 = 1 << 28;
 fn run_render(args: RenderArgs) -> Result<()> {
     let t_load = Instant::now();
     let mut desc = load_description(&args)?;
+    let build_options = BuildOptions { accel: args.accel };
     if let (Some(w), Some(h)) = (args.width, args.height) {
         check_resolution(w, h)?;
         desc.film.width = w;
@@ -223,7 +229,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if let Some(d) = args.max_depth {
         desc.integrator.max_depth = d;
     }
-    let scene = Scene::build(desc, &BuildOptions::default())?;
+    let scene = Scene::build(desc, &build_options)?;
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
     let strategy = args.dome_sampling.unwrap_or(if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix });

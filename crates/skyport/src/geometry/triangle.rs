@@ -79,8 +79,30 @@ impl WatertightRay {
         if !(t > t_min && t < t_max) {
             return None;
         }
+        // Reject t within its rounding error of zero: a ray leaving a surface must not hit
+        // that surface again (pbrt-v4, section 6.8.6, the conservative bound on t).
+        let max_zt = az.abs().max(bz.abs()).max(cz.abs());
+        let max_xt = ax.abs().max(bx.abs()).max(cx.abs());
+        let max_yt = ay.abs().max(by.abs()).max(cy.abs());
+        let delta_z = gamma(3) * max_zt;
+        let delta_x = gamma(5) * (max_xt + max_zt);
+        let delta_y = gamma(5) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = u.abs().max(v.abs()).max(w.abs());
+        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        if t <= delta_t {
+            return None;
+        }
         Some(TriangleIntersection { t, b1: v * inv_det, b2: w * inv_det })
     }
+}
+
+/// Bound on the relative rounding error of `n` floating-point operations (Higham 2002;
+/// pbrt-v4 eq. 6.46).
+#[inline]
+const fn gamma(n: i32) -> f32 {
+    let e = n as f32 * f32::EPSILON * 0.5;
+    e / (1.0 - e)
 }
 
 #[cfg(test)]
@@ -95,6 +117,25 @@ mod tests {
         assert!((h.t - 1.0).abs() < 1e-6 && (h.b1 - 0.25).abs() < 1e-6 && (h.b2 - 0.25).abs() < 1e-6);
         let r = WatertightRay::new(Vec3::new(0.75, 0.75, 1.0), Vec3::new(0.0, 0.0, -1.0));
         assert!(r.intersect(p0, p1, p2, 0.0, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn a_ray_leaving_a_far_triangle_does_not_hit_it_again() {
+        // A large triangle far from the origin (Sponza-like centimetre coordinates); rays start
+        // on it (no offset) and leave it at grazing angles.
+        let (p0, p1, p2) = (Vec3::new(900.0, -2.5, -500.0), Vec3::new(1800.0, -2.5, -500.0), Vec3::new(900.0, -2.5, 600.0));
+        let mut self_hits = 0;
+        for i in 0..10_000 {
+            let a = (i as f32 * 0.618_034).fract();
+            let b = (i as f32 * 0.381_966).fract() * (1.0 - a);
+            let o = p0 * (1.0 - a - b) + p1 * a + p2 * b;
+            let phi = i as f32 * 2.399_963;
+            let d = Vec3::new(phi.cos(), 0.02 + 0.1 * (i % 7) as f32 / 7.0, phi.sin()).normalize();
+            if WatertightRay::new(o, d).intersect(p0, p1, p2, 0.0, f32::INFINITY).is_some() {
+                self_hits += 1;
+            }
+        }
+        assert_eq!(self_hits, 0);
     }
 
     #[test]

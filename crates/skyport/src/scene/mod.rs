@@ -120,7 +120,7 @@ impl Scene {
             warnings.push(Diagnostic::new(&source, None, "the scene has no emitters: the image will be black"));
         }
         let masked: Vec<bool> = triangles.materials.iter().map(|&m| materials[m as usize].opacity.is_some()).collect();
-        let accel = accel::build(options.accel, &triangles.positions, &masked);
+        let accel = accel::try_build(options.accel, &triangles.positions, &masked).map_err(|m| SceneError::new(&source, None, m))?;
         let mut valid_portals = Vec::new();
         for desc in &portals {
             match Portal::from_corners(desc.corners) {
