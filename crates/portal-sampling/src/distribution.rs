@@ -1,0 +1,306 @@
+//! Piecewise-constant distributions for sampling tabulated functions (pbrt-v4 sec. A.4.2
+//! and A.4.7), e.g. an environment map's luminance.
+//!
+//! CDFs are kept in `f64` so that, even for 1024×512 maps with a bright sun, every cell
+//! with positive weight keeps a CDF interval of positive width.
+
+use crate::float::{next_down, next_up, unit_interval, ONE_MINUS_EPSILON};
+use glam::Vec2;
+use std::fmt;
+
+/// Why a distribution could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DistributionError {
+    /// No values were given (or a 2D size was zero).
+    Empty,
+    /// The value at this index is negative.
+    NegativeValue {
+        /// Row-major index of the offending value.
+        index: usize,
+    },
+    /// The value at this index is NaN or infinite.
+    NonFiniteValue {
+        /// Row-major index of the offending value.
+        index: usize,
+    },
+    /// The number of values does not equal `width * height`.
+    SizeMismatch {
+        /// `width * height` (saturating).
+        expected: usize,
+        /// Number of values given.
+        actual: usize,
+    },
+}
+
+impl fmt::Display for DistributionError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => write!(f, "distribution has no cells"),
+            Self::NegativeValue { index } => write!(f, "value {index} is negative"),
+            Self::NonFiniteValue { index } => write!(f, "value {index} is NaN or infinite"),
+            Self::SizeMismatch { expected, actual } => {
+                write!(
+                    f,
+                    "expected {expected} values (width × height), got {actual}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for DistributionError {}
+
+fn validate(values: &[f32]) -> Result<(), DistributionError> {
+    if values.is_empty() {
+        return Err(DistributionError::Empty);
+    }
+    for (index, &v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(DistributionError::NonFiniteValue { index });
+        }
+        if v < 0.0 {
+            return Err(DistributionError::NegativeValue { index });
+        }
+    }
+    Ok(())
+}
+
+/// Index of the cell of `[0, 1]` (split into `n` cells) containing `x ≥ 0`; 1.0 maps to the last.
+#[inline]
+fn cell_of(x: f32, n: usize) -> usize {
+    ((x * n as f32) as usize).min(n - 1)
+}
+
+/// Piecewise-constant density on `[0, 1)` with `n` equal cells, proportional to the
+/// given non-negative values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distribution1D {
+    values: Vec<f64>,
+    /// `cdf[i]` = probability of cells `< i`; `cdf[0] = 0`, `cdf[n] = 1` (all zero if `total == 0`).
+    cdf: Vec<f64>,
+    total: f64,
+    inv_integral: f64,
+    inv_total: f64,
+}
+
+impl Distribution1D {
+    /// Builds the distribution. Errors on no values, negative, NaN or infinite values.
+    /// All-zero values are allowed: then [`integral`](Self::integral) is 0 and sampling
+    /// returns `None`.
+    pub fn new(values: &[f32]) -> Result<Self, DistributionError> {
+        validate(values)?;
+        Ok(Self::from_validated(
+            values.iter().map(|&v| f64::from(v)).collect(),
+        ))
+    }
+
+    /// Builds from finite, non-negative, non-empty values.
+    fn from_validated(values: Vec<f64>) -> Self {
+        let n = values.len();
+        let mut cdf = Vec::with_capacity(n + 1);
+        let mut running = 0.0f64;
+        cdf.push(0.0);
+        for &v in &values {
+            running += v;
+            cdf.push(running);
+        }
+        let total = running;
+        let (inv_integral, inv_total) = if total > 0.0 {
+            for c in &mut cdf {
+                *c /= total;
+            }
+            cdf[n] = 1.0;
+            (n as f64 / total, 1.0 / total)
+        } else {
+            (0.0, 0.0)
+        };
+        Self {
+            values,
+            cdf,
+            total,
+            inv_integral,
+            inv_total,
+        }
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Always false: construction rejects empty input.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Integral over `[0, 1]` of the piecewise-constant function (the mean value).
+    pub fn integral(&self) -> f64 {
+        self.total / self.len() as f64
+    }
+
+    /// Probability of cell `i` (0 out of range or when the integral is 0).
+    pub fn pmf(&self, i: usize) -> f32 {
+        self.values
+            .get(i)
+            .map_or(0.0, |&v| (v * self.inv_total) as f32)
+    }
+
+    /// Density at `x ∈ [0, 1]` (0 outside, or when the integral is 0).
+    pub fn pdf(&self, x: f32) -> f32 {
+        if !(0.0..=1.0).contains(&x) {
+            return 0.0;
+        }
+        self.density(cell_of(x, self.len()))
+    }
+
+    /// Density inside cell `i` (in range).
+    #[inline]
+    fn density(&self, i: usize) -> f32 {
+        (self.values[i] * self.inv_integral) as f32
+    }
+
+    /// Cell whose CDF interval contains `u` and `u`'s position inside that interval.
+    /// Zero-probability cells have empty intervals and are never returned.
+    #[inline]
+    fn find(&self, u: f32) -> Option<(usize, f64)> {
+        if self.total <= 0.0 {
+            return None;
+        }
+        let u = f64::from(unit_interval(u));
+        // Largest i with cdf[i] <= u; as cdf[n] = 1 > u, cdf[i + 1] > u, so the cell is not empty.
+        let i = (self.cdf.partition_point(|&c| c <= u) - 1).min(self.len() - 1);
+        let width = self.cdf[i + 1] - self.cdf[i];
+        let offset = if width > 0.0 {
+            (u - self.cdf[i]) / width
+        } else {
+            0.0
+        };
+        Some((i, offset))
+    }
+
+    /// Samples `x ∈ [0, 1)` with density [`pdf`](Self::pdf) by inverting the CDF.
+    /// Returns `(x, pdf(x), cell index)`, or `None` if the integral is 0.
+    pub fn sample_continuous(&self, u: f32) -> Option<(f32, f32, usize)> {
+        let (i, offset) = self.find(u)?;
+        let n = self.len();
+        let mut x = ((i as f64 + offset) / n as f64) as f32;
+        // Rounding to f32 may cross into a neighbour cell; step back so pdf(x) agrees.
+        while x > 0.0 && cell_of(x, n) > i {
+            x = next_down(x);
+        }
+        while cell_of(x, n) < i {
+            x = next_up(x);
+        }
+        Some((x, self.density(i), i))
+    }
+
+    /// Samples a cell index with probability [`pmf`](Self::pmf). Returns
+    /// `(index, pmf, u_remapped)` where `u_remapped ∈ [0, 1)` is `u`'s relative position in
+    /// the cell's CDF interval (a fresh uniform sample), or `None` if the integral is 0.
+    pub fn sample_discrete(&self, u: f32) -> Option<(usize, f32, f32)> {
+        let (i, offset) = self.find(u)?;
+        Some((i, self.pmf(i), (offset as f32).min(ONE_MINUS_EPSILON)))
+    }
+
+    /// Inverse of [`sample_continuous`](Self::sample_continuous): the `u` that maps to `x`,
+    /// or `None` if `x` is outside `[0, 1]` or in a zero-probability cell.
+    pub fn invert(&self, x: f32) -> Option<f32> {
+        if !(0.0..=1.0).contains(&x) || self.total <= 0.0 {
+            return None;
+        }
+        let n = self.len();
+        let i = cell_of(x, n);
+        if self.values[i] == 0.0 {
+            return None;
+        }
+        let offset = (f64::from(x) * n as f64 - i as f64).clamp(0.0, 1.0);
+        let u = self.cdf[i] + offset * (self.cdf[i + 1] - self.cdf[i]);
+        Some((u as f32).min(ONE_MINUS_EPSILON))
+    }
+}
+
+/// Piecewise-constant density on `[0, 1]^2` over a `width × height` grid: a marginal
+/// distribution over rows (`v`) and a conditional distribution per row (`u`)
+/// (pbrt-v4 sec. A.4.7).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distribution2D {
+    rows: Vec<Distribution1D>,
+    marginal: Distribution1D,
+    inv_integral: f64,
+}
+
+impl Distribution2D {
+    /// Builds the distribution from `width * height` row-major values (row `j` holds the
+    /// cells with `v ∈ [j/height, (j+1)/height)`). Same value rules as
+    /// [`Distribution1D::new`]; error indices are row-major.
+    pub fn new(values: &[f32], width: usize, height: usize) -> Result<Self, DistributionError> {
+        if width == 0 || height == 0 {
+            return Err(DistributionError::Empty);
+        }
+        let expected = width.saturating_mul(height);
+        if values.len() != expected {
+            return Err(DistributionError::SizeMismatch {
+                expected,
+                actual: values.len(),
+            });
+        }
+        validate(values)?;
+        let rows: Vec<Distribution1D> = values
+            .chunks_exact(width)
+            .map(|row| Distribution1D::from_validated(row.iter().map(|&v| f64::from(v)).collect()))
+            .collect();
+        let marginal = Distribution1D::from_validated(rows.iter().map(|r| r.integral()).collect());
+        let integral = marginal.integral();
+        let inv_integral = if integral > 0.0 { 1.0 / integral } else { 0.0 };
+        Ok(Self {
+            rows,
+            marginal,
+            inv_integral,
+        })
+    }
+
+    /// Number of columns.
+    pub fn width(&self) -> usize {
+        self.rows[0].len()
+    }
+
+    /// Number of rows.
+    pub fn height(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Integral over `[0, 1]^2` (the mean value).
+    pub fn integral(&self) -> f64 {
+        self.marginal.integral()
+    }
+
+    /// Samples `uv ∈ [0, 1)^2`: `u.y` picks the row, `u.x` the column. Returns
+    /// `(uv, pdf(uv))`, or `None` if the integral is 0.
+    pub fn sample(&self, u: Vec2) -> Option<(Vec2, f32)> {
+        let (v, _, row) = self.marginal.sample_continuous(u.y)?;
+        let (x, _, column) = self.rows[row].sample_continuous(u.x)?;
+        Some((Vec2::new(x, v), self.density(row, column)))
+    }
+
+    /// Density at `uv` (0 outside `[0, 1]^2`).
+    pub fn pdf(&self, uv: Vec2) -> f32 {
+        if !(0.0..=1.0).contains(&uv.x) || !(0.0..=1.0).contains(&uv.y) {
+            return 0.0;
+        }
+        self.density(cell_of(uv.y, self.height()), cell_of(uv.x, self.width()))
+    }
+
+    /// Density inside cell `(row, column)` (in range).
+    #[inline]
+    fn density(&self, row: usize, column: usize) -> f32 {
+        (self.rows[row].values[column] * self.inv_integral) as f32
+    }
+
+    /// Inverse of [`sample`](Self::sample), or `None` if `uv` is outside `[0, 1]^2` or in a
+    /// zero-probability cell.
+    pub fn invert(&self, uv: Vec2) -> Option<Vec2> {
+        let v = self.marginal.invert(uv.y)?;
+        let row = &self.rows[cell_of(uv.y, self.height())];
+        Some(Vec2::new(row.invert(uv.x)?, v))
+    }
+}

@@ -1,0 +1,34 @@
+//! # portal-sampling
+//!
+//! Sampling maths for a physically based path tracer, independent of any renderer types:
+//! random numbers ([`Pcg32`]), shading frames ([`Frame`]), warps from the unit square
+//! ([`warp`]), tabulated distributions ([`Distribution1D`], [`Distribution2D`]), MIS weights
+//! ([`mis`]), and sampling of environment light through rectangular portals
+//! ([`Portal`], [`SphericalRectangle`], [`PortalSet`]). [`chi2`] holds the chi-square test
+//! used to verify every sampler and is meant for other crates' tests too.
+//!
+//! Conventions: `f32` and [`glam`] vectors throughout, `f64` where sums need it; sample
+//! inputs `u` live in `[0, 1)`; directional densities are per unit solid angle and are 0
+//! outside their support; constructors validate and return `Result`, and nothing panics on
+//! bad input.
+
+#![deny(missing_docs)]
+
+pub mod chi2;
+pub mod distribution;
+mod float;
+pub mod frame;
+pub mod mis;
+pub mod portal;
+pub mod portal_set;
+pub mod rng;
+pub mod spherical_rectangle;
+pub mod warp;
+
+pub use distribution::{Distribution1D, Distribution2D, DistributionError};
+pub use frame::Frame;
+pub use mis::{balance_heuristic, power_heuristic};
+pub use portal::{Portal, PortalError, PortalSample, PortalStrategy};
+pub use portal_set::{PortalSelection, PortalSet};
+pub use rng::{hash_u64s, Pcg32};
+pub use spherical_rectangle::SphericalRectangle;

@@ -1,0 +1,246 @@
+//! Solid-angle sampling of rectangles (Ureña, Fajardo, King 2013, "An Area-Preserving
+//! Parametrization for Spherical Rectangles", EGSR; Algorithm 1 and sec. 4).
+
+use crate::portal::Portal;
+use glam::{Vec2, Vec3};
+use std::f32::consts::TAU;
+
+/// Below this solid angle (sr) `f32` cannot resolve the parametrisation: the angle
+/// `k + u·S` carries ~24 bits, of which `log2(S / ulp(π))` are left to place the sample,
+/// and the angle sum that the parametrisation integrates has an absolute error ~1e-6 sr
+/// (relative disagreement with the exact solid angle stays below 1e-3 above this
+/// threshold; at 3e-4 sr a 1e6-sample chi-square test already fails). Area sampling is
+/// nearly uniform in solid angle for rectangles this small.
+pub const MIN_WELL_CONDITIONED_SOLID_ANGLE: f32 = 1e-3;
+
+/// A rectangle in the frame of a viewpoint: `x` along the first edge, `y` along the
+/// second, `z` perpendicular, viewpoint at the origin and the rectangle in the plane
+/// `z = z0 < 0`, spanning `[x0, x1] × [y0, y1]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LocalRectangle {
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+    z0: f32,
+    length_x: f32,
+    length_y: f32,
+}
+
+impl LocalRectangle {
+    /// `rectangle` in the frame of `origin`; `None` if `origin` lies in its plane or is
+    /// not finite. Works from either side.
+    pub(crate) fn new(origin: Vec3, rectangle: &Portal) -> Option<Self> {
+        let offset = rectangle.corner - origin;
+        let (mut z0, x0, y0) = (
+            offset.dot(rectangle.normal),
+            offset.dot(rectangle.axis_u),
+            offset.dot(rectangle.axis_v),
+        );
+        if z0 > 0.0 {
+            z0 = -z0;
+        }
+        (z0 < 0.0 && x0.is_finite() && y0.is_finite()).then_some(Self {
+            x0,
+            x1: x0 + rectangle.length_u,
+            y0,
+            y1: y0 + rectangle.length_v,
+            z0,
+            length_x: rectangle.length_u,
+            length_y: rectangle.length_v,
+        })
+    }
+
+    /// Solid angle as two triangles, each by Van Oosterom & Strackee (1983, "The Solid
+    /// Angle of a Plane Triangle", eq. 8): `tan(Ω/2) = |a·(b×c)| / (abc + (a·b)c + (a·c)b + (b·c)a)`.
+    /// Unlike "sum of angles − 2π" this keeps full relative precision for tiny or distant
+    /// rectangles; coordinates are rescaled so that nothing under- or overflows.
+    pub(crate) fn solid_angle(&self) -> f32 {
+        let scale = 1.0
+            / self
+                .x0
+                .abs()
+                .max(self.x1.abs())
+                .max(self.y0.abs())
+                .max(self.y1.abs())
+                .max(self.z0.abs());
+        let (x0, x1, y0, y1, z0) = (
+            self.x0 * scale,
+            self.x1 * scale,
+            self.y0 * scale,
+            self.y1 * scale,
+            self.z0 * scale,
+        );
+        let v00 = Vec3::new(x0, y0, z0);
+        let v10 = Vec3::new(x1, y0, z0);
+        let v11 = Vec3::new(x1, y1, z0);
+        let v01 = Vec3::new(x0, y1, z0);
+        let (r00, r10, r11, r01) = (v00.length(), v10.length(), v11.length(), v01.length());
+        // Both triangles (v00, v10, v11) and (v00, v11, v01) have triple product |z0|·lx·ly.
+        let triple = z0.abs() * (self.length_x * scale) * (self.length_y * scale);
+        let d1 = r00 * r10 * r11 + v00.dot(v10) * r11 + v00.dot(v11) * r10 + v10.dot(v11) * r00;
+        let d2 = r00 * r11 * r01 + v00.dot(v11) * r01 + v00.dot(v01) * r11 + v11.dot(v01) * r00;
+        2.0 * (triple.atan2(d1) + triple.atan2(d2))
+    }
+
+    /// Interior angles `γ0..γ3` at the corners `(x1,y0)`, `(x1,y1)`, `(x0,y1)`, `(x0,y0)`:
+    /// the angles between the planes through the viewpoint and consecutive edges, whose
+    /// normals are `(0, z0, -y0)`, `(-z0, 0, x1)`, `(0, -z0, y1)`, `(z0, 0, -x0)` (sec. 4).
+    /// Evaluated as `atan2(|n_a × n_b|, -n_a · n_b)` so angles near 0 and π stay accurate.
+    fn interior_angles(&self) -> [f32; 4] {
+        let Self {
+            x0, x1, y0, y1, z0, ..
+        } = *self;
+        let r = |x: f32, y: f32| (x * x + y * y + z0 * z0).sqrt();
+        let z = z0.abs();
+        [
+            (z * r(x1, y0)).atan2(y0 * x1),
+            (z * r(x1, y1)).atan2(-x1 * y1),
+            (z * r(x0, y1)).atan2(x0 * y1),
+            (z * r(x0, y0)).atan2(-x0 * y0),
+        ]
+    }
+}
+
+/// A rectangle as seen from a viewpoint, ready for uniform sampling of the solid angle it
+/// subtends. Works from either side of the rectangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphericalRectangle {
+    corner: Vec3,
+    axis_x: Vec3,
+    axis_y: Vec3,
+    local: LocalRectangle,
+    /// z-components of the normals of the planes through the edges at y0 and y1.
+    b0: f32,
+    b1: f32,
+    /// `2π − γ2 − γ3`: the parameter angle of the edge at `x0`.
+    k: f32,
+    solid_angle: f32,
+}
+
+/// See [`SphericalRectangle::is_well_conditioned`].
+#[inline]
+pub(crate) fn is_well_conditioned(solid_angle: f32) -> bool {
+    solid_angle >= MIN_WELL_CONDITIONED_SOLID_ANGLE
+}
+
+impl SphericalRectangle {
+    /// Sets up sampling of `rectangle` (a portal, any orientation) from `origin`; `None`
+    /// if `origin` lies in the rectangle's plane (zero solid angle) or is not finite.
+    pub fn new(origin: Vec3, rectangle: &Portal) -> Option<Self> {
+        let local = LocalRectangle::new(origin, rectangle)?;
+        Self::from_local(rectangle, local, local.solid_angle())
+    }
+
+    /// Completes the setup from the local frame and its (robust) solid angle.
+    pub(crate) fn from_local(
+        rectangle: &Portal,
+        local: LocalRectangle,
+        solid_angle: f32,
+    ) -> Option<Self> {
+        if !(solid_angle > 0.0 && solid_angle.is_finite()) {
+            return None;
+        }
+        let [_, _, g2, g3] = local.interior_angles();
+        Some(Self {
+            corner: rectangle.corner,
+            axis_x: rectangle.axis_u,
+            axis_y: rectangle.axis_v,
+            local,
+            b0: -local.y0 / local.y0.hypot(local.z0),
+            b1: local.y1 / local.y1.hypot(local.z0),
+            k: TAU - g2 - g3,
+            solid_angle,
+        })
+    }
+
+    /// Solid angle subtended at the viewpoint (sr), accurate also for tiny rectangles.
+    pub fn solid_angle(&self) -> f32 {
+        self.solid_angle
+    }
+
+    /// Whether `f32` resolves the parametrisation: the solid angle is at least
+    /// [`MIN_WELL_CONDITIONED_SOLID_ANGLE`]. If not, sample the rectangle by area instead.
+    pub fn is_well_conditioned(&self) -> bool {
+        is_well_conditioned(self.solid_angle)
+    }
+
+    /// Point on the rectangle whose direction from the viewpoint is uniformly distributed
+    /// in the subtended solid angle (density `1 / solid_angle`); `u ∈ [0, 1)^2`.
+    pub fn sample(&self, u: Vec2) -> Vec3 {
+        let LocalRectangle {
+            x0, x1, y0, y1, z0, ..
+        } = self.local;
+        // Algorithm 1: invert the solid angle of the sub-rectangle [x0, xu] × [y0, y1] ...
+        let au = u.x * self.solid_angle + self.k;
+        let (sin_au, cos_au) = au.sin_cos();
+        let fu = (cos_au * self.b0 - self.b1) / sin_au;
+        let cu_magnitude = (fu * fu + self.b0 * self.b0).sqrt().recip();
+        let cu = (if fu > 0.0 {
+            cu_magnitude
+        } else {
+            -cu_magnitude
+        })
+        .clamp(-1.0, 1.0);
+        let xu = clamp_or_low(-(cu * z0) / ((1.0 - cu) * (1.0 + cu)).sqrt(), x0, x1);
+        // ... then the segment at xu uniformly in the sine of its elevation.
+        let d = xu.hypot(z0);
+        let h0 = y0 / d.hypot(y0);
+        let h1 = y1 / d.hypot(y1);
+        let hv = h0 + u.y * (h1 - h0);
+        let yv = clamp_or_low(hv * d / ((1.0 - hv) * (1.0 + hv)).sqrt(), y0, y1);
+        self.corner + self.axis_x * (xu - x0) + self.axis_y * (yv - y0)
+    }
+}
+
+/// `value` clamped into `[low, high]`, with NaN mapped to `low`.
+#[inline]
+fn clamp_or_low(value: f32, low: f32, high: f32) -> f32 {
+    if value.is_nan() {
+        low
+    } else {
+        value.clamp(low, high)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Pcg32;
+
+    /// Above the solid-angle threshold the angle sum (what the parametrisation integrates)
+    /// agrees with the robust solid angle, so the threshold alone decides conditioning.
+    #[test]
+    fn angle_sum_agrees_above_threshold() {
+        let mut rng = Pcg32::new(17, 3);
+        let mut worst = 0.0f32;
+        for _ in 0..200_000 {
+            let size = Vec2::new(0.01 + 3.0 * rng.next_f32(), 0.01 + 3.0 * rng.next_f32());
+            let portal = Portal::new(
+                Vec3::new(0.3, -0.2, 0.1),
+                Vec3::X * size.x,
+                Vec3::Y * size.y,
+            )
+            .unwrap();
+            let spread = 10f32.powf(3.0 * rng.next_f32() - 1.0);
+            let height = 10f32.powf(4.0 * rng.next_f32() - 3.0);
+            let p = Vec3::new(
+                spread * (2.0 * rng.next_f32() - 1.0),
+                spread * (2.0 * rng.next_f32() - 1.0),
+                height,
+            );
+            let Some(rect) = SphericalRectangle::new(p, &portal) else {
+                continue;
+            };
+            if rect.solid_angle() < MIN_WELL_CONDITIONED_SOLID_ANGLE {
+                continue;
+            }
+            let [g0, g1, g2, g3] = rect.local.interior_angles();
+            let relative =
+                ((g0 + g1 + g2 + g3 - TAU) - rect.solid_angle()).abs() / rect.solid_angle();
+            worst = worst.max(relative);
+        }
+        println!("worst relative disagreement {worst:e}");
+        assert!(worst < 1e-3);
+    }
+}
