@@ -120,8 +120,8 @@ fn compare_size_mismatch() {
     let dir = scratch("cmp");
     let a = dir.join("a.exr");
     let b = dir.join("b.exr");
-    skyport::image_io::write_exr(&a, 4, 4, &vec![skyport::Rgb::ONE; 16]).unwrap();
-    skyport::image_io::write_exr(&b, 2, 4, &vec![skyport::Rgb::ONE; 8]).unwrap();
+    skyport::image_io::write_exr(&a, 4, 4, &[skyport::Rgb::ONE; 16]).unwrap();
+    skyport::image_io::write_exr(&b, 2, 4, &[skyport::Rgb::ONE; 8]).unwrap();
     assert_fails_with(&skyport(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]), &["4x4", "2x4"]);
     assert_fails_with(&skyport(&["compare", a.to_str().unwrap(), "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr"]);
 }

@@ -2,6 +2,9 @@
 //! multiple importance sampling (Veach 1997, ch. 9, power heuristic with beta = 2), Russian
 //! roulette and `max_depth` with exactly Mitsuba 3's meaning (`path.cpp`).
 
+// `!(x > 0.0)` is meant: it is also true for NaN, which must end a path or drop a sample.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use glam::Vec3;
 use portal_sampling::frame::Frame;
 use portal_sampling::mis::power_heuristic;
