@@ -22,6 +22,16 @@ use skyport::scene::description::{PortalDesc, SceneDescription};
 use skyport::scene::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
+mod bench;
+mod font;
+mod measure;
+mod plot;
+mod progress;
+mod reference;
+mod scene_args;
+mod strip;
+mod timed;
+
 #[derive(Parser)]
 #[command(name = "skyport", version, about = "A path tracer for interiors lit by a dome through portals")]
 struct Cli {
@@ -38,6 +48,11 @@ enum Command {
     /// The built-in demo: dome versus portal sampling at equal samples, each measured
     /// against a converged reference, as a table and side-by-side pictures.
     Demo(DemoArgs),
+    /// Compare strategies against a reference at equal samples and equal time: tables (MD,
+    /// CSV), a convergence plot and a labelled strip of images and error maps.
+    Bench(bench::BenchArgs),
+    /// Render a converged reference with the most robust strategy, in passes, resumable.
+    Reference(reference::ReferenceArgs),
 }
 
 #[derive(Args)]
@@ -129,6 +144,13 @@ struct RenderArgs {
     /// Do not show a progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Measure the render against this reference image and print MSE, relMSE, mean ratio.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Render whole passes of 1 spp until this time is up (e.g. 30s; --spp caps the passes),
+    /// for equal-time comparisons; the sample order is fixed.
+    #[arg(long, value_parser = timed::parse_duration)]
+    time_limit: Option<Duration>,
 }
 
 #[derive(Args)]
@@ -148,6 +170,8 @@ fn main() -> ExitCode {
         Command::Render(args) => run_render(args),
         Command::Compare(args) => run_compare(args),
         Command::Demo(args) => run_demo(args),
+        Command::Bench(args) => bench::run_bench(args),
+        Command::Reference(args) => reference::run_reference(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -265,9 +289,17 @@ fn run_render(args: RenderArgs) -> Result<()> {
         None => film.width,
     } as u64
         * spp as u64;
-    let bar = BarProgress::new(args.quiet, samples_per_row);
-    let (image, stats) = render(&scene, &settings, &bar).map_err(anyhow::Error::msg)?;
-    bar.finish();
+    let reference = args.reference.as_deref().map(|p| measure::read_reference(p, skyport::render::image_size(&scene))).transpose()?;
+    let (image, stats) = if let Some(limit) = args.time_limit {
+        let (image, stats, reached) = timed::render_timed(&scene, &settings, limit, args.spp, args.quiet)?;
+        eprintln!("time limit {} s: {reached} spp reached in whole 1-spp passes", limit.as_secs_f64());
+        (image, stats)
+    } else {
+        let bar = BarProgress::new(args.quiet, samples_per_row);
+        let (image, stats) = render(&scene, &settings, &bar).map_err(anyhow::Error::msg)?;
+        bar.finish();
+        (image, stats)
+    };
     let output = args.output.clone().unwrap_or_else(|| default_output(&args));
     write_outputs(&output, &image, args.exposure)?;
     eprintln!(
@@ -280,6 +312,9 @@ fn run_render(args: RenderArgs) -> Result<()> {
         if stats.dropped_samples > 0 { format!(", {} non-finite samples dropped", stats.dropped_samples) } else { String::new() }
     );
     eprintln!("wrote {}", output.display());
+    if let Some(reference) = &reference {
+        measure::print_metrics(&skyport::experiment::measure(&image, reference).map_err(anyhow::Error::msg)?);
+    }
     Ok(())
 }
 

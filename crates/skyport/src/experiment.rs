@@ -3,11 +3,12 @@
 //! are built on this.
 
 use std::fmt::Write as _;
+use std::time::Duration;
 
 use crate::compare::{compare, ErrorMetrics};
-use crate::film::Image;
+use crate::film::{AccumulationImage, Image};
 use crate::integrator::{DomeStrategy, PathIntegrator, PortalPick};
-use crate::render::{render, Progress, RenderSettings, RenderStats};
+use crate::render::{image_size, render, render_for, Progress, RenderSettings, RenderStats};
 use crate::scene::Scene;
 use crate::Rgb;
 
@@ -16,8 +17,10 @@ use crate::Rgb;
 pub struct StrategyRun {
     /// The strategy.
     pub strategy: DomeStrategy,
-    /// Samples per pixel.
+    /// Samples per pixel (reached, for a time budget).
     pub spp: u32,
+    /// What the run was given: the sample count, or the time budget.
+    pub budget: Budget,
     /// The image.
     pub image: Image,
     /// Timings and ray counts.
@@ -49,11 +52,42 @@ pub struct RunSettings {
     pub portal_weight: f32,
 }
 
-/// Renders `scene` with `strategy` and the given settings.
-pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
+/// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass).
+pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> RenderSettings {
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
     integrator.dome_sampling = scene.dome_sampling(strategy, run.pick, run.portal_weight);
-    render(scene, &RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator }, progress)
+    RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator }
+}
+
+/// Renders `scene` with `strategy` and the given settings.
+pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
+    render(scene, &render_settings(scene, strategy, run), progress)
+}
+
+/// Renders `scene` with `strategy` in whole passes of `run.spp` samples per pixel for as long
+/// as `budget` allows (at least one pass; see [`render_for`]). Returns the image, the stats
+/// and the samples per pixel reached. Pass `k` always covers the same sample indices, so the
+/// image is reproducible from the sample count alone.
+pub fn render_strategy_for(
+    scene: &Scene,
+    strategy: DomeStrategy,
+    run: &RunSettings,
+    budget: Duration,
+    progress: &dyn Progress,
+) -> Result<(Image, RenderStats, u32), String> {
+    let (width, height) = image_size(scene);
+    let mut acc = AccumulationImage::new(width, height);
+    let max_passes = u32::MAX / run.spp.max(1);
+    let (passes, stats) = render_for(scene, &render_settings(scene, strategy, run), 0..max_passes, budget, &mut acc, progress)?;
+    Ok((acc.to_image(), stats, passes * run.spp))
+}
+
+/// Error metrics of `image` against `reference`, or a clear error if their sizes differ.
+pub fn measure(image: &Image, reference: &Image) -> Result<ErrorMetrics, String> {
+    if (image.width, image.height) != (reference.width, reference.height) {
+        return Err(format!("image {}x{} and reference {}x{} differ in size", image.width, image.height, reference.width, reference.height));
+    }
+    compare(&image.pixels, &reference.pixels)
 }
 
 /// Renders `scene` with `strategy` and measures it against `reference`.
@@ -64,12 +98,194 @@ pub fn run_strategy(
     reference: &Image,
     progress: &dyn Progress,
 ) -> Result<StrategyRun, String> {
-    let (image, stats) = render_strategy(scene, strategy, run, progress)?;
-    if (image.width, image.height) != (reference.width, reference.height) {
-        return Err(format!("image {}x{} and reference {}x{} differ in size", image.width, image.height, reference.width, reference.height));
+    run_budget(scene, strategy, Budget::Spp(run.spp), run, reference, progress)
+}
+
+/// Renders `scene` with `strategy` under `budget` and measures it against `reference`. For
+/// [`Budget::Spp`] the count replaces `run.spp`; for [`Budget::Time`], `run.spp` is the
+/// pass size.
+pub fn run_budget(
+    scene: &Scene,
+    strategy: DomeStrategy,
+    budget: Budget,
+    run: &RunSettings,
+    reference: &Image,
+    progress: &dyn Progress,
+) -> Result<StrategyRun, String> {
+    let (width, height) = image_size(scene);
+    if (width, height) != (reference.width, reference.height) {
+        return Err(format!("the scene renders {width}x{height} but the reference is {}x{}", reference.width, reference.height));
     }
-    let metrics = compare(&image.pixels, &reference.pixels)?;
-    Ok(StrategyRun { strategy, spp: run.spp, image, stats, metrics })
+    let (image, stats, spp) = match budget {
+        Budget::Spp(spp) => {
+            let (image, stats) = render_strategy(scene, strategy, &RunSettings { spp, ..*run }, progress)?;
+            (image, stats, spp)
+        }
+        Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
+    };
+    let metrics = measure(&image, reference)?;
+    Ok(StrategyRun { strategy, spp, budget, image, stats, metrics })
+}
+
+/// What a run is given: a sample count (equal-samples comparison) or a time budget
+/// (equal-time comparison).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Budget {
+    /// This many samples per pixel.
+    Spp(u32),
+    /// Whole passes for this long.
+    Time(Duration),
+}
+
+impl Budget {
+    /// A short label: `16 spp` or `10 s`.
+    pub fn label(&self) -> String {
+        match self {
+            Budget::Spp(n) => format!("{n} spp"),
+            Budget::Time(d) => format!("{} s", d.as_secs_f64()),
+        }
+    }
+
+    /// A label fit for a file name: `16spp` or `10s`.
+    pub fn file_label(&self) -> String {
+        self.label().replace(' ', "")
+    }
+}
+
+/// The strategies a scene can compare: the dome's own sampling, and the portal strategies
+/// when the scene has portals.
+pub fn applicable_strategies(scene: &Scene) -> Vec<DomeStrategy> {
+    DomeStrategy::ALL.into_iter().filter(|s| !s.uses_portals() || !scene.portals.is_empty()).collect()
+}
+
+/// A comparison plan: every strategy at every budget.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchPlan {
+    /// The strategies; the first is the baseline of the ratio columns.
+    pub strategies: Vec<DomeStrategy>,
+    /// Samples-per-pixel budgets.
+    pub spps: Vec<u32>,
+    /// Time budgets.
+    pub times: Vec<Duration>,
+}
+
+impl BenchPlan {
+    /// The runs in order: budgets (sample counts, then times) outer, strategies inner.
+    pub fn runs(&self) -> Vec<(Budget, DomeStrategy)> {
+        let budgets = self.spps.iter().map(|&n| Budget::Spp(n)).chain(self.times.iter().map(|&t| Budget::Time(t)));
+        budgets.flat_map(|b| self.strategies.iter().map(move |&s| (b, s))).collect()
+    }
+}
+
+/// The baseline of `run` in `runs`: the run of the first run's strategy at the same budget.
+fn baseline<'a>(runs: &'a [StrategyRun], run: &StrategyRun) -> Option<&'a StrategyRun> {
+    let base = runs.first()?.strategy;
+    runs.iter().find(|b| b.strategy == base && b.budget == run.budget)
+}
+
+/// One row of a bench table: the columns, then the two ratios to the baseline.
+struct Row {
+    strategy: &'static str,
+    spp: u32,
+    seconds: f64,
+    samples_per_second: f64,
+    mse: f64,
+    rel_mse: f64,
+    time_to_unit_variance: f64,
+    mean_ratio: f64,
+    rel_mse_ratio: f64,
+    equal_time_ratio: f64,
+}
+
+impl Row {
+    fn new(runs: &[StrategyRun], r: &StrategyRun) -> Self {
+        let (rel_mse_ratio, equal_time_ratio) = match baseline(runs, r) {
+            Some(b) => (b.metrics.rel_mse / r.metrics.rel_mse, b.time_to_unit_variance() / r.time_to_unit_variance()),
+            None => (f64::NAN, f64::NAN),
+        };
+        Row {
+            strategy: r.strategy.name(),
+            spp: r.spp,
+            seconds: r.stats.time.as_secs_f64(),
+            samples_per_second: r.stats.samples_per_second(),
+            mse: r.metrics.mse,
+            rel_mse: r.metrics.rel_mse,
+            time_to_unit_variance: r.time_to_unit_variance(),
+            mean_ratio: r.metrics.mean_ratio,
+            rel_mse_ratio,
+            equal_time_ratio,
+        }
+    }
+}
+
+/// The column names of [`bench_markdown`] and [`bench_csv`] after the budget, for a baseline
+/// strategy named `base`.
+fn columns(base: &str) -> [String; 10] {
+    ["strategy", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
+        .map(String::from)
+        .into_iter()
+        .chain([format!("relMSE ratio ({base} / this)"), format!("equal-time ratio ({base} / this)")])
+        .collect::<Vec<_>>()
+        .try_into()
+        .expect("ten columns")
+}
+
+/// The runs as Markdown: one table per budget (in the order the budgets first appear), with
+/// rounded numbers. Time to unit variance is relMSE x seconds; the ratios compare each run
+/// with the first run's strategy at the same budget ("x times lower").
+pub fn bench_markdown(runs: &[StrategyRun]) -> String {
+    let mut s = String::new();
+    let Some(first) = runs.first() else { return s };
+    let cols = columns(first.strategy.name());
+    let mut budgets: Vec<Budget> = Vec::new();
+    for r in runs {
+        if !budgets.contains(&r.budget) {
+            budgets.push(r.budget);
+        }
+    }
+    for budget in budgets {
+        let title = match budget {
+            Budget::Spp(n) => format!("Equal samples: {n} spp"),
+            Budget::Time(_) => format!("Equal time: {}", budget.label()),
+        };
+        let _ = writeln!(s, "### {title}\n\n| {} |\n|---|{}", cols.join(" | "), "---:|".repeat(cols.len() - 1));
+        for r in runs.iter().filter(|r| r.budget == budget) {
+            let w = Row::new(runs, r);
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
+                w.strategy, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The runs as CSV, one line per run in order: a `budget` column (`16spp`, `10s`), then the
+/// columns of [`bench_markdown`], every number at full precision (shortest round-trip form).
+pub fn bench_csv(runs: &[StrategyRun]) -> String {
+    let Some(first) = runs.first() else { return String::new() };
+    let mut s = format!("budget,{}\n", columns(first.strategy.name()).join(","));
+    for r in runs {
+        let w = Row::new(runs, r);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            r.budget.file_label(),
+            w.strategy,
+            w.spp,
+            w.seconds,
+            w.samples_per_second,
+            w.mse,
+            w.rel_mse,
+            w.time_to_unit_variance,
+            w.mean_ratio,
+            w.rel_mse_ratio,
+            w.equal_time_ratio
+        );
+    }
+    s
 }
 
 /// A Markdown table of the runs, with each run's relMSE and time to unit variance relative to

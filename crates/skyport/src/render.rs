@@ -3,13 +3,14 @@
 //! Rows are the unit of parallel work: each pixel's samples come from its own random
 //! streams, so the image is bit-identical for any number of threads.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::Vec2;
 use rayon::prelude::*;
 
-use crate::film::{Image, PixelAccumulator, PixelFilter};
+use crate::film::{AccumulationImage, Image, PixelFilter};
 use crate::integrator::{PathCounters, PathIntegrator};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
@@ -70,32 +71,127 @@ impl Progress for NoProgress {
 
 /// Renders `scene` and returns the image (of the crop window's size if the film has one).
 pub fn render(scene: &Scene, settings: &RenderSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .build()
-        .map_err(|e| format!("cannot start worker threads: {e}"))?;
+    let (width, height) = image_size(scene);
+    let mut acc = AccumulationImage::new(width, height);
+    let stats = render_passes(scene, settings, 0..1, &mut acc, progress)?;
+    Ok((acc.to_image(), stats))
+}
+
+/// Width and height of the rendered image: the crop window's if the film has one.
+pub fn image_size(scene: &Scene) -> (u32, u32) {
+    let (_, _, width, height) = region(scene);
+    (width, height)
+}
+
+/// Renders passes `passes` into `acc`, each of `settings.spp` samples per pixel: pass `k`
+/// adds the samples of indices `k * spp .. (k + 1) * spp` of every pixel, in index order.
+/// Rendering passes `0..a` and later `a..b` into the same accumulation therefore gives bit
+/// for bit the image of rendering `0..b` at once, which is [`render`] with `b * spp`
+/// samples per pixel. The stats count only the samples of these passes.
+pub fn render_passes(
+    scene: &Scene,
+    settings: &RenderSettings,
+    passes: Range<u32>,
+    acc: &mut AccumulationImage,
+    progress: &dyn Progress,
+) -> Result<RenderStats, String> {
+    let samples = pass_samples(settings.spp, passes)?;
+    check_accumulation(scene, acc)?;
+    let pool = thread_pool(settings.threads)?;
+    Ok(sweep(&pool, scene, settings, samples, acc, progress))
+}
+
+/// Renders whole passes of `settings.spp` samples per pixel into `acc`, from pass
+/// `passes.start` on, as long as the next pass is expected to end within `budget` (the mean
+/// pass time so far predicts it) and at most up to `passes.end`; always at least one pass.
+/// Returns the number of passes rendered and their stats. As with [`render_passes`], the
+/// image depends only on how many passes were reached, not on timing.
+pub fn render_for(
+    scene: &Scene,
+    settings: &RenderSettings,
+    passes: Range<u32>,
+    budget: Duration,
+    acc: &mut AccumulationImage,
+    progress: &dyn Progress,
+) -> Result<(u32, RenderStats), String> {
+    pass_samples(settings.spp, passes.clone())?;
+    check_accumulation(scene, acc)?;
+    let pool = thread_pool(settings.threads)?;
+    let mut total = RenderStats::default();
+    let mut done = 0u32;
+    for pass in passes {
+        let stats = sweep(&pool, scene, settings, pass * settings.spp..(pass + 1) * settings.spp, acc, progress);
+        total.time += stats.time;
+        total.samples += stats.samples;
+        total.rays += stats.rays;
+        total.shadow_rays += stats.shadow_rays;
+        total.dropped_samples += stats.dropped_samples;
+        done += 1;
+        let mean_pass = total.time / done;
+        if total.time + mean_pass > budget {
+            break;
+        }
+    }
+    Ok((done, total))
+}
+
+/// The sample indices of `passes` of `spp` samples each, or an error if they overflow.
+fn pass_samples(spp: u32, passes: Range<u32>) -> Result<Range<u32>, String> {
+    if spp == 0 {
+        return Err("a pass needs at least one sample per pixel".into());
+    }
+    match (passes.start.checked_mul(spp), passes.end.checked_mul(spp)) {
+        (Some(a), Some(b)) => Ok(a..b),
+        _ => Err(format!("passes {passes:?} of {spp} spp exceed the {} samples a pixel can have", u32::MAX)),
+    }
+}
+
+fn check_accumulation(scene: &Scene, acc: &AccumulationImage) -> Result<(), String> {
+    let (width, height) = image_size(scene);
+    if (acc.width, acc.height) != (width, height) || acc.pixels.len() != width as usize * height as usize {
+        return Err(format!("the accumulation is {}x{} but the scene renders {width}x{height}", acc.width, acc.height));
+    }
+    Ok(())
+}
+
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start worker threads: {e}"))
+}
+
+/// The rendered region of the film: `(x0, y0, width, height)`.
+fn region(scene: &Scene) -> (u32, u32, u32, u32) {
     let film = &scene.settings.film;
-    let (x0, y0, width, height) = match film.crop {
+    match film.crop {
         Some(c) => (c.offset_x, c.offset_y, c.width, c.height),
         None => (0, 0, film.width, film.height),
-    };
-    let filter = PixelFilter::new(film.filter);
+    }
+}
+
+/// Adds the samples of indices `samples` of every pixel to `acc` (whose size was checked).
+fn sweep(
+    pool: &rayon::ThreadPool,
+    scene: &Scene,
+    settings: &RenderSettings,
+    samples: Range<u32>,
+    acc: &mut AccumulationImage,
+    progress: &dyn Progress,
+) -> RenderStats {
+    let (x0, y0, width, height) = region(scene);
+    let filter = PixelFilter::new(scene.settings.film.filter);
     let rows_done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
     let start = Instant::now();
-    let rows: Vec<(Vec<Rgb>, Vec<Rgb>, PathCounters, u64)> = pool.install(|| {
-        (0..height)
-            .into_par_iter()
-            .map(|row| {
-                let y = y0 + row;
+    let rows: Vec<(PathCounters, u64)> = pool.install(|| {
+        acc.pixels
+            .par_chunks_mut(width.max(1) as usize)
+            .enumerate()
+            .map(|(row, pixels)| {
+                let y = y0 + row as u32;
                 let mut counters = PathCounters::default();
                 let mut dropped = 0u64;
-                let mut means = Vec::with_capacity(width as usize);
-                let mut variances = Vec::with_capacity(width as usize);
-                for col in 0..width {
-                    let x = x0 + col;
-                    let mut acc = PixelAccumulator::default();
-                    for s in 0..settings.spp {
+                for (col, acc) in pixels.iter_mut().enumerate() {
+                    let x = x0 + col as u32;
+                    for s in samples.clone() {
                         let mut sampler = Sampler::new(settings.seed, x, y, s);
                         let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
                         let ray = scene.camera.generate_ray(pos);
@@ -108,27 +204,48 @@ pub fn render(scene: &Scene, settings: &RenderSettings, progress: &dyn Progress)
                             acc.add(Rgb::ZERO);
                         }
                     }
-                    let (m, v) = acc.finish();
-                    means.push(m);
-                    variances.push(v);
                 }
                 let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
                 let rays = rays_done.fetch_add(counters.rays + counters.shadow_rays, Ordering::Relaxed);
                 progress.rows_done(done, height as u64, rays + counters.rays + counters.shadow_rays);
-                (means, variances, counters, dropped)
+                (counters, dropped)
             })
             .collect()
     });
     let time = start.elapsed();
-    let mut stats = RenderStats { time, samples: width as u64 * height as u64 * settings.spp as u64, ..Default::default() };
-    let mut pixels = Vec::with_capacity((width * height) as usize);
-    let mut variance = Vec::with_capacity((width * height) as usize);
-    for (m, v, c, d) in rows {
-        pixels.extend(m);
-        variance.extend(v);
+    let mut stats = RenderStats { time, samples: width as u64 * height as u64 * samples.len() as u64, ..Default::default() };
+    for (c, d) in rows {
         stats.rays += c.rays;
         stats.shadow_rays += c.shadow_rays;
         stats.dropped_samples += d;
     }
-    Ok((Image { width, height, pixels, variance }, stats))
+    stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::demo_scene;
+    use crate::scene::BuildOptions;
+
+    #[test]
+    fn passes_add_up_to_one_render_bit_for_bit() {
+        let scene = Scene::build(demo_scene(12, 8), &BuildOptions::default()).unwrap();
+        let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+        let whole = RenderSettings { spp: 6, seed: 3, threads: 2, integrator };
+        let (expected, _) = render(&scene, &whole, &NoProgress).unwrap();
+        let passes = RenderSettings { spp: 2, ..whole.clone() };
+        let mut acc = AccumulationImage::new(12, 8);
+        let first = render_passes(&scene, &passes, 0..1, &mut acc, &NoProgress).unwrap();
+        let rest = render_passes(&scene, &passes, 1..3, &mut acc, &NoProgress).unwrap();
+        assert_eq!(first.samples + rest.samples, 12 * 8 * 6);
+        assert_eq!(acc.to_image(), expected);
+        let one = RenderSettings { spp: 1, ..whole };
+        let mut timed = AccumulationImage::new(12, 8);
+        let (n, _) = render_for(&scene, &one, 0..6, Duration::from_secs(60), &mut timed, &NoProgress).unwrap();
+        assert_eq!(n, 6, "a generous budget renders every allowed pass");
+        assert_eq!(timed.to_image(), expected);
+        assert!(render_passes(&scene, &passes, 0..1, &mut AccumulationImage::new(3, 3), &NoProgress).is_err());
+        assert!(render_passes(&scene, &passes, 0..u32::MAX, &mut acc, &NoProgress).is_err());
+    }
 }

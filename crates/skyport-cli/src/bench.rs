@@ -1,0 +1,181 @@
+//! `skyport bench`: every strategy at every sample count and time budget against one
+//! reference, written as a Markdown and CSV table, a convergence plot, a labelled strip of
+//! the images with their error maps, and every image as EXR.
+
+use std::path::PathBuf;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, RunSettings, StrategyRun};
+use skyport::image_io;
+use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
+use skyport::integrator::{DomeStrategy, PortalPick};
+use skyport::render::image_size;
+use skyport::scene::Scene;
+
+use crate::measure::read_reference;
+use crate::progress::{RunsBar, Work};
+use crate::scene_args::SceneArgs;
+use crate::timed::parse_duration;
+use crate::{plot, strip};
+
+/// Sample counts when neither `--spp` nor `--time-budget` is given.
+const DEFAULT_SPP: [u32; 4] = [4, 8, 16, 32];
+
+/// Options of `skyport bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The converged image to measure every run against (make one with `skyport reference`).
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Strategies, comma-separated: dome, portal-area, portal-solid-angle, mix (default: all
+    /// the scene supports). The first is the baseline of the ratio columns.
+    #[arg(long, value_delimiter = ',')]
+    strategies: Vec<String>,
+    /// Samples per pixel, comma-separated (default 4,8,16,32 unless --time-budget is given).
+    #[arg(long, value_delimiter = ',')]
+    spp: Vec<u32>,
+    /// Time budgets, comma-separated (e.g. 10s,30s; units ms, s, m, h): whole passes of
+    /// --pass-spp samples until the budget is used up, the sample order fixed.
+    #[arg(long, value_delimiter = ',')]
+    time_budget: Vec<String>,
+    /// Samples per pixel of one pass of a time-budget run.
+    #[arg(long, default_value_t = 1)]
+    pass_spp: u32,
+    /// Output folder (default: bench-output/<scene file stem>).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Seed of the random streams (keep it unlike the reference's).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// How to pick among several portals: uniform, solid-angle or radiance.
+    #[arg(long, default_value = "radiance", value_parser = crate::parse_pick)]
+    portal_pick: PortalPick,
+    /// Probability of portal sampling in `mix` (default: the scene's, else the default).
+    #[arg(long)]
+    portal_weight: Option<f32>,
+    /// Exposure of the images in the strip, in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Do not show a progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Parses `--strategies` and checks them against the scene; empty means all it supports.
+pub fn strategies_for(names: &[String], scene: &Scene) -> Result<Vec<DomeStrategy>> {
+    if names.is_empty() {
+        return Ok(applicable_strategies(scene));
+    }
+    let mut out = Vec::new();
+    for name in names {
+        let s = crate::parse_strategy(name.trim()).map_err(anyhow::Error::msg)?;
+        if s.uses_portals() && scene.portals.is_empty() {
+            bail!("strategy {} samples portals, but the scene has none (use dome, or a scene with portals)", s.name());
+        }
+        if !out.contains(&s) {
+            out.push(s);
+        }
+    }
+    Ok(out)
+}
+
+/// The portal weight of `mix`: the option, else the scene's, else the default; in [0, 1].
+pub fn portal_weight(option: Option<f32>, scene: &Scene) -> Result<f32> {
+    let w = option.or(scene.settings.portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
+    if !(0.0..=1.0).contains(&w) {
+        bail!("portal weight {w} is outside [0, 1]");
+    }
+    Ok(w)
+}
+
+/// Runs `skyport bench`.
+pub fn run_bench(args: BenchArgs) -> Result<()> {
+    let reference_path = args.reference.as_deref().ok_or_else(|| {
+        anyhow!("bench needs a reference image: --reference REF.exr (render one with `skyport reference SCENE.xml --spp 1024 -o REF.exr`)")
+    })?;
+    let times = args.time_budget.iter().map(|t| parse_duration(t).map_err(|e| anyhow!("--time-budget: {e}"))).collect::<Result<Vec<_>>>()?;
+    let spps = if args.spp.is_empty() && times.is_empty() { DEFAULT_SPP.to_vec() } else { args.spp.clone() };
+    if spps.contains(&0) || args.pass_spp == 0 {
+        bail!("sample counts must be at least 1");
+    }
+    if !reference_path.exists() {
+        bail!("the reference {} does not exist (render one with `skyport reference`)", reference_path.display());
+    }
+    let scene = args.scene.build()?;
+    let (width, height) = image_size(&scene);
+    let reference = read_reference(reference_path, (width, height))?;
+    let strategies = strategies_for(&args.strategies, &scene)?;
+    let run = RunSettings { spp: args.pass_spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight: portal_weight(args.portal_weight, &scene)? };
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from("bench-output").join(args.scene.stem()));
+    let images = output.join("images");
+    std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
+
+    let plan = BenchPlan { strategies, spps, times }.runs();
+    eprintln!(
+        "bench {}: {width}x{height} px, {} runs ({} strategies), reference {}, output {}",
+        args.scene.stem(),
+        plan.len(),
+        plan.iter().filter(|(b, _)| *b == plan[0].0).count(),
+        reference_path.display(),
+        output.display()
+    );
+    let pixels = width as u64 * height as u64;
+    let work = |b: &Budget| match b {
+        Budget::Spp(n) => Work::Samples(pixels * *n as u64),
+        Budget::Time(t) => Work::Time(*t),
+    };
+    let bar = RunsBar::new(args.quiet, plan.iter().map(|(b, s)| (format!("{} at {}", s.name(), b.label()), work(b))).collect());
+    let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
+    for (k, &(budget, strategy)) in plan.iter().enumerate() {
+        bar.start(k);
+        let r = run_budget(&scene, strategy, budget, &run, &reference, &bar).map_err(anyhow::Error::msg)?;
+        bar.end();
+        let path = images.join(format!("{}-{}.exr", strategy.name(), budget.file_label()));
+        image_io::write_exr(&path, r.image.width, r.image.height, &r.image.pixels)?;
+        bar.println(&format!(
+            "[{}/{}] {} at {}: {} spp in {:.2} s, relMSE {:.4e}",
+            k + 1,
+            plan.len(),
+            strategy.name(),
+            budget.label(),
+            r.spp,
+            r.stats.time.as_secs_f64(),
+            r.metrics.rel_mse
+        ));
+        runs.push(r);
+    }
+    bar.finish();
+
+    let title = format!("{}, {width}x{height}", args.scene.stem());
+    let table = format!(
+        "# skyport bench: {title}\n\nReference `{}`; seed {}; time to unit variance = relMSE x seconds; ratios: the first strategy's value over this one's at the same budget (higher is better).\n\n{}",
+        reference_path.display(),
+        args.seed,
+        bench_markdown(&runs)
+    );
+    write(&output.join("table.md"), &table)?;
+    write(&output.join("table.csv"), &bench_csv(&runs))?;
+    plot::convergence_plot(&output.join("convergence.png"), &runs, &format!("{title}: error against the reference"), plot::DEFAULT_SIZE)?;
+    let shown = strip_runs(&runs);
+    let reference_label = reference_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    strip::comparison_strip(&output.join("strip.png"), &shown, &reference, &reference_label, args.exposure)?;
+    println!("{table}");
+    eprintln!("wrote {}: table.md, table.csv, convergence.png, strip.png, images/*.exr", output.display());
+    Ok(())
+}
+
+/// The runs the strip shows: those at the largest sample count, else at the longest time.
+fn strip_runs(runs: &[StrategyRun]) -> Vec<&StrategyRun> {
+    let budget = runs.iter().map(|r| r.budget).filter(|b| matches!(b, Budget::Spp(_))).max().or_else(|| runs.iter().map(|r| r.budget).max());
+    runs.iter().filter(|r| Some(r.budget) == budget).collect()
+}
+
+fn write(path: &std::path::Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
