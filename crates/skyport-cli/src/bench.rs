@@ -44,7 +44,7 @@ pub struct BenchArgs {
     /// Samples per pixel of one pass of a time-budget run.
     #[arg(long, default_value_t = 1)]
     pass_spp: u32,
-    /// Output folder (default: bench-output/<scene file stem>).
+    /// Output folder (default: bench-output/<scene name>, e.g. bench-output/sponza-scene-with-portals).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Seed of the random streams (keep it unlike the reference's).
@@ -116,12 +116,12 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
     let images = output.join("images");
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
 
+    let strategy_count = strategies.len();
     let plan = BenchPlan { strategies, spps, times }.runs();
     eprintln!(
-        "bench {}: {width}x{height} px, {} runs ({} strategies), reference {}, output {}",
+        "bench {}: {width}x{height} px, {} runs ({strategy_count} strategies), reference {}, output {}",
         args.scene.stem(),
         plan.len(),
-        plan.iter().filter(|(b, _)| *b == plan[0].0).count(),
         reference_path.display(),
         output.display()
     );

@@ -60,11 +60,16 @@ impl SceneArgs {
         Ok(scene)
     }
 
-    /// A short name for output folders and files: the scene file's stem, or `demo`.
+    /// A short name for output folders and files: the scene file's stem, after its folder's
+    /// name when the stem is a generic `scene...` (`sponza/scene-with-portals.xml` gives
+    /// `sponza-scene-with-portals`), or `demo`.
     pub fn stem(&self) -> String {
-        match &self.scene {
-            Some(p) if !self.demo => p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()),
-            _ => "demo".into(),
+        let Some(path) = self.scene.as_ref().filter(|_| !self.demo) else { return "demo".into() };
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        let folder = std::fs::canonicalize(path).ok().and_then(|p| p.parent()?.file_name().map(|n| n.to_string_lossy().into_owned()));
+        match folder {
+            Some(folder) if stem.starts_with("scene") => format!("{folder}-{stem}"),
+            _ => stem,
         }
     }
 

@@ -218,16 +218,14 @@ impl Row {
     }
 }
 
-/// The column names of [`bench_markdown`] and [`bench_csv`] after the budget, for a baseline
-/// strategy named `base`.
-fn columns(base: &str) -> [String; 10] {
-    ["strategy", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
-        .map(String::from)
-        .into_iter()
-        .chain([format!("relMSE ratio ({base} / this)"), format!("equal-time ratio ({base} / this)")])
-        .collect::<Vec<_>>()
-        .try_into()
-        .expect("ten columns")
+/// The column names of [`bench_markdown`] and [`bench_csv`] after the budget: the issue's
+/// eight, then the two ratios to the baseline strategy named `base`.
+fn columns(base: &str) -> Vec<String> {
+    let mut cols: Vec<String> =
+        ["strategy", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"].map(String::from).to_vec();
+    cols.push(format!("relMSE ratio ({base} / this)"));
+    cols.push(format!("equal-time ratio ({base} / this)"));
+    cols
 }
 
 /// The runs as Markdown: one table per budget (in the order the budgets first appear), with
@@ -325,4 +323,20 @@ pub fn side_by_side(images: &[&Image], gap: u32) -> Image {
         x0 += img.width + gap;
     }
     Image { width, height, variance: vec![Rgb::ZERO; pixels.len()], pixels }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plan_runs_every_strategy_at_every_budget_baseline_first() {
+        let plan = BenchPlan { strategies: vec![DomeStrategy::Dome, DomeStrategy::Mix], spps: vec![4, 8], times: vec![Duration::from_millis(1500)] };
+        let runs = plan.runs();
+        assert_eq!(runs.len(), 6);
+        assert_eq!(runs[0], (Budget::Spp(4), DomeStrategy::Dome));
+        assert_eq!(runs[1], (Budget::Spp(4), DomeStrategy::Mix));
+        assert_eq!(runs[5], (Budget::Time(Duration::from_millis(1500)), DomeStrategy::Mix));
+        assert_eq!((runs[5].0.label(), runs[5].0.file_label(), Budget::Spp(8).file_label()), ("1.5 s".into(), "1.5s".into(), "8spp".into()));
+    }
 }
