@@ -34,6 +34,9 @@ pub struct RenderSettings {
 pub struct RenderStats {
     /// Wall-clock time of the render itself (not loading).
     pub time: Duration,
+    /// CPU time the process used meanwhile (all threads; user + system), where the platform
+    /// reports it. On a shared machine this is the fairer cost measure than `time`.
+    pub cpu_time: Option<Duration>,
     /// Pixel samples taken.
     pub samples: u64,
     /// Closest-hit rays.
@@ -122,6 +125,7 @@ pub fn render_for(
     for pass in passes {
         let stats = sweep(&pool, scene, settings, pass * settings.spp..(pass + 1) * settings.spp, acc, progress);
         total.time += stats.time;
+        total.cpu_time = if done == 0 { stats.cpu_time } else { total.cpu_time.zip(stats.cpu_time).map(|(a, b)| a + b) };
         total.samples += stats.samples;
         total.rays += stats.rays;
         total.shadow_rays += stats.shadow_rays;
@@ -181,6 +185,7 @@ fn sweep(
     let rows_done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
     let start = Instant::now();
+    let cpu_start = process_cpu_time();
     let rows: Vec<(PathCounters, u64)> = pool.install(|| {
         acc.pixels
             .par_chunks_mut(width.max(1) as usize)
@@ -213,13 +218,34 @@ fn sweep(
             .collect()
     });
     let time = start.elapsed();
-    let mut stats = RenderStats { time, samples: width as u64 * height as u64 * samples.len() as u64, ..Default::default() };
+    let cpu_time = match (cpu_start, process_cpu_time()) {
+        (Some(a), Some(b)) => Some(b.saturating_sub(a)),
+        _ => None,
+    };
+    let mut stats = RenderStats { time, cpu_time, samples: width as u64 * height as u64 * samples.len() as u64, ..Default::default() };
     for (c, d) in rows {
         stats.rays += c.rays;
         stats.shadow_rays += c.shadow_rays;
         stats.dropped_samples += d;
     }
     stats
+}
+
+/// User plus system CPU time of this process so far (`getrusage`, POSIX).
+#[cfg(unix)]
+fn process_cpu_time() -> Option<Duration> {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+        return None;
+    }
+    let tv = |t: libc::timeval| Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64);
+    Some(tv(usage.ru_utime) + tv(usage.ru_stime))
+}
+
+#[cfg(not(unix))]
+fn process_cpu_time() -> Option<Duration> {
+    None
 }
 
 #[cfg(test)]
