@@ -19,7 +19,7 @@ use skyport::Diagnostic;
 use skyport::glam::Vec3;
 use skyport::render::{render, Progress, RenderSettings};
 use skyport::scene::description::{PortalDesc, SceneDescription};
-use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 mod bench;
@@ -112,9 +112,13 @@ struct RenderArgs {
     /// Longest path (Mitsuba's max_depth: 1 = emitters only, 2 = direct light, -1 = unbounded).
     #[arg(long, allow_negative_numbers = true)]
     max_depth: Option<i32>,
-    /// Environment map to use as the dome (replaces the scene's, or stands in for `sunsky`).
-    #[arg(long)]
+    /// The dome: a lat-long image FILE or constant:R (constant:R,G,B); replaces the scene's
+    /// environment (or stands in for `sunsky`) and lights plain .obj/.ply/.gltf/.glb meshes.
+    #[arg(long, value_name = "FILE|constant:R")]
     env: Option<PathBuf>,
+    /// Camera as eye,target,up,fov (ten numbers, vertical fov in degrees); replaces the scene's.
+    #[arg(long, value_name = "EYE,TARGET,UP,FOV", allow_negative_numbers = true)]
+    camera: Option<String>,
     /// Set a scene <default> parameter, e.g. -D spp=16.
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     define: Vec<String>,
@@ -232,8 +236,15 @@ fn load_scene_file(args: &RenderArgs) -> Result<SceneDescription> {
         let Some((k, v)) = d.split_once('=') else { bail!("-D expects NAME=VALUE, got '{d}'") };
         defaults.push((k.trim().to_string(), v.trim().to_string()));
     }
-    let options = LoadOptions { defaults, env_override: args.env.clone() };
-    Ok(mitsuba::load(path, &options)?)
+    let env = match &args.env {
+        Some(e) => Some(match e.to_str() {
+            Some(text) => EnvSpec::parse(text).map_err(anyhow::Error::msg)?,
+            None => EnvSpec::File(e.clone()),
+        }),
+        None => None,
+    };
+    let camera = args.camera.as_deref().map(CameraSpec::parse).transpose().map_err(anyhow::Error::msg)?;
+    Ok(load_scene(path, &SceneLoadOptions { defaults, env, camera })?)
 }
 
 /// Largest image side and pixel count we accept from the command line.

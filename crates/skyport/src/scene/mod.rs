@@ -1,8 +1,11 @@
 //! The renderable scene (geometry, materials, lights, camera) and the loaders that build it.
 
 pub mod description;
+pub mod gltf;
+pub mod load;
 pub mod mitsuba;
 pub mod obj;
+pub mod pbrt;
 pub mod ply;
 
 use glam::{Vec2, Vec3};
