@@ -142,8 +142,8 @@ mod tests {
     }
 
     #[test]
-    fn resampling_keeps_the_mean_radiance() {
-        // A map bright in the +z hemisphere only; lat-long mean over the sphere must match.
+    fn resampling_keeps_the_radiance_integral() {
+        // A map bright in the +z hemisphere only: the lat-long integral over the sphere must match.
         let n = 32;
         let texels = (0..n * n)
             .map(|i| {
@@ -162,6 +162,8 @@ mod tests {
             }
         }
         integral *= 2.0 * PI * PI / (ll.width * ll.height) as f32;
-        assert!((integral - 4.0 * PI).abs() < 0.05 * 4.0 * PI, "{integral}");
+        // Each equal-area texel covers 4 pi / n^2 steradians.
+        let expected: f32 = map.texels.iter().map(|t| t.x).sum::<f32>() * 4.0 * PI / (n * n) as f32;
+        assert!((integral - expected).abs() < 0.01 * expected, "{integral} vs {expected}");
     }
 }
