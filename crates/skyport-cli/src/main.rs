@@ -41,7 +41,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a Mitsuba XML scene (or the built-in demo) to OpenEXR and PNG.
+    /// Render a scene (Mitsuba XML, pbrt-v4, or a plain OBJ/PLY/glTF mesh) or the built-in demo to OpenEXR and PNG.
     Render(RenderArgs),
     /// Compare an image against a reference: MSE, RMSE, relMSE, mean ratio, non-finite pixels.
     Compare(CompareArgs),
@@ -85,7 +85,7 @@ struct DemoArgs {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// The scene file (Mitsuba XML, 0.6 or 3.x dialect).
+    /// The scene file: Mitsuba XML (0.6 or 3.x dialect), pbrt-v4 (.pbrt), or a mesh (.obj, .ply, .gltf, .glb; light it with --env).
     #[arg(required_unless_present = "demo")]
     scene: Option<PathBuf>,
     /// Render the built-in demo scene (a room lit through a skylight) instead of a file.
@@ -314,8 +314,9 @@ fn run_render(args: RenderArgs) -> Result<()> {
     let output = args.output.clone().unwrap_or_else(|| default_output(&args));
     write_outputs(&output, &image, args.exposure)?;
     eprintln!(
-        "rendered in {:.2} s: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",
+        "rendered in {:.2} s{}: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",
         stats.time.as_secs_f64(),
+        stats.cpu_time.map_or(String::new(), |c| format!(" ({:.2} CPU s)", c.as_secs_f64())),
         stats.samples_per_second() / 1e6,
         stats.rays_per_second() / 1e6,
         stats.rays,
