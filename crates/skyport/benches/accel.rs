@@ -65,19 +65,6 @@ struct Rays {
     shadow: Vec<(Ray, f32)>,
 }
 
-/// The renderer's masked-surface rule (as `Scene::mask_accepts`): accept with probability
-/// equal to the opacity at the hit, decided by a hash of the ray's seed and the triangle.
-fn mask_accepts(scene: &Scene, h: &TriangleHit, seed: u64) -> bool {
-    let i = h.prim as usize;
-    let [uv0, uv1, uv2] = scene.triangles.uvs[i];
-    let uv = uv0 * (1.0 - h.b1 - h.b2) + uv1 * h.b1 + uv2 * h.b2;
-    let opacity = scene.materials[scene.triangles.materials[i] as usize].opacity(uv);
-    if opacity >= 1.0 {
-        return true;
-    }
-    let coin = (hash_u64s(&[seed, h.prim as u64]) >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-    coin < opacity
-}
 
 fn make_rays(scene: &Scene) -> Rays {
     let (w, h) = (scene.settings.film.width as usize, scene.settings.film.height as usize);
@@ -171,7 +158,7 @@ fn measure(label: &str, scene: &Scene, rays: &Rays, build: &dyn Fn() -> Box<dyn 
                 let accel = &accel;
                 chunk.iter().enumerate().map(move |(k, r)| {
                     let seed = (c * CHUNK + k) as u64;
-                    accel.intersect(r, f32::INFINITY, &|h| mask_accepts(scene, h, seed))
+                    accel.intersect(r, f32::INFINITY, &|h| scene.mask_accepts(h, seed))
                 })
             })
             .collect()
@@ -186,7 +173,7 @@ fn measure(label: &str, scene: &Scene, rays: &Rays, build: &dyn Fn() -> Box<dyn 
                 let accel = &accel;
                 chunk.iter().enumerate().map(move |(k, (r, t))| {
                     let seed = (c * CHUNK + k) as u64;
-                    accel.occluded(r, *t, &|h| mask_accepts(scene, h, seed))
+                    accel.occluded(r, *t, &|h| scene.mask_accepts(h, seed))
                 })
             })
             .collect::<Vec<bool>>()

@@ -7,16 +7,11 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use skyport::compare::{compare, REL_MSE_EPSILON};
-use skyport::film::Image;
 use skyport::image_io::write_png;
-use skyport::integrator::PathIntegrator;
 use skyport::materials::{Bsdf, Texture};
-use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::mitsuba;
-use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 
 fn fixture(name: &str) -> PathBuf {
@@ -27,28 +22,7 @@ fn constant_env() -> SceneLoadOptions {
     SceneLoadOptions { env: Some(EnvSpec::Constant(Rgb::ONE)), ..Default::default() }
 }
 
-fn render_at(mut desc: SceneDescription, w: u32, h: u32, spp: u32, seed: u64) -> Image {
-    desc.film.width = w;
-    desc.film.height = h;
-    desc.film.crop = None;
-    let scene = Scene::build(desc, &BuildOptions::default()).expect("scene builds");
-    let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    render(&scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).expect("renders").0
-}
 
-/// relMSE of `a` against `b`, and the mean relMSE of independent renders with these
-/// standard errors ((var_a + var_b) / (b^2 + eps), averaged).
-fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
-    let rel = compare(&a.pixels, &b.pixels).unwrap().rel_mse;
-    let mut noise = 0.0;
-    for i in 0..a.pixels.len() {
-        for k in 0..3 {
-            let r = b.pixels[i][k] as f64;
-            noise += (a.variance[i][k] as f64 + b.variance[i][k] as f64) / (r * r + REL_MSE_EPSILON);
-        }
-    }
-    (rel, noise / (3 * a.pixels.len()) as f64)
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("skyport-mesh-{name}-{}", std::process::id()));
@@ -126,16 +100,16 @@ fn box_room_gltf_and_glb_render_as_the_mitsuba_version() {
         d.integrator = mitsuba.integrator;
         d
     };
-    let a = render_at(with_settings(gltf), 32, 24, 16, 3);
-    let b = render_at(mitsuba.clone(), 32, 24, 16, 3);
-    let (rel, noise) = rel_mse_and_noise_level(&a, &b);
+    let a = common::render_at(with_settings(gltf), 32, 24, 16, 3);
+    let b = common::render_at(mitsuba.clone(), 32, 24, 16, 3);
+    let (rel, noise) = common::rel_mse_and_noise_level(&a, &b);
     eprintln!("box-room.gltf vs scene.xml: relMSE {rel:.3e}, independent-render level {noise:.3e}");
     assert!(rel < 0.1 * noise, "relMSE {rel:.3e} is not below a tenth of the noise level {noise:.3e}");
 
     let dir = temp_dir("glb");
     let glb = dir.join("box-room.glb");
     std::fs::write(&glb, to_glb(&fixture("box-room.gltf"))).unwrap();
-    let g = render_at(with_settings(load_scene(&glb, &constant_env()).unwrap()), 32, 24, 16, 3);
+    let g = common::render_at(with_settings(load_scene(&glb, &constant_env()).unwrap()), 32, 24, 16, 3);
     assert_eq!(g.pixels, a.pixels, "the .glb holds the same scene");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -156,7 +130,7 @@ fn obj_with_env_and_camera() {
     let camera = CameraSpec::parse("0.6,1.4,0.6,3.2,1.0,3.0,0,1,0,70").unwrap();
     let options = SceneLoadOptions { camera: Some(camera), env: Some(EnvSpec::Constant(Rgb::splat(2.0))), ..Default::default() };
     let d = load_scene(&obj, &options).unwrap();
-    let img = render_at(d, 16, 12, 4, 1);
+    let img = common::render_at(d, 16, 12, 4, 1);
     assert!(img.mean() > 0.05, "the room receives light: {}", img.mean());
     // Without --env a plain mesh gets a uniform dome of 1, with a warning.
     let d = load_scene(&obj, &SceneLoadOptions::default()).unwrap();

@@ -8,13 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
-use skyport::compare::{compare, REL_MSE_EPSILON};
 use skyport::film::Image;
 use skyport::image_io::write_exr;
-use skyport::integrator::PathIntegrator;
 use skyport::lights::Dome;
 use skyport::materials::{Bsdf, Texture};
-use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::mitsuba;
 use skyport::scene::pbrt::envmap::equal_area_square_to_sphere;
@@ -31,34 +28,12 @@ fn load_text(text: &str) -> Result<SceneDescription, SceneError> {
     pbrt::load_bytes(text.as_bytes(), &fixture("inline.pbrt"), &LoadOptions::default())
 }
 
-/// Renders at `w` x `h`, `spp` samples, seed `seed`, sampling the dome by itself.
-fn render_at(mut desc: SceneDescription, w: u32, h: u32, spp: u32, seed: u64) -> Image {
-    desc.film.width = w;
-    desc.film.height = h;
-    desc.film.crop = None;
-    let scene = Scene::build(desc, &BuildOptions::default()).expect("scene builds");
-    let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    render(&scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).expect("renders").0
-}
 
-/// relMSE of `a` against `b`, and the relMSE two independent renders with these standard
-/// errors would have on average: mean over pixels and channels of (var_a + var_b) / (b^2 + eps).
-fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
-    let rel = compare(&a.pixels, &b.pixels).unwrap().rel_mse;
-    let mut noise = 0.0;
-    for i in 0..a.pixels.len() {
-        for k in 0..3 {
-            let r = b.pixels[i][k] as f64;
-            noise += (a.variance[i][k] as f64 + b.variance[i][k] as f64) / (r * r + REL_MSE_EPSILON);
-        }
-    }
-    (rel, noise / (3 * a.pixels.len()) as f64)
-}
 
 /// At equal seed and spp, the same scene renders with the same random numbers: the relMSE
 /// must be far below what independent renders would show (a tenth of it).
 fn assert_same_image(name: &str, a: &Image, b: &Image) -> f64 {
-    let (rel, noise) = rel_mse_and_noise_level(a, b);
+    let (rel, noise) = common::rel_mse_and_noise_level(a, b);
     eprintln!("{name}: relMSE {rel:.3e}, independent-render level {noise:.3e}");
     assert!(rel < 0.1 * noise, "{name}: relMSE {rel:.3e} is not below a tenth of the noise level {noise:.3e}");
     rel
@@ -76,15 +51,15 @@ fn box_room_in_pbrt_renders_as_its_mitsuba_version() {
     assert!(pbrt.camera.to_world.abs_diff_eq(mitsuba.camera.to_world, 1e-6), "{} vs {}", pbrt.camera.to_world, mitsuba.camera.to_world);
     let tris = |d: &SceneDescription| d.meshes.iter().map(|m| m.indices.len()).sum::<usize>();
     assert_eq!(tris(&pbrt), tris(&mitsuba));
-    let (a, b) = (render_at(pbrt, 32, 24, 16, 7), render_at(mitsuba.clone(), 32, 24, 16, 7));
+    let (a, b) = (common::render_at(pbrt, 32, 24, 16, 7), common::render_at(mitsuba.clone(), 32, 24, 16, 7));
     assert_same_image("box-room.pbrt vs scene.xml", &a, &b);
 
     // The test sees a mirrored camera: without the exporter's `Scale -1 1 1` pbrt shows the
     // room mirrored, and so must we.
     let text = std::fs::read_to_string(fixture("box-room.pbrt")).unwrap().replace("Scale -1 1 1", "");
     let mirrored = pbrt::load_bytes(text.as_bytes(), &fixture("box-room.pbrt"), &LoadOptions::default()).unwrap();
-    let m = render_at(mirrored, 32, 24, 16, 7);
-    let (rel, noise) = rel_mse_and_noise_level(&m, &b);
+    let m = common::render_at(mirrored, 32, 24, 16, 7);
+    let (rel, noise) = common::rel_mse_and_noise_level(&m, &b);
     assert!(rel > 10.0 * noise, "the mirrored room must differ: relMSE {rel:.3e}, noise {noise:.3e}");
 }
 
@@ -128,13 +103,13 @@ AttributeEnd
         assert!(s > 0.0, "channel {k} is black");
         (sx / s / img.width as f64, sy / s / img.height as f64)
     };
-    let img = render_at(load_text(&scene("")).unwrap(), 48, 32, 4, 1);
+    let img = common::render_at(load_text(&scene("")).unwrap(), 48, 32, 4, 1);
     let (rx, ry) = centroid(&img, 0);
     let (gx, gy) = centroid(&img, 1);
     assert!(rx > 0.6 && (ry - 0.5).abs() < 0.1, "red at ({rx:.2}, {ry:.2}) must be on the right");
     assert!((gx - 0.5).abs() < 0.1 && gy < 0.4, "green at ({gx:.2}, {gy:.2}) must be at the top");
     // An exporter's mirror moves red to the left.
-    let img = render_at(load_text(&scene("Scale -1 1 1")).unwrap(), 48, 32, 4, 1);
+    let img = common::render_at(load_text(&scene("Scale -1 1 1")).unwrap(), 48, 32, 4, 1);
     let (rx, _) = centroid(&img, 0);
     assert!(rx < 0.4, "with Scale -1 1 1 red at {rx:.2} must be on the left");
 }

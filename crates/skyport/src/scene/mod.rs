@@ -235,7 +235,9 @@ impl Scene {
         self.spheres.iter().any(|s| s.intersect(ray.o, ray.d, 0.0, t_max).is_some())
     }
 
-    fn mask_accepts(&self, h: &TriangleHit, mask_seed: u64) -> bool {
+    /// Whether a hit on a masked surface counts: with probability equal to the opacity at
+    /// the hit, decided by a hash of `mask_seed` and the triangle.
+    pub fn mask_accepts(&self, h: &TriangleHit, mask_seed: u64) -> bool {
         let i = h.prim as usize;
         let [uv0, uv1, uv2] = self.triangles.uvs[i];
         let uv = uv0 * (1.0 - h.b1 - h.b2) + uv1 * h.b1 + uv2 * h.b2;

@@ -4,10 +4,13 @@
 use std::path::PathBuf;
 
 use glam::Vec3;
+use skyport::compare::{compare, REL_MSE_EPSILON};
+use skyport::film::Image;
 use skyport::geometry::Ray;
 use skyport::integrator::{PathCounters, PathIntegrator};
+use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::sampler::Sampler;
-use skyport::scene::Scene;
+use skyport::scene::{BuildOptions, Scene, SceneDescription};
 
 /// `../shared/scenes` beside the repository, if present.
 pub fn shared_scenes() -> Option<PathBuf> {
@@ -35,4 +38,28 @@ pub fn estimate_radiance(scene: &Scene, integrator: &PathIntegrator, o: Vec3, d:
     let mean = sum / nf;
     let var = (sum_sq / nf - mean * mean).max(0.0) * nf / (nf - 1.0);
     (mean, (var / nf).sqrt())
+}
+
+/// Renders at `w` x `h`, `spp` samples, seed `seed`, sampling the dome by itself.
+pub fn render_at(mut desc: SceneDescription, w: u32, h: u32, spp: u32, seed: u64) -> Image {
+    desc.film.width = w;
+    desc.film.height = h;
+    desc.film.crop = None;
+    let scene = Scene::build(desc, &BuildOptions::default()).expect("scene builds");
+    let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    render(&scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).expect("renders").0
+}
+
+/// relMSE of `a` against `b`, and the relMSE two independent renders with these standard
+/// errors would have on average: mean over pixels and channels of (var_a + var_b) / (b^2 + eps).
+pub fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
+    let rel = compare(&a.pixels, &b.pixels).unwrap().rel_mse;
+    let mut noise = 0.0;
+    for i in 0..a.pixels.len() {
+        for k in 0..3 {
+            let r = b.pixels[i][k] as f64;
+            noise += (a.variance[i][k] as f64 + b.variance[i][k] as f64) / (r * r + REL_MSE_EPSILON);
+        }
+    }
+    (rel, noise / (3 * a.pixels.len()) as f64)
 }
