@@ -4,7 +4,9 @@
 //! random numbers ([`Pcg32`]), shading frames ([`Frame`]), warps from the unit square
 //! ([`warp`]), tabulated distributions ([`Distribution1D`], [`Distribution2D`]), MIS weights
 //! ([`mis`]), and sampling of environment light through rectangular portals
-//! ([`Portal`], [`SphericalRectangle`], [`PortalSet`]). [`chi2`] holds the chi-square test
+//! ([`Portal`], [`SphericalRectangle`], [`PortalSet`]), and portal-masked environment
+//! sampling ([`MaskedEnvPortal`], [`MaskedEnvSet`] over a [`RectifiedEnvMap`] with
+//! [`WindowedDistribution`]s on [`SummedAreaTable`]s). [`chi2`] holds the chi-square test
 //! used to verify every sampler and is meant for other crates' tests too.
 //!
 //! Conventions: `f32` and [`glam`] vectors throughout, `f64` where sums need it; sample
@@ -18,17 +20,23 @@ pub mod chi2;
 pub mod distribution;
 mod float;
 pub mod frame;
+pub mod masked_env;
 pub mod mis;
 pub mod portal;
 pub mod portal_set;
+pub mod rectified;
 pub mod rng;
 pub mod spherical_rectangle;
+pub mod summed_area;
 pub mod warp;
 
 pub use distribution::{Distribution1D, Distribution2D, DistributionError};
 pub use frame::Frame;
+pub use masked_env::{MaskedEnvError, MaskedEnvPortal, MaskedEnvSet};
 pub use mis::{balance_heuristic, power_heuristic};
 pub use portal::{Portal, PortalError, PortalSample, PortalStrategy};
 pub use portal_set::{PortalSelection, PortalSet};
+pub use rectified::RectifiedEnvMap;
 pub use rng::{hash_u64s, Pcg32};
 pub use spherical_rectangle::SphericalRectangle;
+pub use summed_area::{SummedAreaTable, Window, WindowedDistribution};

@@ -1,0 +1,322 @@
+//! Portal-masked environment sampling (Bitterli, Novák, Jarosz 2015): directions through a
+//! portal with density proportional to the environment's luminance inside the portal's
+//! window of the rectified map ([`crate::rectified`]), for one portal or several.
+
+use crate::distribution::DistributionError;
+use crate::float::unit_interval;
+use crate::portal::{Portal, PortalSample};
+use crate::rectified::{jacobian, rectify, unrectify, RectifiedEnvMap};
+use crate::summed_area::Window;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+use std::fmt;
+use std::sync::Arc;
+
+/// Why a masked environment sampler could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MaskedEnvError {
+    /// The table resolution is zero along an axis, or its texel count overflows.
+    ZeroResolution,
+    /// The frame is not orthonormal and right-handed (to 1e-4), or not finite.
+    InvalidFrame,
+    /// The luminance callback returned a negative, NaN or infinite value.
+    InvalidLuminance {
+        /// World direction it was evaluated at.
+        direction: Vec3,
+        /// What it returned.
+        value: f32,
+    },
+    /// The tabulated values could not form a distribution (e.g. `L·J` overflowed).
+    Table(DistributionError),
+    /// The portal's orientation differs from the map's.
+    OrientationMismatch,
+}
+
+impl fmt::Display for MaskedEnvError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::ZeroResolution => write!(f, "rectified map resolution must be positive"),
+            Self::InvalidFrame => write!(f, "portal frame is not orthonormal and right-handed"),
+            Self::InvalidLuminance { direction, value } => {
+                write!(
+                    f,
+                    "luminance {value} towards {direction} is negative or not finite"
+                )
+            }
+            Self::Table(error) => write!(f, "rectified table: {error}"),
+            Self::OrientationMismatch => {
+                write!(f, "portal orientation does not match the rectified map")
+            }
+        }
+    }
+}
+
+impl std::error::Error for MaskedEnvError {}
+
+/// A portal as seen from a shading point that faces it and sees tabulated energy through it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MaskedView {
+    origin: Vec3,
+    window: Window,
+    /// `∫_window L J ds dt` over the table: proportional to the energy seen through the portal.
+    energy: f64,
+}
+
+/// A portal sampled with density proportional to the tabulated environment luminance
+/// visible through it. The rectified map may be shared with other portals of the same
+/// orientation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaskedEnvPortal {
+    portal: Portal,
+    map: Arc<RectifiedEnvMap>,
+}
+
+impl MaskedEnvPortal {
+    /// Pairs a portal with a map of its orientation ([`RectifiedEnvMap::matches`]).
+    pub fn new(portal: Portal, map: Arc<RectifiedEnvMap>) -> Result<Self, MaskedEnvError> {
+        if map.matches(&portal) {
+            Ok(Self { portal, map })
+        } else {
+            Err(MaskedEnvError::OrientationMismatch)
+        }
+    }
+
+    /// Builds the portal's own map ([`RectifiedEnvMap::for_portal`]).
+    pub fn build(
+        portal: Portal,
+        resolution: [usize; 2],
+        luminance: impl Fn(Vec3) -> f32,
+    ) -> Result<Self, MaskedEnvError> {
+        let map = RectifiedEnvMap::for_portal(&portal, resolution, luminance)?;
+        Self::new(portal, Arc::new(map))
+    }
+
+    /// The portal.
+    pub fn portal(&self) -> &Portal {
+        &self.portal
+    }
+
+    /// The rectified map it samples.
+    pub fn map(&self) -> &Arc<RectifiedEnvMap> {
+        &self.map
+    }
+
+    /// The portal's window in the map's rectified coordinates seen from `p`, if `p` faces it.
+    pub fn window(&self, p: Vec3) -> Option<Window> {
+        if !self.portal.faces(p) {
+            return None;
+        }
+        self.map.window(&self.portal, p)
+    }
+
+    /// Tabulated energy visible through the portal from `p`: `∫_window L J ds dt`, which
+    /// approximates `∫_portal L dω / π²`; 0 if `p` does not face the portal.
+    pub fn window_energy(&self, p: Vec3) -> f64 {
+        self.view(p).map_or(0.0, |view| view.energy)
+    }
+
+    fn view(&self, p: Vec3) -> Option<MaskedView> {
+        let window = self.window(p)?;
+        let energy = self.map.distribution().integral(&window);
+        (energy > 0.0 && energy.is_finite()).then_some(MaskedView {
+            origin: p,
+            window,
+            energy,
+        })
+    }
+
+    /// Samples a direction from `p` through the portal with density proportional to the
+    /// tabulated `L` inside its window. `None` if `p` does not face the portal, no energy
+    /// is visible, or the direction misses the rectangle: rarely, within rounding of its
+    /// border, or, for a portal slightly off its map's axes, in the corners of the window
+    /// (the box around the portal's corners) that the portal does not cover. The
+    /// returned pdf is exactly [`pdf`](Self::pdf) of the direction.
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<PortalSample> {
+        self.sample_view(&self.view(p)?, u)
+    }
+
+    /// Solid-angle density with which [`sample`](Self::sample) produces the unit
+    /// `direction` from `p`; 0 if it misses the portal or nothing is visible through it.
+    pub fn pdf(&self, p: Vec3, direction: Vec3) -> f32 {
+        self.view(p)
+            .map_or(0.0, |view| self.pdf_view(&view, direction))
+    }
+
+    fn sample_view(&self, view: &MaskedView, u: Vec2) -> Option<PortalSample> {
+        let (st, _) = self.map.distribution().sample(&view.window, u)?;
+        let direction = self.map.to_world(unrectify(st)).normalize();
+        let (distance, _) = self.portal.intersect(view.origin, direction)?;
+        let pdf = self.pdf_hit(view, direction);
+        (pdf > 0.0).then_some(PortalSample {
+            direction,
+            point: view.origin + direction * distance,
+            distance,
+            pdf,
+        })
+    }
+
+    fn pdf_view(&self, view: &MaskedView, direction: Vec3) -> f32 {
+        match self.portal.intersect(view.origin, direction) {
+            Some(_) => self.pdf_hit(view, direction),
+            None => 0.0,
+        }
+    }
+
+    /// Density of a direction known to pass through the portal: the windowed density in
+    /// `(s, t)` over `|dω / ds dt| = π² J` at the direction itself (the density is
+    /// constant per texel in `(s, t)`, not in solid angle), evaluated at the nearest point
+    /// of the window as rounding may put a direction through the border just outside.
+    #[inline]
+    fn pdf_hit(&self, view: &MaskedView, direction: Vec3) -> f32 {
+        let local = self.map.to_local(direction);
+        let Some(st) = rectify(local) else {
+            return 0.0;
+        };
+        let density = self
+            .map
+            .distribution()
+            .clamped_pdf(&view.window, st, view.energy);
+        let pdf = density / (PI * PI * jacobian(local));
+        if pdf.is_finite() {
+            pdf
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Several portals sampled with portal-masked environment sampling: one rectified map per
+/// distinct orientation, shared by all portals with it; a portal is picked with
+/// probability proportional to the energy visible through it ("portal visible energy
+/// selection" of Bitterli et al. 2015).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaskedEnvSet {
+    portals: Vec<MaskedEnvPortal>,
+    table_count: usize,
+}
+
+impl MaskedEnvSet {
+    /// Builds the maps for `portals` (possibly none), tabulating `luminance(world direction)`
+    /// once per orientation ([`RectifiedEnvMap::matches`]) at `resolution`.
+    pub fn new(
+        portals: Vec<Portal>,
+        resolution: [usize; 2],
+        luminance: impl Fn(Vec3) -> f32,
+    ) -> Result<Self, MaskedEnvError> {
+        let mut maps: Vec<Arc<RectifiedEnvMap>> = Vec::new();
+        let mut masked = Vec::with_capacity(portals.len());
+        for portal in portals {
+            let map = match maps.iter().find(|map| map.matches(&portal)) {
+                Some(map) => map.clone(),
+                None => {
+                    let map = Arc::new(RectifiedEnvMap::for_portal(
+                        &portal, resolution, &luminance,
+                    )?);
+                    maps.push(map.clone());
+                    map
+                }
+            };
+            masked.push(MaskedEnvPortal::new(portal, map)?);
+        }
+        Ok(Self {
+            portals: masked,
+            table_count: maps.len(),
+        })
+    }
+
+    /// The portals, in the order given.
+    pub fn portals(&self) -> &[MaskedEnvPortal] {
+        &self.portals
+    }
+
+    /// Number of portals.
+    pub fn len(&self) -> usize {
+        self.portals.len()
+    }
+
+    /// Whether the set has no portals.
+    pub fn is_empty(&self) -> bool {
+        self.portals.is_empty()
+    }
+
+    /// Number of distinct rectified maps (orientations).
+    pub fn table_count(&self) -> usize {
+        self.table_count
+    }
+
+    /// Calls `f` with every portal's view from `p` (`None` where it does not face `p` or
+    /// shows no energy) and their total energy, kept on the stack for small sets.
+    fn with_views<R>(&self, p: Vec3, f: impl FnOnce(&[Option<MaskedView>], f64) -> R) -> R {
+        const INLINE: usize = 8;
+        let total = |views: &[Option<MaskedView>]| views.iter().flatten().map(|v| v.energy).sum();
+        if self.portals.len() <= INLINE {
+            let mut views = [None; INLINE];
+            for (slot, portal) in views.iter_mut().zip(&self.portals) {
+                *slot = portal.view(p);
+            }
+            let views = &views[..self.portals.len()];
+            f(views, total(views))
+        } else {
+            let views: Vec<_> = self.portals.iter().map(|portal| portal.view(p)).collect();
+            f(&views, total(&views))
+        }
+    }
+
+    /// Probability of selecting portal `index` at `p`: its share of the visible energy.
+    pub fn selection_probability(&self, p: Vec3, index: usize) -> f32 {
+        self.with_views(p, |views, total| match views.get(index) {
+            Some(Some(view)) if total > 0.0 => (view.energy / total) as f32,
+            _ => 0.0,
+        })
+    }
+
+    /// Picks a portal with `u_select` (inverting the cumulative energies, so stratification
+    /// carries over) and samples it with `u`. The pdf is the combined density
+    /// `Σ_i P(i | p) pdf_i(direction)` over every portal the direction passes through,
+    /// exactly as [`pdf`](Self::pdf) returns it. `None` if no energy is visible at `p`.
+    pub fn sample(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<PortalSample> {
+        self.with_views(p, |views, total| {
+            if total <= 0.0 {
+                return None;
+            }
+            let target = f64::from(unit_interval(u_select)) * total;
+            // The last visible portal also catches a target that rounding left at the total.
+            let mut chosen = None;
+            let mut cumulative = 0.0;
+            for (index, view) in views.iter().enumerate() {
+                if let Some(view) = view {
+                    cumulative += view.energy;
+                    chosen = Some((index, view));
+                    if target < cumulative {
+                        break;
+                    }
+                }
+            }
+            let (index, view) = chosen?;
+            let mut sample = self.portals[index].sample_view(view, u)?;
+            sample.pdf = self.combined_pdf(views, total, sample.direction);
+            (sample.pdf > 0.0).then_some(sample)
+        })
+    }
+
+    /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
+    /// `direction` from `p`; 0 if it passes through no portal that shows energy at `p`.
+    pub fn pdf(&self, p: Vec3, direction: Vec3) -> f32 {
+        self.with_views(p, |views, total| self.combined_pdf(views, total, direction))
+    }
+
+    fn combined_pdf(&self, views: &[Option<MaskedView>], total: f64, direction: Vec3) -> f32 {
+        if total <= 0.0 {
+            return 0.0;
+        }
+        let weighted: f64 = views
+            .iter()
+            .zip(&self.portals)
+            .filter_map(|(view, portal)| {
+                let view = view.as_ref()?;
+                Some(view.energy * f64::from(portal.pdf_view(view, direction)))
+            })
+            .sum();
+        (weighted / total) as f32
+    }
+}
