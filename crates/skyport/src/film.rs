@@ -46,35 +46,70 @@ impl PixelFilter {
     }
 }
 
+/// Fractional bits of the fixed-point sums of [`PixelAccumulator`]: a sample's value `v` is
+/// added as the integer `round(v * 2^64)`. Values from 2^-41 (about 4.5e-13) up are exact; the
+/// sum of a pixel saturates at 2^63 (about 9.2e18), far beyond any radiance.
+pub const SUM_FRACTION_BITS: i32 = 64;
+
 /// Running sums of one pixel's samples.
-#[derive(Clone, Copy, Debug, Default)]
+///
+/// The sum of the values is a fixed-point integer (see [`SUM_FRACTION_BITS`]), so adding is
+/// exact and associative: the mean is the same bit for bit whatever the order and grouping of
+/// the samples, which makes passes, resumed renders and merges of renders split across
+/// machines ([`PixelAccumulator::merge`]) identical to one render. The sum of squares, used
+/// only for the variance estimate, is a plain `f64`: equal bit for bit when samples are added
+/// in the same order, equal to rounding after a merge.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelAccumulator {
-    sum: [f64; 3],
+    sum: [i128; 3],
     sum_sq: [f64; 3],
     count: u32,
 }
 
+/// `v` in the fixed point of the sums (saturating; NaN becomes 0).
+#[inline]
+fn to_fixed(v: f64) -> i128 {
+    (v * 2f64.powi(SUM_FRACTION_BITS)).round() as i128
+}
+
 impl PixelAccumulator {
-    /// Adds one radiance sample.
+    /// Adds one radiance sample (finite: the renderer drops others before they get here; a
+    /// NaN channel would add 0 to the sum and NaN to the variance).
     #[inline]
     pub fn add(&mut self, c: Rgb) {
         for (k, v) in c.to_array().into_iter().enumerate() {
             let v = v as f64;
-            self.sum[k] += v;
+            self.sum[k] = self.sum[k].saturating_add(to_fixed(v));
             self.sum_sq[k] += v * v;
         }
-        self.count += 1;
+        self.count = self.count.saturating_add(1);
     }
 
-    /// The running sums `(sum, sum of squares, count)`, exactly as accumulated (for saving a
-    /// render to resume it later; see [`PixelAccumulator::from_sums`]).
-    pub fn sums(&self) -> ([f64; 3], [f64; 3], u32) {
+    /// Adds the samples of `other` (of the same pixel, other sample indices): the mean is bit
+    /// for bit that of adding each of its samples here.
+    pub fn merge(&mut self, other: &PixelAccumulator) {
+        for k in 0..3 {
+            self.sum[k] = self.sum[k].saturating_add(other.sum[k]);
+            self.sum_sq[k] += other.sum_sq[k];
+        }
+        self.count = self.count.saturating_add(other.count);
+    }
+
+    /// Number of samples added.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// The running sums `(sum, sum of squares, count)`, exactly as accumulated: the sum in the
+    /// fixed point of [`SUM_FRACTION_BITS`] (for saving a render to resume it later; see
+    /// [`PixelAccumulator::from_sums`]).
+    pub fn sums(&self) -> ([i128; 3], [f64; 3], u32) {
         (self.sum, self.sum_sq, self.count)
     }
 
     /// An accumulator holding the given running sums, so that adding further samples gives
     /// bit for bit what adding every sample to one accumulator would have.
-    pub fn from_sums(sum: [f64; 3], sum_sq: [f64; 3], count: u32) -> Self {
+    pub fn from_sums(sum: [i128; 3], sum_sq: [f64; 3], count: u32) -> Self {
         Self { sum, sum_sq, count }
     }
 
@@ -87,7 +122,7 @@ impl PixelAccumulator {
         let mut mean = [0.0f32; 3];
         let mut var = [0.0f32; 3];
         for k in 0..3 {
-            let m = self.sum[k] / n;
+            let m = self.sum[k] as f64 * 2f64.powi(-SUM_FRACTION_BITS) / n;
             mean[k] = m as f32;
             if self.count > 1 {
                 var[k] = (((self.sum_sq[k] - n * m * m) / (n - 1.0)).max(0.0) / n) as f32;
@@ -112,10 +147,11 @@ pub struct AccumulationImage {
     pub pixels: Vec<PixelAccumulator>,
 }
 
-/// Magic bytes of [`AccumulationImage::to_bytes`].
-const ACCUMULATION_MAGIC: &[u8; 8] = b"SKYACC01";
-/// Bytes per pixel in [`AccumulationImage::to_bytes`]: six f64 sums and a u32 count.
-const ACCUMULATION_PIXEL_BYTES: usize = 6 * 8 + 4;
+/// Magic bytes of [`AccumulationImage::to_bytes`] (version 2: fixed-point sums).
+const ACCUMULATION_MAGIC: &[u8; 8] = b"SKYACC02";
+/// Bytes per pixel in [`AccumulationImage::to_bytes`]: three i128 sums, three f64 sums of
+/// squares and a u32 count.
+const ACCUMULATION_PIXEL_BYTES: usize = 3 * 16 + 3 * 8 + 4;
 
 impl AccumulationImage {
     /// An image of `width` x `height` pixels with no samples.
@@ -136,12 +172,35 @@ impl AccumulationImage {
         out.extend_from_slice(&self.width.to_le_bytes());
         out.extend_from_slice(&self.height.to_le_bytes());
         for p in &self.pixels {
-            for v in p.sum.iter().chain(&p.sum_sq) {
+            for v in &p.sum {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+            for v in &p.sum_sq {
                 out.extend_from_slice(&v.to_le_bytes());
             }
             out.extend_from_slice(&p.count.to_le_bytes());
         }
         out
+    }
+
+    /// Adds the samples of `other`, an accumulation of the same image with other sample
+    /// indices (another pass of a split render): see [`PixelAccumulator::merge`].
+    pub fn merge(&mut self, other: &AccumulationImage) -> Result<(), String> {
+        if (self.width, self.height) != (other.width, other.height) || self.pixels.len() != other.pixels.len() {
+            return Err(format!("cannot merge a {}x{} accumulation into a {}x{} one", other.width, other.height, self.width, self.height));
+        }
+        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
+            a.merge(b);
+        }
+        Ok(())
+    }
+
+    /// The smallest and largest number of samples of any pixel (`(0, 0)` without pixels).
+    /// They differ only in a render interrupted in the middle of a pass.
+    pub fn sample_counts(&self) -> (u32, u32) {
+        let min = self.pixels.iter().map(|p| p.count).min().unwrap_or(0);
+        let max = self.pixels.iter().map(|p| p.count).max().unwrap_or(0);
+        (min, max)
     }
 
     /// Reads what [`AccumulationImage::to_bytes`] wrote; an error for anything else.
@@ -160,8 +219,9 @@ impl AccumulationImage {
         let pixels = body
             .chunks_exact(ACCUMULATION_PIXEL_BYTES)
             .map(|c| {
-                let f = |k: usize| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-                PixelAccumulator::from_sums([f(0), f(1), f(2)], [f(3), f(4), f(5)], u32_at(c, 48))
+                let i = |k: usize| i128::from_le_bytes(c[16 * k..16 * k + 16].try_into().expect("16 bytes"));
+                let f = |k: usize| f64::from_le_bytes(c[48 + 8 * k..56 + 8 * k].try_into().expect("8 bytes"));
+                PixelAccumulator::from_sums([i(0), i(1), i(2)], [f(0), f(1), f(2)], u32_at(c, 72))
             })
             .collect();
         Ok(Self { width, height, pixels })
@@ -219,5 +279,26 @@ mod tests {
         let bytes = acc.to_bytes();
         assert!(AccumulationImage::from_bytes(&bytes[..bytes.len() - 1]).is_err());
         assert!(AccumulationImage::from_bytes(b"not an accumulation").is_err());
+    }
+
+    #[test]
+    fn merged_sums_equal_one_accumulator_bit_for_bit() {
+        // Values of very different magnitudes, where f64 addition would depend on the order.
+        let values: Vec<Rgb> = (0..200).map(|i| Rgb::new(1e-7 * i as f32, 3.7e4 / (1 + i) as f32, (i % 7) as f32 * 0.1 + 1e-3)).collect();
+        let mut whole = PixelAccumulator::default();
+        values.iter().for_each(|&v| whole.add(v));
+        let mut parts = [PixelAccumulator::default(); 3];
+        for (i, &v) in values.iter().enumerate() {
+            parts[i % 3].add(v);
+        }
+        let mut merged = parts[2];
+        merged.merge(&parts[0]);
+        merged.merge(&parts[1]);
+        assert_eq!(merged.finish().0, whole.finish().0);
+        assert_eq!(merged.count(), 200);
+        let mut a = AccumulationImage::new(2, 1);
+        assert!(a.merge(&AccumulationImage::new(1, 2)).is_err());
+        a.pixels[0] = parts[0];
+        assert_eq!(a.sample_counts(), (0, parts[0].count()));
     }
 }

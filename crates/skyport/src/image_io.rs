@@ -5,7 +5,10 @@
 //! `raw`). [`read_image`] rejects empty images and texels that are NaN, infinite or negative,
 //! naming the file and texel; [`read_rgb`] reads any image unchecked, for comparing renders.
 //!
-//! Writing: [`write_exr`] (linear float32 RGB) and [`write_png`] (sRGB 8-bit with an exposure).
+//! Writing: [`write_exr`] (linear float32 RGB, optionally with text attributes in the header,
+//! see [`write_exr_with_attributes`] and [`read_exr_attributes`]) and [`write_png`] (sRGB
+//! 8-bit with an exposure). Both write a temporary file beside the target and rename it over
+//! the target, so an interrupted write never leaves a truncated image behind.
 
 use std::path::{Path, PathBuf};
 
@@ -180,16 +183,78 @@ pub fn read_exr_rgb(path: &Path) -> Result<(u32, u32, Vec<Rgb>), ImageError> {
 
 /// Writes linear RGB as an OpenEXR file of 32-bit floats (row 0 at the top).
 pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[Rgb]) -> Result<(), ImageError> {
+    write_exr_with_attributes(path, width, height, pixels, &[])
+}
+
+/// Writes linear RGB as an OpenEXR file of 32-bit floats (row 0 at the top), with the text
+/// attributes `(name, value)` in its header (such as skyport's `skyport.spp`), atomically.
+pub fn write_exr_with_attributes(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[Rgb],
+    attributes: &[(&str, String)],
+) -> Result<(), ImageError> {
+    use exr::prelude::*;
     check_len(path, width, height, pixels)?;
     let w = width as usize;
-    exr::prelude::write_rgb_file(path, w, height as usize, |x, y| {
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         let p = pixels[y * w + x];
         (p.x, p.y, p.z)
+    });
+    let mut layer_attributes = LayerAttributes::default();
+    for (name, value) in attributes {
+        let text = |s: &str| Text::from_bytes_unchecked(s.as_bytes().into());
+        layer_attributes.other.insert(text(name), AttributeValue::Text(text(value)));
+    }
+    let image = Image::from_layer(Layer::new((w, height as usize), layer_attributes, Encoding::default(), channels));
+    write_atomically(path, |tmp| {
+        image.write().to_file(tmp).map_err(|e| match e {
+            exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), source },
+            other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
+        })
     })
-    .map_err(|e| match e {
+}
+
+/// The text attributes of an OpenEXR file's first header, as `(name, value)` sorted by name
+/// (values that are not text are left out). Reads only the header.
+pub fn read_exr_attributes(path: &Path) -> Result<Vec<(String, String)>, ImageError> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| match e {
         exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), source },
-        other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
-    })
+        other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },
+    })?;
+    let header = meta.headers.first().ok_or_else(|| ImageError::Decode { path: path.to_path_buf(), message: "no header".into() })?;
+    let text = |t: &exr::meta::attribute::Text| String::from_utf8_lossy(t.bytes()).into_owned();
+    let mut out: Vec<(String, String)> = header
+        .own_attributes
+        .other
+        .iter()
+        .chain(&header.shared_attributes.other)
+        .filter_map(|(k, v)| match v {
+            exr::meta::attribute::AttributeValue::Text(t) => Some((text(k), text(t))),
+            _ => None,
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// Runs `write` on a temporary path beside `path` (same folder, so the rename is atomic on
+/// one file system), then renames it to `path`; removes the temporary file on failure.
+pub fn write_atomically<E: From<ImageError>>(path: &Path, write: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E> {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(name);
+    match write(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| {
+            let _ = std::fs::remove_file(&tmp);
+            E::from(ImageError::Io { path: path.to_path_buf(), source })
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
 }
 
 /// Writes linear RGB as an 8-bit sRGB PNG, scaled by `2^exposure_stops` first and clamped to
@@ -217,9 +282,11 @@ pub fn write_png(
         height,
         len: pixels.len(),
     })?;
-    img.save_with_format(path, image::ImageFormat::Png).map_err(|e| match e {
-        image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
-        other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
+    write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png).map_err(|e| match e {
+            image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
+            other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
+        })
     })
 }
 

@@ -2,9 +2,16 @@
 //!
 //! Rows are the unit of parallel work: each pixel's samples come from its own random
 //! streams, so the image is bit-identical for any number of threads.
+//!
+//! Interruption ([`render_samples`]): a render can be cancelled through an [`AtomicBool`],
+//! checked before each row. The rows in flight finish, the others are left as they were, so
+//! every pixel holds a whole number of samples with consecutive indices and its mean is a
+//! valid estimate; the pixels of the finished rows hold one pass more. Continuing such an
+//! accumulation gives each pixel exactly the samples it lacks, so the final image is bit for
+//! bit that of an uninterrupted render.
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::Vec2;
@@ -65,6 +72,12 @@ pub trait Progress: Sync {
     fn rows_done(&self, done: u64, total: u64, rays: u64);
 }
 
+impl<P: Progress + ?Sized> Progress for &P {
+    fn rows_done(&self, done: u64, total: u64, rays: u64) {
+        (**self).rows_done(done, total, rays);
+    }
+}
+
 /// No progress reporting.
 pub struct NoProgress;
 
@@ -101,7 +114,34 @@ pub fn render_passes(
     let samples = pass_samples(settings.spp, passes)?;
     check_accumulation(scene, acc)?;
     let pool = thread_pool(settings.threads)?;
-    Ok(sweep(&pool, scene, settings, samples, acc, progress))
+    Ok(sweep(&pool, scene, settings, Sweep { samples, fill: false, cancel: None }, acc, progress))
+}
+
+/// Brings every pixel of `acc` to the samples of indices `samples` (`settings.spp` is not
+/// used). A pixel that holds `n` samples is taken to hold the first `n` of the range (as
+/// this function leaves it) and gets the rest, in index order, so an accumulation built by
+/// any sequence of calls with growing `samples.end`, interrupted or not, ends bit for bit as
+/// one call would leave it.
+///
+/// `cancel` is checked before each row: once it is set the rows in flight finish and the
+/// others are skipped (see the module documentation); the stats count the samples taken. An
+/// error if a pixel already holds more samples than the range has.
+pub fn render_samples(
+    scene: &Scene,
+    settings: &RenderSettings,
+    samples: Range<u32>,
+    acc: &mut AccumulationImage,
+    cancel: &AtomicBool,
+    progress: &dyn Progress,
+) -> Result<RenderStats, String> {
+    check_accumulation(scene, acc)?;
+    let len = samples.end.saturating_sub(samples.start);
+    let (_, most) = acc.sample_counts();
+    if most > len {
+        return Err(format!("a pixel already holds {most} samples, more than the {len} of samples {samples:?}"));
+    }
+    let pool = thread_pool(settings.threads)?;
+    Ok(sweep(&pool, scene, settings, Sweep { samples, fill: true, cancel: Some(cancel) }, acc, progress))
 }
 
 /// Renders whole passes of `settings.spp` samples per pixel into `acc`, from pass
@@ -123,7 +163,8 @@ pub fn render_for(
     let mut total = RenderStats::default();
     let mut done = 0u32;
     for pass in passes {
-        let stats = sweep(&pool, scene, settings, pass * settings.spp..(pass + 1) * settings.spp, acc, progress);
+        let samples = pass * settings.spp..(pass + 1) * settings.spp;
+        let stats = sweep(&pool, scene, settings, Sweep { samples, fill: false, cancel: None }, acc, progress);
         total.time += stats.time;
         total.cpu_time = if done == 0 { stats.cpu_time } else { total.cpu_time.zip(stats.cpu_time).map(|(a, b)| a + b) };
         total.samples += stats.samples;
@@ -171,22 +212,34 @@ fn region(scene: &Scene) -> (u32, u32, u32, u32) {
     }
 }
 
-/// Adds the samples of indices `samples` of every pixel to `acc` (whose size was checked).
+/// Which samples one sweep over the image adds.
+struct Sweep<'a> {
+    /// Sample indices.
+    samples: Range<u32>,
+    /// Whether a pixel holding `n` samples already has the first `n` of `samples` (and gets
+    /// only the rest) rather than getting all of them.
+    fill: bool,
+    /// Skip the rows not yet started once this is set.
+    cancel: Option<&'a AtomicBool>,
+}
+
+/// Adds the samples `plan` says to every pixel of `acc` (whose size was checked).
 fn sweep(
     pool: &rayon::ThreadPool,
     scene: &Scene,
     settings: &RenderSettings,
-    samples: Range<u32>,
+    plan: Sweep,
     acc: &mut AccumulationImage,
     progress: &dyn Progress,
 ) -> RenderStats {
+    let Sweep { samples, fill, cancel } = plan;
     let (x0, y0, width, height) = region(scene);
     let filter = PixelFilter::new(scene.settings.film.filter);
     let rows_done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
     let start = Instant::now();
     let cpu_start = process_cpu_time();
-    let rows: Vec<(PathCounters, u64)> = pool.install(|| {
+    let rows: Vec<(PathCounters, u64, u64)> = pool.install(|| {
         acc.pixels
             .par_chunks_mut(width.max(1) as usize)
             .enumerate()
@@ -194,9 +247,15 @@ fn sweep(
                 let y = y0 + row as u32;
                 let mut counters = PathCounters::default();
                 let mut dropped = 0u64;
+                let mut taken = 0u64;
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    return (counters, dropped, taken);
+                }
                 for (col, acc) in pixels.iter_mut().enumerate() {
                     let x = x0 + col as u32;
-                    for s in samples.clone() {
+                    let first = if fill { samples.start.saturating_add(acc.count()) } else { samples.start };
+                    taken += samples.end.saturating_sub(first) as u64;
+                    for s in first..samples.end {
                         let mut sampler = Sampler::new(settings.seed, x, y, s);
                         let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
                         let ray = scene.camera.generate_ray(pos);
@@ -213,7 +272,7 @@ fn sweep(
                 let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
                 let rays = rays_done.fetch_add(counters.rays + counters.shadow_rays, Ordering::Relaxed);
                 progress.rows_done(done, height as u64, rays + counters.rays + counters.shadow_rays);
-                (counters, dropped)
+                (counters, dropped, taken)
             })
             .collect()
     });
@@ -222,11 +281,12 @@ fn sweep(
         (Some(a), Some(b)) => Some(b.saturating_sub(a)),
         _ => None,
     };
-    let mut stats = RenderStats { time, cpu_time, samples: width as u64 * height as u64 * samples.len() as u64, ..Default::default() };
-    for (c, d) in rows {
+    let mut stats = RenderStats { time, cpu_time, ..Default::default() };
+    for (c, d, n) in rows {
         stats.rays += c.rays;
         stats.shadow_rays += c.shadow_rays;
         stats.dropped_samples += d;
+        stats.samples += n;
     }
     stats
 }
@@ -273,5 +333,35 @@ mod tests {
         assert_eq!(timed.to_image(), expected);
         assert!(render_passes(&scene, &passes, 0..1, &mut AccumulationImage::new(3, 3), &NoProgress).is_err());
         assert!(render_passes(&scene, &passes, 0..u32::MAX, &mut acc, &NoProgress).is_err());
+    }
+
+    #[test]
+    fn cancelled_and_continued_render_equals_one_render_bit_for_bit() {
+        let scene = Scene::build(demo_scene(10, 6), &BuildOptions::default()).unwrap();
+        let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+        let settings = RenderSettings { spp: 1, seed: 9, threads: 2, integrator };
+        let mut expected = AccumulationImage::new(10, 6);
+        render_samples(&scene, &settings, 2..7, &mut expected, &AtomicBool::new(false), &NoProgress).unwrap();
+        // Cancel after the third row: only the rows already started are finished.
+        struct CancelAfter<'a>(&'a AtomicBool);
+        impl Progress for CancelAfter<'_> {
+            fn rows_done(&self, done: u64, _total: u64, _rays: u64) {
+                if done >= 3 {
+                    self.0.store(true, Ordering::Relaxed);
+                }
+            }
+        }
+        let cancel = AtomicBool::new(false);
+        let mut acc = AccumulationImage::new(10, 6);
+        let stats = render_samples(&scene, &settings, 2..5, &mut acc, &cancel, &CancelAfter(&cancel)).unwrap();
+        let (lo, hi) = acc.sample_counts();
+        assert!(lo == 0 && hi == 3, "interrupted: counts {lo}..{hi}");
+        assert_eq!(stats.samples, acc.pixels.iter().map(|p| p.count() as u64).sum::<u64>());
+        let none = AtomicBool::new(false);
+        render_samples(&scene, &settings, 2..5, &mut acc, &none, &NoProgress).unwrap();
+        assert_eq!(acc.sample_counts(), (3, 3));
+        render_samples(&scene, &settings, 2..7, &mut acc, &none, &NoProgress).unwrap();
+        assert_eq!(acc.to_image(), expected.to_image());
+        assert!(render_samples(&scene, &settings, 2..4, &mut acc, &none, &NoProgress).is_err(), "more samples than the range");
     }
 }
