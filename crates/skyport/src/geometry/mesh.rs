@@ -24,6 +24,10 @@ pub struct TriangleSoup {
     pub emitters: Vec<u32>,
 }
 
+/// Largest vertex coordinate magnitude a triangle may have (1e15, a tenth of a light year in
+/// metres): squared extents and cross products of edges stay far from `f32::MAX`.
+pub const MAX_COORDINATE: f32 = 1e15;
+
 impl TriangleSoup {
     /// Number of triangles.
     pub fn len(&self) -> usize {
@@ -36,7 +40,9 @@ impl TriangleSoup {
     }
 
     /// Appends a mesh's triangles, tagged with `emitter` (or [`NO_EMITTER`]). Triangles with
-    /// out-of-range indices or non-finite vertices are skipped; the number skipped is returned.
+    /// out-of-range indices, or vertices that are non-finite or beyond [`MAX_COORDINATE`] (where
+    /// bounding-box and intersection arithmetic would overflow), are skipped; the number skipped
+    /// is returned.
     pub fn push_mesh(&mut self, mesh: &MeshDesc, emitter: u32) -> usize {
         let mut skipped = 0;
         let nv = mesh.positions.len();
@@ -47,7 +53,7 @@ impl TriangleSoup {
             }
             let [a, b, c] = tri.map(|i| i as usize);
             let p = [mesh.positions[a], mesh.positions[b], mesh.positions[c]];
-            if !p.iter().all(|v| v.is_finite()) {
+            if !p.iter().all(|v| v.is_finite() && v.abs().max_element() <= MAX_COORDINATE) {
                 skipped += 1;
                 continue;
             }

@@ -202,7 +202,9 @@ pub fn dome_from_env(env: &EnvSpec) -> Result<DomeDesc, SceneError> {
 
 /// A camera looking at the centre of the bounding box of `meshes` and `spheres` from the
 /// direction (1, 0.6, 1), far enough for the bounding sphere to fit a 45 degree vertical
-/// field of view.
+/// field of view. Where that camera is not representable (coordinates so large that the
+/// distance overflows, or so far from the origin that the eye rounds onto the centre), the
+/// camera frames the box [-1, 1]^3 instead: the scene still loads, and `--camera` can fix it.
 pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> CameraDesc {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in meshes.iter().flat_map(|m| m.positions.iter()) {
@@ -216,12 +218,15 @@ pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> CameraDesc {
     if !(lo.is_finite() && hi.is_finite()) {
         (lo, hi) = (Vec3::splat(-1.0), Vec3::ONE);
     }
-    let center = 0.5 * (lo + hi);
-    let radius = (0.5 * (hi - lo).length()).max(1e-3);
-    let fov = 45.0f32;
-    let distance = 1.05 * radius / (0.5 * fov.to_radians()).sin();
-    let eye = center + distance * Vec3::new(1.0, 0.6, 1.0).normalize();
-    CameraSpec { eye, target: center, up: Vec3::Y, fov_degrees: fov }.camera().expect("a valid look-at")
+    let framing = |lo: Vec3, hi: Vec3| {
+        let center = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(1e-3);
+        let fov = 45.0f32;
+        let distance = 1.05 * radius / (0.5 * fov.to_radians()).sin();
+        let eye = center + distance * Vec3::new(1.0, 0.6, 1.0).normalize();
+        CameraSpec { eye, target: center, up: Vec3::Y, fov_degrees: fov }.camera()
+    };
+    framing(lo, hi).or_else(|_| framing(Vec3::splat(-1.0), Vec3::ONE)).expect("the unit box can always be framed")
 }
 
 /// A description for a plain mesh file.
