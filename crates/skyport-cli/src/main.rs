@@ -17,14 +17,17 @@ use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
 use skyport::Diagnostic;
 use skyport::glam::Vec3;
-use skyport::render::{render, Progress, RenderSettings};
+use skyport::render::{Progress, RenderSettings};
 use skyport::scene::description::{PortalDesc, SceneDescription};
 use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 mod bench;
+mod checkpoint;
 mod font;
+mod interrupt;
 mod measure;
+mod merge;
 mod plot;
 mod progress;
 mod reference;
@@ -53,6 +56,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Render a converged reference with the most robust strategy, in passes, resumable.
     Reference(reference::ReferenceArgs),
+    /// Combine renders of disjoint samples (`render --pass I/N`) into one image, weighted by
+    /// sample count; bit-exact when each input's .state file is beside it.
+    Merge(merge::MergeArgs),
 }
 
 #[derive(Args)]
@@ -155,6 +161,43 @@ struct RenderArgs {
     /// for equal-time comparisons; the sample order is fixed.
     #[arg(long, value_parser = timed::parse_duration)]
     time_limit: Option<Duration>,
+    /// Save the accumulated film to FILE (atomically) every --checkpoint-interval, at the end
+    /// and when interrupted; continue it later with --resume FILE.
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// How often to save the checkpoint (e.g. 60s, 5m).
+    #[arg(long, value_name = "TIME", default_value = "60s", value_parser = timed::parse_duration)]
+    checkpoint_interval: Duration,
+    /// Continue the render saved in FILE (give the same options as the render that wrote it);
+    /// a missing FILE starts from the first sample. Keeps checkpointing to FILE unless
+    /// --checkpoint names another file. The result equals an uninterrupted render bit for bit.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
+    /// Render only the I-th (1-based) of N disjoint sets of sample indices (for splitting a
+    /// render across machines; `skyport merge` combines the outputs). Its exact sums go to
+    /// <output>.state (or --checkpoint FILE) for a bit-exact merge.
+    #[arg(long, value_name = "I/N", value_parser = parse_pass)]
+    pass: Option<(u32, u32)>,
+}
+
+/// Parses `--pass I/N` (1 <= I <= N).
+fn parse_pass(text: &str) -> Result<(u32, u32), String> {
+    let parsed = text.split_once('/').and_then(|(i, n)| Some((i.trim().parse::<u32>().ok()?, n.trim().parse::<u32>().ok()?)));
+    match parsed {
+        Some((i, n)) if (1..=n).contains(&i) => Ok((i, n)),
+        _ => Err(format!("--pass '{text}': expected I/N with 1 <= I <= N, e.g. 3/8")),
+    }
+}
+
+/// The sample indices of pass `i` of `n` (1-based) of a render of `spp` samples per pixel:
+/// consecutive blocks, as equal as can be, whose union is `0..spp`.
+fn pass_range(spp: u32, (i, n): (u32, u32)) -> Result<std::ops::Range<u32>> {
+    let at = |k: u32| (spp as u64 * k as u64 / n as u64) as u32;
+    let range = at(i - 1)..at(i);
+    if range.is_empty() {
+        bail!("pass {i}/{n} of a {spp}-spp render has no samples: split it into at most {spp} passes");
+    }
+    Ok(range)
 }
 
 #[derive(Args)]
@@ -176,9 +219,14 @@ fn main() -> ExitCode {
         Command::Demo(args) => run_demo(args),
         Command::Bench(args) => bench::run_bench(args),
         Command::Reference(args) => reference::run_reference(args),
+        Command::Merge(args) => merge::run_merge(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<interrupt::Interrupted>().is_some() => {
+            eprintln!("{e:#}");
+            ExitCode::from(interrupt::EXIT_INTERRUPTED)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
@@ -295,24 +343,69 @@ fn run_render(args: RenderArgs) -> Result<()> {
         scene.accel_build_time().as_secs_f64(),
         load_time.as_secs_f64()
     );
-    let samples_per_row = match film.crop {
-        Some(c) => c.width,
-        None => film.width,
-    } as u64
-        * spp as u64;
-    let reference = args.reference.as_deref().map(|p| measure::read_reference(p, skyport::render::image_size(&scene))).transpose()?;
-    let (image, stats) = if let Some(limit) = args.time_limit {
-        let (image, stats, reached) = timed::render_timed(&scene, &settings, limit, args.spp, args.quiet)?;
-        eprintln!("time limit {} s: {reached} spp reached in whole 1-spp passes", limit.as_secs_f64());
-        (image, stats)
-    } else {
-        let bar = BarProgress::new(args.quiet, samples_per_row);
-        let (image, stats) = render(&scene, &settings, &bar).map_err(anyhow::Error::msg)?;
-        bar.finish();
-        (image, stats)
-    };
+    let (width, height) = skyport::render::image_size(&scene);
+    let reference = args.reference.as_deref().map(|p| measure::read_reference(p, (width, height))).transpose()?;
     let output = args.output.clone().unwrap_or_else(|| default_output(&args));
-    write_outputs(&output, &image, args.exposure)?;
+    output_kind(&output)?;
+    // Without --spp a time limit alone bounds the render.
+    let total_spp = match (args.time_limit, args.spp) {
+        (Some(_), None) => u32::MAX,
+        _ => spp,
+    };
+    let samples = match args.pass {
+        Some(pass) => pass_range(total_spp, pass)?,
+        None => 0..total_spp,
+    };
+    let identity = render_identity(&args, &settings, total_spp);
+    let checkpoint = args.checkpoint.clone().or_else(|| args.resume.clone()).or_else(|| args.pass.map(|_| checkpoint::state_path(&output)));
+    let mut state = initial_state(args.resume.as_deref(), &identity, samples.start, (width, height))?;
+    if let Some((i, n)) = args.pass {
+        eprintln!("pass {i}/{n}: samples {}..{} of {total_spp}", samples.start, samples.end);
+    }
+    let (lo, hi) = state.acc.sample_counts();
+    if hi > 0 {
+        let done = if hi > lo { format!("{lo}..{hi}") } else { lo.to_string() };
+        eprintln!("resuming {}: {done} of {} spp done", args.resume.as_deref().unwrap_or(Path::new("")).display(), samples.len());
+    }
+    let cancel = interrupt::install()?;
+    let plan = checkpoint::Plan {
+        samples: samples.clone(),
+        time_limit: args.time_limit,
+        checkpoint: checkpoint.as_deref().map(|p| (p, args.checkpoint_interval)),
+        cancel,
+    };
+    let outcome = if let Some(limit) = args.time_limit {
+        let bar = progress::RunsBar::new(args.quiet, vec![(format!("1-spp passes for {} s", limit.as_secs_f64()), progress::Work::Time(limit))]);
+        bar.start(0);
+        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|_| Box::new(&bar));
+        bar.finish();
+        outcome?
+    } else {
+        let bar = BarProgress::new(args.quiet, width as u64);
+        let todo = samples.len() as u64 - state.acc.sample_counts().0 as u64;
+        let rows = std::cell::Cell::new(0u64);
+        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|chunk| {
+            let base = rows.get();
+            rows.set(base + chunk as u64 * height as u64);
+            Box::new(ChunkProgress { bar: &bar, base, per_row: chunk as u64, total: todo * height as u64 })
+        });
+        bar.finish();
+        outcome?
+    };
+    let stats = outcome.stats;
+    let (lo, hi) = state.acc.sample_counts();
+    if hi == 0 {
+        return Err(interrupt::Interrupted("stopped before the first sample: nothing written".into()).into());
+    }
+    if args.time_limit.is_some() {
+        eprintln!("time limit {} s: {lo} spp reached in whole 1-spp passes", args.time_limit.unwrap_or_default().as_secs_f64());
+    }
+    let image = state.acc.to_image();
+    let mut attributes: Vec<(String, String)> = identity.iter().map(|(k, v)| (format!("skyport.{k}"), v.clone())).collect();
+    attributes.push(("skyport.samples".into(), format!("{}..{}", samples.start, samples.start + hi)));
+    attributes.push(("skyport.spp".into(), lo.to_string()));
+    attributes.push(("skyport.sppMax".into(), hi.to_string()));
+    write_outputs(&output, &image, args.exposure, &attributes)?;
     eprintln!(
         "rendered in {:.2} s{}: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",
         stats.time.as_secs_f64(),
@@ -323,11 +416,98 @@ fn run_render(args: RenderArgs) -> Result<()> {
         stats.shadow_rays,
         if stats.dropped_samples > 0 { format!(", {} non-finite samples dropped", stats.dropped_samples) } else { String::new() }
     );
-    eprintln!("wrote {}", output.display());
+    let spp_text = if hi > lo { format!("{lo} to {hi} spp per pixel") } else { format!("{lo} spp") };
+    eprintln!("wrote {} ({spp_text})", output.display());
+    if let Some(path) = &checkpoint {
+        eprintln!("checkpoint {} ({} saved)", path.display(), outcome.checkpoints);
+    }
     if let Some(reference) = &reference {
         measure::print_metrics(&skyport::experiment::measure(&image, reference).map_err(anyhow::Error::msg)?);
     }
+    if outcome.interrupted {
+        let resume = checkpoint.as_ref().map_or(String::new(), |p| format!("; continue with --resume {}", p.display()));
+        return Err(interrupt::Interrupted(format!("{spp_text} of {} written{resume}", samples.len())).into());
+    }
     Ok(())
+}
+
+/// The state a render starts from: the checkpoint `resume` if given and present (checked
+/// against `identity`, the image size and the first sample index), else no samples.
+fn initial_state(resume: Option<&Path>, identity: &[(String, String)], first: u32, (width, height): (u32, u32)) -> Result<checkpoint::State> {
+    let fresh = || checkpoint::State::new(identity.to_vec(), first, width, height);
+    let Some(path) = resume else { return Ok(fresh()) };
+    let Some(saved) = checkpoint::State::load(path, "state file")? else {
+        eprintln!("note: no checkpoint {} yet: starting from the first sample", path.display());
+        return Ok(fresh());
+    };
+    saved.check_identity(path, identity)?;
+    if (saved.acc.width, saved.acc.height) != (width, height) || saved.first != first {
+        bail!("{} holds samples from {} of a {}x{} image, not from {first} of {width}x{height}", path.display(), saved.first, saved.acc.width, saved.acc.height);
+    }
+    Ok(checkpoint::State { identity: identity.to_vec(), ..saved })
+}
+
+/// What determines a render's image, as `(key, value)` pairs: saved in checkpoints (a resumed
+/// render must match) and, prefixed with `skyport.`, in the EXR header (merged passes must
+/// match, but for `pass`).
+fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32) -> Vec<(String, String)> {
+    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+    let scene = match &args.scene {
+        Some(p) if !args.demo => canonical(p),
+        _ => "demo".into(),
+    };
+    let env = match &args.env {
+        Some(e) if e.to_str().is_some_and(|t| t.starts_with("constant:")) => e.display().to_string(),
+        Some(e) => canonical(e),
+        None => "scene".into(),
+    };
+    let size = match (args.width, args.height) {
+        (Some(w), Some(h)) => format!("{w}x{h}"),
+        _ => "scene".into(),
+    };
+    let ds = &settings.integrator.dome_sampling;
+    let pairs = [
+        ("scene", scene),
+        ("size", size),
+        ("defines", args.define.join(" ")),
+        ("env", env),
+        ("camera", args.camera.clone().unwrap_or_else(|| "scene".into())),
+        ("portals", args.portal.join(" ")),
+        ("max_depth", args.max_depth.map_or("scene".into(), |d| d.to_string())),
+        ("accel", args.accel.name().into()),
+        ("strategy", ds.strategy().name().into()),
+        ("portal_pick", reference::pick_name(args.portal_pick).into()),
+        ("portal_weight", args.portal_weight.map_or("scene".into(), |w| w.to_string())),
+        ("seed", settings.seed.to_string()),
+        ("spp_total", total_spp.to_string()),
+        ("pass", args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
+    ];
+    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+}
+
+/// Maps the rows of one chunk of passes onto the render's bar.
+struct ChunkProgress<'a> {
+    bar: &'a BarProgress,
+    /// Row-passes finished before this chunk.
+    base: u64,
+    /// Passes in this chunk (row-passes per finished row).
+    per_row: u64,
+    /// Row-passes of the whole render.
+    total: u64,
+}
+
+impl Progress for ChunkProgress<'_> {
+    fn rows_done(&self, done: u64, _total: u64, rays: u64) {
+        self.bar.rows_done(self.base + done * self.per_row, self.total, rays);
+    }
+}
+
+/// Checks that `output` ends in .exr or .png.
+fn output_kind(output: &Path) -> Result<()> {
+    match output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("exr" | "png") => Ok(()),
+        _ => bail!("output {} must end in .exr or .png", output.display()),
+    }
 }
 
 fn default_output(args: &RenderArgs) -> PathBuf {
@@ -337,11 +517,13 @@ fn default_output(args: &RenderArgs) -> PathBuf {
     }
 }
 
-fn write_outputs(output: &Path, image: &skyport::film::Image, exposure: f32) -> Result<()> {
+/// Writes the EXR (with `attributes` in its header) and its PNG preview, or only a PNG.
+fn write_outputs(output: &Path, image: &skyport::film::Image, exposure: f32, attributes: &[(String, String)]) -> Result<()> {
     let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
         "exr" => {
-            image_io::write_exr(output, image.width, image.height, &image.pixels)?;
+            let attributes: Vec<(&str, String)> = attributes.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+            image_io::write_exr_with_attributes(output, image.width, image.height, &image.pixels, &attributes)?;
             image_io::write_png(&output.with_extension("png"), image.width, image.height, &image.pixels, exposure)?;
         }
         "png" => image_io::write_png(output, image.width, image.height, &image.pixels, exposure)?,

@@ -2,32 +2,30 @@
 //! and resumable.
 //!
 //! After every pass the image is written to the output, and the exact per-pixel sums go to
-//! `<output>.state` (a short text header naming everything that determines the image, then
-//! the sums as binary, see `AccumulationImage::to_bytes`). Running the same command again
+//! `<output>.state` (the state format of `render --checkpoint`, see [`crate::checkpoint`]: a
+//! short text header naming everything that determines the image, then the sums as binary).
+//! Running the same command again
 //! continues from there, and asking for more samples refines a finished reference. Because
 //! each pixel's samples are added in index order whatever the passes, the result is bit for
 //! bit the image of one uninterrupted `skyport render` with the same seed and strategy.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use skyport::experiment::{render_settings, RunSettings};
-use skyport::film::AccumulationImage;
 use skyport::image_io;
 use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::render::{image_size, render_passes};
 
 use crate::bench::{portal_weight, strategies_for};
+use crate::checkpoint::{state_path, State};
 use crate::progress::{RunsBar, Work};
 use crate::scene_args::SceneArgs;
 
 /// Seed of references: unlike the default of `render` and `bench` (0), so that a reference
 /// never shares random streams with the images measured against it.
 pub const REFERENCE_SEED: u64 = 1_000_003;
-
-/// First line of a state file.
-const STATE_MAGIC: &str = "skyport reference state 1";
 
 /// Options of `skyport reference`.
 #[derive(Args, Debug)]
@@ -66,22 +64,8 @@ pub struct ReferenceArgs {
     quiet: bool,
 }
 
-/// A saved reference in progress: what determines the image, and the sums so far.
-struct State {
-    /// `(key, value)` pairs (escaped with `str::escape_default` as read from a file).
-    identity: Vec<(String, String)>,
-    samples: u32,
-    acc: AccumulationImage,
-}
-
-/// The state file beside `output`.
-fn state_path(output: &Path) -> PathBuf {
-    let mut name = output.as_os_str().to_owned();
-    name.push(".state");
-    PathBuf::from(name)
-}
-
-fn pick_name(p: PortalPick) -> &'static str {
+/// The command-line name of a portal pick (`--portal-pick`).
+pub(crate) fn pick_name(p: PortalPick) -> &'static str {
     match p {
         PortalPick::Uniform => "uniform",
         PortalPick::SolidAngle => "solid-angle",
@@ -114,23 +98,29 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
     ]);
     let (width, height) = image_size(&scene);
     let state_file = state_path(&output);
-    let mut state = match load_state(&state_file) {
+    let fresh = || State::new(identity.clone(), 0, width, height);
+    let mut state = match State::load(&state_file, "reference state") {
         Ok(Some(saved)) if !args.restart => {
-            check_identity(&state_file, &saved.identity, &identity)?;
+            saved.check_identity(&state_file, &identity).map_err(|e| e.context("use --restart to start over"))?;
             if (saved.acc.width, saved.acc.height) != (width, height) {
                 bail!("{} holds a {}x{} image but the scene renders {width}x{height}: use --restart to start over", state_file.display(), saved.acc.width, saved.acc.height);
             }
+            let (lo, hi) = saved.acc.sample_counts();
+            if saved.first != 0 || lo != hi {
+                bail!("{} is not a reference state (its pixels hold samples {}..{} to {}..{}): use --restart to start over", state_file.display(), saved.first, saved.first + lo, saved.first, saved.first + hi);
+            }
             State { identity: identity.clone(), ..saved }
         }
-        Ok(_) => State { identity: identity.clone(), samples: 0, acc: AccumulationImage::new(width, height) },
+        Ok(_) => fresh(),
         Err(e) if args.restart => {
             eprintln!("warning: ignoring {}: {e:#}", state_file.display());
-            State { identity: identity.clone(), samples: 0, acc: AccumulationImage::new(width, height) }
+            fresh()
         }
         Err(e) => return Err(e.context("use --restart to start over")),
     };
-    if state.samples > args.spp {
-        bail!("{} already has {} spp, more than --spp {}: ask for {} or more, or use --restart", state_file.display(), state.samples, args.spp, state.samples);
+    let done = state.acc.sample_counts().0;
+    if done > args.spp {
+        bail!("{} already has {done} spp, more than --spp {}: ask for {done} or more, or use --restart", state_file.display(), args.spp);
     }
     eprintln!(
         "reference {}: {width}x{height} px, {} spp of {} (seed {}), {} done, passes of {} spp",
@@ -138,11 +128,11 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
         args.spp,
         strategy.name(),
         run.seed,
-        state.samples,
+        done,
         args.pass_spp
     );
     let settings = render_settings(&scene, strategy, &run);
-    let passes: Vec<(u32, u32)> = (state.samples..args.spp)
+    let passes: Vec<(u32, u32)> = (done..args.spp)
         .step_by(args.pass_spp as usize)
         .map(|a| (a, a.saturating_add(args.pass_spp).min(args.spp)))
         .collect();
@@ -157,88 +147,18 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
         let stats = render_passes(&scene, &settings, a..b, &mut state.acc, &bar).map_err(anyhow::Error::msg)?;
         bar.end();
         seconds += stats.time.as_secs_f64();
-        state.samples = b;
         let image = state.acc.to_image();
         image_io::write_exr(&output, image.width, image.height, &image.pixels)?;
-        save_state(&state_file, &state)?;
+        state.save(&state_file)?;
     }
     bar.finish();
     if passes.is_empty() {
         let image = state.acc.to_image();
         image_io::write_exr(&output, image.width, image.height, &image.pixels)?;
-        eprintln!("{} already has {} spp: nothing to render", state_file.display(), state.samples);
+        eprintln!("{} already has {done} spp: nothing to render", state_file.display());
     } else {
         eprintln!("rendered samples {}..{} in {seconds:.1} s", passes[0].0, args.spp);
     }
-    eprintln!("wrote {} ({} spp); state in {} (rerun with a larger --spp to refine)", output.display(), state.samples, state_file.display());
+    eprintln!("wrote {} ({} spp); state in {} (rerun with a larger --spp to refine)", output.display(), state.acc.sample_counts().0, state_file.display());
     Ok(())
-}
-
-/// Checks that the state was made with the `wanted` settings (compared as stored: escaped).
-fn check_identity(path: &Path, saved: &[(String, String)], wanted: &[(String, String)]) -> Result<()> {
-    let get = |k: &str| saved.iter().find(|(key, _)| key == k).map(|(_, v)| v.as_str()).unwrap_or("");
-    let diffs: Vec<String> = wanted
-        .iter()
-        .map(|(k, v)| (k, v.escape_default().to_string()))
-        .filter(|(k, v)| get(k) != v)
-        .map(|(k, v)| format!("{k} was '{}', now '{v}'", get(k)))
-        .collect();
-    if !diffs.is_empty() {
-        bail!("{} was made with other settings ({}): use the same options to continue, or --restart", path.display(), diffs.join("; "));
-    }
-    Ok(())
-}
-
-/// The state file's bytes: the magic line, `key=value` lines, `samples=N`, `end`, then
-/// the sums.
-fn state_bytes(state: &State) -> Vec<u8> {
-    let mut text = format!("{STATE_MAGIC}\n");
-    for (k, v) in &state.identity {
-        text.push_str(&format!("{k}={}\n", v.escape_default()));
-    }
-    text.push_str(&format!("samples={}\nend\n", state.samples));
-    let mut bytes = text.into_bytes();
-    bytes.extend(state.acc.to_bytes());
-    bytes
-}
-
-/// Writes the state atomically (a temporary file renamed over the old one).
-fn save_state(path: &Path, state: &State) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, state_bytes(state)).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
-}
-
-/// Reads a state file; `None` when there is none.
-fn load_state(path: &Path) -> Result<Option<State>> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let bad = |why: &str| anyhow::anyhow!("{} is not a skyport reference state: {why}", path.display());
-    let end = bytes.windows(5).position(|w| w == b"\nend\n").ok_or_else(|| bad("no header end"))?;
-    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("header is not text"))?;
-    let mut lines = header.lines();
-    if lines.next() != Some(STATE_MAGIC) {
-        return Err(bad("unknown format"));
-    }
-    let mut identity = Vec::new();
-    let mut samples = None;
-    for line in lines {
-        let (k, v) = line.split_once('=').ok_or_else(|| bad("a header line without '='"))?;
-        if k == "samples" {
-            samples = Some(v.parse::<u32>().map_err(|_| bad("bad sample count"))?);
-        } else {
-            identity.push((k.to_string(), v.to_string()));
-        }
-    }
-    let samples = samples.ok_or_else(|| bad("no sample count"))?;
-    let acc = AccumulationImage::from_bytes(&bytes[end + 5..]).map_err(|e| bad(&e))?;
-    if acc.pixels.iter().any(|p| p.sums().2 != samples) {
-        return Err(bad("the sums do not hold the stated number of samples"));
-    }
-    Ok(Some(State { identity, samples, acc }))
 }

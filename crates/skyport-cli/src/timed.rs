@@ -1,29 +1,9 @@
 //! `render --time-limit`: whole passes of one sample per pixel until the time is up, for
-//! equal-time comparisons. Pass `k` always takes sample index `k` of every pixel, so the
-//! image depends only on the number of passes reached.
+//! equal-time comparisons (the render loop is `checkpoint::render_checkpointed`). Pass `k`
+//! always takes sample index `k` of every pixel, so the image depends only on the number of
+//! passes reached. Here: parsing the durations of `--time-limit` and `--checkpoint-interval`.
 
 use std::time::Duration;
-
-use anyhow::Result;
-use skyport::film::{AccumulationImage, Image};
-use skyport::render::{image_size, render_for, RenderSettings, RenderStats};
-use skyport::scene::Scene;
-
-use crate::progress::{RunsBar, Work};
-
-/// Renders 1-spp passes for `limit` (at most `max_spp` of them); returns the image, the
-/// stats and the samples per pixel reached.
-pub fn render_timed(scene: &Scene, settings: &RenderSettings, limit: Duration, max_spp: Option<u32>, quiet: bool) -> Result<(Image, RenderStats, u32)> {
-    let (width, height) = image_size(scene);
-    let mut acc = AccumulationImage::new(width, height);
-    let settings = RenderSettings { spp: 1, ..settings.clone() };
-    let bar = RunsBar::new(quiet, vec![(format!("1-spp passes for {} s", limit.as_secs_f64()), Work::Time(limit))]);
-    bar.start(0);
-    let result = render_for(scene, &settings, 0..max_spp.unwrap_or(u32::MAX), limit, &mut acc, &bar);
-    bar.finish();
-    let (passes, stats) = result.map_err(anyhow::Error::msg)?;
-    Ok((acc.to_image(), stats, passes))
-}
 
 /// Parses a duration: a number with an optional unit `ms`, `s` (default), `m` or `h`, e.g.
 /// `10s`, `1.5m`, `500ms`, `30`. Must be positive and finite.

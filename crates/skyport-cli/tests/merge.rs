@@ -1,0 +1,105 @@
+//! `render --pass I/N` and `skyport merge`: the passes hold disjoint sample indices whose
+//! union is `0..spp`, and merging them (in any order) equals the single render bit for bit;
+//! renders that do not belong together are refused with a clear message.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn skyport(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).output().expect("the skyport binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skyport-merge-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn ok(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "failed ({:?}):\n{stderr}", out.status.code());
+    stderr
+}
+
+fn refused(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks '{n}':\n{stderr}");
+    }
+}
+
+fn pixels(path: &Path) -> Vec<skyport::Rgb> {
+    skyport::image_io::read_exr_rgb(path).unwrap().2
+}
+
+fn attribute(path: &Path, name: &str) -> String {
+    let attributes = skyport::image_io::read_exr_attributes(path).unwrap();
+    attributes.into_iter().find(|(k, _)| k == name).unwrap_or_else(|| panic!("{} has no {name}", path.display())).1
+}
+
+fn render(size: (&str, &str), seed: &str, extra: &[&str]) -> Output {
+    let base = ["render", "--demo", "--width", size.0, "--height", size.1, "--seed", seed, "--spp", "10", "--quiet"];
+    skyport(&[&base[..], extra].concat())
+}
+
+#[test]
+fn merged_passes_equal_the_single_render_bit_for_bit() {
+    let dir = scratch("exact");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    ok(&render(("24", "16"), "7", &["-o", &p("full.exr")]));
+    let mut ranges = Vec::new();
+    for i in 1..=3 {
+        let stderr = ok(&render(("24", "16"), "7", &["--pass", &format!("{i}/3"), "-o", &p(&format!("p{i}.exr"))]));
+        assert!(stderr.contains(&format!("pass {i}/3")), "{stderr}");
+        assert!(dir.join(format!("p{i}.exr.state")).exists(), "a pass keeps its exact sums beside its image");
+        ranges.push(attribute(&dir.join(format!("p{i}.exr")), "skyport.samples"));
+    }
+    assert_eq!(ranges, ["0..3", "3..6", "6..10"], "disjoint sample indices whose union is 0..spp");
+    let stderr = ok(&skyport(&["merge", &p("p2.exr"), &p("p3.exr"), &p("p1.exr"), "-o", &p("merged.exr")]));
+    assert!(stderr.contains("exact sums"), "{stderr}");
+    assert_eq!(pixels(&dir.join("merged.exr")), pixels(&dir.join("full.exr")), "merged passes != single render");
+    assert_eq!(attribute(&dir.join("merged.exr"), "skyport.spp"), "10");
+    assert_eq!(attribute(&dir.join("merged.exr"), "skyport.samples"), "0..10");
+    assert!(dir.join("merged.png").exists());
+    // State files merge directly too; two of three passes give a partial image of 7 spp.
+    ok(&skyport(&["merge", &p("p1.exr.state"), &p("p3.exr.state"), "-o", &p("partial.exr")]));
+    assert_eq!(attribute(&dir.join("partial.exr"), "skyport.samples"), "0..3,6..10");
+    assert_eq!(attribute(&dir.join("partial.exr"), "skyport.spp"), "7");
+
+    // Without the states: the float means, weighted by sample count, agree to rounding.
+    let floats = scratch("floats");
+    for i in 1..=3 {
+        std::fs::copy(dir.join(format!("p{i}.exr")), floats.join(format!("p{i}.exr"))).unwrap();
+    }
+    let f = |n: &str| floats.join(n).to_str().unwrap().to_string();
+    let stderr = ok(&skyport(&["merge", &f("p1.exr"), &f("p2.exr"), &f("p3.exr"), "-o", &f("merged.exr")]));
+    assert!(stderr.contains("float means") && stderr.contains("note: no state"), "{stderr}");
+    let (a, b) = (pixels(&floats.join("merged.exr")), pixels(&dir.join("full.exr")));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((*x - *y).abs().max_element() <= 1e-5 * y.max_element().max(1.0), "{x} vs {y}");
+    }
+}
+
+#[test]
+fn merge_refuses_renders_that_do_not_belong_together() {
+    let dir = scratch("refuse");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    ok(&render(("24", "16"), "7", &["--pass", "1/2", "-o", &p("a.exr")]));
+    ok(&render(("24", "16"), "8", &["--pass", "2/2", "-o", &p("seed.exr")]));
+    ok(&render(("16", "16"), "7", &["--pass", "2/2", "-o", &p("size.exr")]));
+    refused(&skyport(&["merge", &p("a.exr"), &p("seed.exr"), "-o", &p("m.exr")]), &["different settings", "seed '7' vs '8'"]);
+    refused(&skyport(&["merge", &p("a.exr"), &p("size.exr"), "-o", &p("m.exr")]), &["is 16x16", "is 24x16"]);
+    refused(&skyport(&["merge", &p("a.exr"), &p("a.exr.state"), "-o", &p("m.exr")]), &["overlap", "count samples twice"]);
+    skyport::image_io::write_exr(&dir.join("foreign.exr"), 24, 16, &[skyport::Rgb::ONE; 24 * 16]).unwrap();
+    refused(&skyport(&["merge", &p("a.exr"), &p("foreign.exr"), "-o", &p("m.exr")]), &["no skyport sample counts"]);
+    refused(&skyport(&["merge", &p("a.exr"), &p("missing.exr"), "-o", &p("m.exr")]), &["missing.exr"]);
+    refused(&skyport(&["merge", &p("a.exr"), "-o", &p("m.png")]), &["must be an .exr"]);
+    for bad in ["0/3", "4/3", "x", "1/0"] {
+        let out = render(("24", "16"), "7", &["--pass", bad, "-o", &p("bad.exr")]);
+        assert_eq!(out.status.code(), Some(2), "--pass {bad}: clap rejects it");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("expected I/N"));
+    }
+    refused(&render(("24", "16"), "7", &["--pass", "1/11", "-o", &p("bad.exr")]), &["has no samples", "at most 10 passes"]);
+}
