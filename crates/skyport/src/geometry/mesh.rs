@@ -39,12 +39,16 @@ impl TriangleSoup {
         self.positions.is_empty()
     }
 
-    /// Appends a mesh's triangles, tagged with `emitter` (or [`NO_EMITTER`]). Triangles with
-    /// out-of-range indices, or vertices that are non-finite or beyond [`MAX_COORDINATE`] (where
-    /// bounding-box and intersection arithmetic would overflow), are skipped; the number skipped
-    /// is returned.
+    /// Appends a mesh's triangles, tagged with `emitter` (or [`NO_EMITTER`]). Skipped, and
+    /// counted in the returned number: triangles with out-of-range indices; with vertices that
+    /// are non-finite or beyond [`MAX_COORDINATE`] (where bounding-box and intersection
+    /// arithmetic would overflow); of zero area (no ray can hit them, no light leaves them);
+    /// and exact repeats of an earlier triangle of the mesh (the same three positions). Many
+    /// coincident triangles would otherwise make the BVH a chain deeper than its traversal
+    /// stack.
     pub fn push_mesh(&mut self, mesh: &MeshDesc, emitter: u32) -> usize {
         let mut skipped = 0;
+        let mut seen = std::collections::HashSet::new();
         let nv = mesh.positions.len();
         for tri in &mesh.indices {
             if tri.iter().any(|&i| i as usize >= nv) {
@@ -54,6 +58,15 @@ impl TriangleSoup {
             let [a, b, c] = tri.map(|i| i as usize);
             let p = [mesh.positions[a], mesh.positions[b], mesh.positions[c]];
             if !p.iter().all(|v| v.is_finite() && v.abs().max_element() <= MAX_COORDINATE) {
+                skipped += 1;
+                continue;
+            }
+            // The positions' bits, rotated to start at the smallest, identify the triangle
+            // (the same winding); `+ 0.0` makes -0.0 and 0.0 one value.
+            let bits = p.map(|v| (v + Vec3::ZERO).to_array().map(f32::to_bits));
+            let first = (0..3).min_by_key(|&k| bits[k]).unwrap_or(0);
+            let key = [bits[first], bits[(first + 1) % 3], bits[(first + 2) % 3]];
+            if (p[1] - p[0]).cross(p[2] - p[0]) == Vec3::ZERO || !seen.insert(key) {
                 skipped += 1;
                 continue;
             }

@@ -97,7 +97,7 @@ impl Scene {
                 warnings.push(Diagnostic::new(
                     &source,
                     None,
-                    format!("mesh '{}': skipped {skipped} triangles with bad indices or non-finite or out-of-range (beyond 1e15) vertices", mesh.name),
+                    format!("mesh '{}': skipped {skipped} triangles with bad indices, non-finite or out-of-range (beyond 1e15) vertices, zero area, or repeating another", mesh.name),
                 ));
             }
             if emitter != NO_EMITTER {

@@ -131,7 +131,17 @@ pub fn build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Box<d
 /// [`build`], returning the backend's error instead of panicking (only Embree can fail).
 pub fn try_build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Box<dyn Accel>, String> {
     Ok(match kind {
-        AccelKind::Obvhs => Box::new(ObvhsAccel::new(triangles, masked)),
+        AccelKind::Obvhs => {
+            let accel = ObvhsAccel::new(triangles, masked);
+            let depth = accel.depth();
+            if depth > obvhs::MAX_DEPTH {
+                return Err(format!(
+                    "the geometry makes a BVH {depth} levels deep, more than obvhs traverses ({}): are many triangles coincident? (--accel embree may cope)",
+                    obvhs::MAX_DEPTH
+                ));
+            }
+            Box::new(accel)
+        }
         #[cfg(feature = "embree")]
         AccelKind::Embree => Box::new(EmbreeAccel::new(triangles, masked)?),
     })
@@ -389,5 +399,32 @@ mod tests {
         let (tris, masked) = quad_stack();
         let accel = EmbreeAccel::new(&tris, &masked).unwrap();
         accel.intersect(&Ray::new(Vec3::new(0.3, -0.2, 1.5), Vec3::Z), f32::INFINITY, &|_| panic!("filter panicked"));
+    }
+
+    /// Found by fuzzing: many coincident triangles made obvhs build a chain deeper than its
+    /// traversal stack. Repeats and zero-area triangles are skipped per mesh; what remains
+    /// (coincident copies in different meshes) is an error, not a wrong traversal.
+    #[test]
+    fn coincident_triangles_never_make_an_untraversable_bvh() {
+        use crate::geometry::mesh::TriangleSoup;
+        use crate::scene::description::MeshDesc;
+        let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let mesh = MeshDesc {
+            name: "repeats".into(),
+            positions: (0..400).flat_map(|_| tri).chain([Vec3::ONE; 3]).collect(),
+            normals: None,
+            uvs: None,
+            indices: (0..401).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect(),
+            material: 0,
+            emission: None,
+        };
+        let mut soup = TriangleSoup::default();
+        assert_eq!(soup.push_mesh(&mesh, crate::geometry::mesh::NO_EMITTER), 400, "399 repeats and one point skipped");
+        assert_eq!(soup.len(), 1);
+        let copies = vec![tri; 600];
+        let e = try_build(AccelKind::Obvhs, &copies, &vec![false; 600]).err().expect("600 coincident triangles are refused");
+        assert!(e.contains("levels deep"), "{e}");
+        let accel = try_build(AccelKind::Obvhs, &floor(), &[false, false]).unwrap();
+        assert!(accel.intersect(&Ray::new(Vec3::new(1.0, 1.0, 1.0), -Vec3::Y), f32::INFINITY, &accept_all).is_some());
     }
 }

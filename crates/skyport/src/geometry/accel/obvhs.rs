@@ -57,6 +57,9 @@ pub struct ObvhsAccel {
 
 const MASKED_BIT: u32 = 1 << 31;
 
+/// Deepest BVH obvhs can traverse: its traversal stack has 32 entries.
+pub const MAX_DEPTH: u32 = 31;
+
 impl ObvhsAccel {
     /// Builds the BVH with the default preset ([`ObvhsPreset::Fast`]).
     pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Self {
@@ -83,6 +86,23 @@ impl ObvhsAccel {
             .map(|&i| if masked.get(i as usize).copied().unwrap_or(false) { i | MASKED_BIT } else { i })
             .collect();
         Self { bvh, tris, ids, build_time: start.elapsed() }
+    }
+
+    /// Levels of inner nodes below the root. obvhs traverses with a stack of
+    /// [`MAX_DEPTH`] + 1 entries (and its debug builds assert the depth is below that).
+    pub fn depth(&self) -> u32 {
+        let mut deepest = 0;
+        let mut stack = vec![(0usize, 0u32)];
+        while let Some((i, depth)) = stack.pop() {
+            let Some(node) = self.bvh.nodes.get(i) else { continue };
+            deepest = deepest.max(depth);
+            for ch in 0..8 {
+                if !node.is_child_empty(ch) && !node.is_leaf(ch) {
+                    stack.push((node.child_node_index(ch) as usize, depth + 1));
+                }
+            }
+        }
+        deepest
     }
 
     /// The BVH ray. obvhs picks slab order from `direction < 0` but inverts `-0.0` to a
