@@ -300,6 +300,11 @@ fn check_len(path: &Path, width: u32, height: u32, pixels: &[Rgb]) -> Result<(),
     Ok(())
 }
 
+/// Largest width or height of an image skyport reads.
+pub const MAX_IMAGE_SIDE: u32 = 1 << 16;
+/// Most memory a decoder may allocate for one image (4 GiB: a 16k x 16k RGBA float image).
+pub const MAX_IMAGE_BYTES: u64 = 4 << 30;
+
 fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
     let io_err = |source| ImageError::Io { path: path.to_path_buf(), source };
     let reader = image::ImageReader::open(path).map_err(io_err)?.with_guessed_format().map_err(io_err)?;
@@ -310,7 +315,13 @@ fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
         });
     }
     let mut reader = reader;
-    reader.no_limits();
+    // Bounded, so that a header claiming a gigantic image is an error and not an attempt to
+    // allocate it (found by fuzzing: a 19-byte PNG header asked for 275 GB and aborted).
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(MAX_IMAGE_BYTES);
+    reader.limits(limits);
     reader.decode().map_err(|e| match e {
         image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
         other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },

@@ -46,7 +46,7 @@ const KNOWN_EXTENSIONS: &[&str] = &[
 /// Loads a glTF 2.0 file as a scene (without a dome: the caller adds `--env`).
 pub fn load(path: &Path) -> Result<SceneDescription, SceneError> {
     let err = |msg: String| SceneError::new(path, None, msg);
-    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::open(path).map_err(|e| gltf_error(path, e))?;
+    let ::gltf::Gltf { document, blob } = open(path)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut warnings = Vec::new();
     for ext in document.extensions_required() {
@@ -188,6 +188,31 @@ fn describe_node(node: &::gltf::Node) -> String {
     }
 }
 
+/// Reads and validates a glTF or GLB file. The `gltf` crate (1.4) panics on some invalid
+/// files (found by fuzzing): a GLB header length below 12, and a POSITION accessor index out
+/// of range in its own validation. Those are checked first; then the crate validates.
+fn open(path: &Path) -> Result<::gltf::Gltf, SceneError> {
+    let bytes = std::fs::read(path).map_err(|e| gltf_error(path, ::gltf::Error::Io(e)))?;
+    if bytes.starts_with(b"glTF") {
+        let length = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        if !length.is_some_and(|l| (12..=bytes.len() as u64).contains(&(l as u64))) {
+            return Err(SceneError::new(path, None, format!("GLB header: length {length:?} is not between 12 and the file's {} bytes", bytes.len())));
+        }
+    }
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gltf_error(path, e))?;
+    let json = document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(i) = prim.attributes.values().chain(&prim.indices).find(|i| i.value() >= json.accessors.len()) {
+                let n = json.accessors.len();
+                return Err(SceneError::new(path, None, format!("mesh {m} primitive {p}: accessor {} does not exist ({n} accessors)", i.value())));
+            }
+        }
+    }
+    let document = ::gltf::Document::from_json(json).map_err(|e| gltf_error(path, e))?;
+    Ok(::gltf::Gltf { document, blob })
+}
+
 fn gltf_error(path: &Path, e: ::gltf::Error) -> SceneError {
     match e {
         ::gltf::Error::Deserialize(j) => SceneError::new(path, Some(j.line() as u32), format!("invalid glTF JSON: {j}")),
@@ -269,6 +294,11 @@ fn primitive(prim: &::gltf::Primitive, buffers: &[Vec<u8>], at: &str, path: &Pat
     }
     if let Some(a) = prim.indices() {
         check_accessor(&a).map_err(|m| err(&m))?;
+        // The gltf crate's index reader panics on other types (unreachable!).
+        use ::gltf::accessor::{DataType, Dimensions};
+        if !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32) || a.dimensions() != Dimensions::Scalar {
+            return Err(err(&format!("index accessor {} is {:?} {:?}, not unsigned integer scalars", a.index(), a.data_type(), a.dimensions())));
+        }
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| err("no POSITION data (or it lies outside its buffer)"))?.map(Vec3::from).collect();
