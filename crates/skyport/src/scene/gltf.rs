@@ -300,6 +300,22 @@ fn primitive(prim: &::gltf::Primitive, buffers: &[Vec<u8>], at: &str, path: &Pat
             return Err(err(&format!("index accessor {} is {:?} {:?}, not unsigned integer scalars", a.index(), a.data_type(), a.dimensions())));
         }
     }
+    // The gltf crate reads attributes as the types the spec requires, asserting (debug) or
+    // misreading (release) others: check them first (found by fuzzing).
+    use ::gltf::accessor::{DataType, Dimensions};
+    use ::gltf::Semantic;
+    let required: [(Semantic, Dimensions, &[DataType]); 3] = [
+        (Semantic::Positions, Dimensions::Vec3, &[DataType::F32]),
+        (Semantic::Normals, Dimensions::Vec3, &[DataType::F32]),
+        (Semantic::TexCoords(0), Dimensions::Vec2, &[DataType::F32, DataType::U8, DataType::U16]),
+    ];
+    for (semantic, dimensions, types) in required {
+        if let Some(a) = prim.get(&semantic) {
+            if a.dimensions() != dimensions || !types.contains(&a.data_type()) {
+                return Err(err(&format!("{semantic:?} accessor {} is {:?} {:?}, not {dimensions:?} of {types:?}", a.index(), a.data_type(), a.dimensions())));
+            }
+        }
+    }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<Vec3> = reader.read_positions().ok_or_else(|| err("no POSITION data (or it lies outside its buffer)"))?.map(Vec3::from).collect();
     let n = positions.len();
