@@ -404,7 +404,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     let mut attributes: Vec<(String, String)> = identity.iter().map(|(k, v)| (format!("skyport.{k}"), v.clone())).collect();
     attributes.push(("skyport.samples".into(), format!("{}..{}", samples.start, samples.start + hi)));
     attributes.push(("skyport.spp".into(), lo.to_string()));
-    attributes.push(("skyport.sppMax".into(), hi.to_string()));
+    attributes.push(("skyport.spp_max".into(), hi.to_string()));
     write_outputs(&output, &image, args.exposure, &attributes)?;
     eprintln!(
         "rendered in {:.2} s{}: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",

@@ -37,7 +37,7 @@ pub struct MergeArgs {
 }
 
 /// Header attributes that describe one render's samples rather than its settings.
-const SAMPLE_KEYS: [&str; 4] = ["samples", "spp", "sppMax", "pass"];
+const SAMPLE_KEYS: [&str; 4] = ["samples", "spp", "spp_max", "pass"];
 
 /// One render to merge.
 struct Input {
@@ -90,7 +90,7 @@ pub fn run_merge(args: MergeArgs) -> Result<()> {
     attributes.push(("skyport.pass".into(), inputs.iter().map(|i| i.pass.as_str()).collect::<Vec<_>>().join("+")));
     attributes.push(("skyport.samples".into(), format_ranges(&ranges)));
     attributes.push(("skyport.spp".into(), counts.0.to_string()));
-    attributes.push(("skyport.sppMax".into(), counts.1.to_string()));
+    attributes.push(("skyport.spp_max".into(), counts.1.to_string()));
     crate::write_outputs(&args.output, &image, args.exposure, &attributes)?;
     eprintln!(
         "merged {} renders ({}): samples {}, {} spp{} -> {}",
@@ -118,7 +118,7 @@ fn read_input(path: &Path) -> Result<Input> {
     let get = |k: &str| attributes.iter().find(|(key, _)| key == &format!("skyport.{k}")).map(|(_, v)| v.as_str());
     let not_ours = || anyhow::anyhow!("{} has no skyport sample counts in its header: not an image of `skyport render`", path.display());
     let spp: u32 = get("spp").ok_or_else(not_ours)?.parse().map_err(|_| not_ours())?;
-    let spp_max: u32 = get("sppMax").ok_or_else(not_ours)?.parse().map_err(|_| not_ours())?;
+    let spp_max: u32 = get("spp_max").ok_or_else(not_ours)?.parse().map_err(|_| not_ours())?;
     let samples = parse_ranges(get("samples").ok_or_else(not_ours)?).ok_or_else(not_ours)?;
     let identity: Vec<(String, String)> = attributes
         .iter()

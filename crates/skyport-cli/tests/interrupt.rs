@@ -77,7 +77,7 @@ fn sigint_writes_the_image_so_far_and_resuming_it_equals_the_uninterrupted_rende
     assert!(stderr.contains("interrupted") && stderr.contains("--resume"), "{stderr}");
     let cut = dir.join("cut.exr");
     assert!(cut.exists() && dir.join("cut.png").exists(), "the image so far is written");
-    let (lo, hi) = (attribute(&cut, "skyport.spp"), attribute(&cut, "skyport.sppMax"));
+    let (lo, hi) = (attribute(&cut, "skyport.spp"), attribute(&cut, "skyport.spp_max"));
     let total: u32 = SPP.parse().unwrap();
     assert!(1 <= lo && lo <= hi && hi < total, "header sample counts {lo}..{hi} of {total}");
 
