@@ -32,7 +32,7 @@ pub mod warp;
 
 pub use distribution::{Distribution1D, Distribution2D, DistributionError};
 pub use frame::Frame;
-pub use masked_env::{MaskedEnvError, MaskedEnvPortal, MaskedEnvSet};
+pub use masked_env::{MaskedEnvError, MaskedEnvPortal, MaskedEnvSet, MaskedEnvViews};
 pub use mis::{balance_heuristic, power_heuristic};
 pub use portal::{Portal, PortalError, PortalSample, PortalStrategy};
 pub use portal_set::{PortalSelection, PortalSet};

@@ -244,79 +244,129 @@ impl MaskedEnvSet {
         self.table_count
     }
 
-    /// Calls `f` with every portal's view from `p` (`None` where it does not face `p` or
-    /// shows no energy) and their total energy, kept on the stack for small sets.
-    fn with_views<R>(&self, p: Vec3, f: impl FnOnce(&[Option<MaskedView>], f64) -> R) -> R {
-        const INLINE: usize = 8;
-        let total = |views: &[Option<MaskedView>]| views.iter().flatten().map(|v| v.energy).sum();
-        if self.portals.len() <= INLINE {
-            let mut views = [None; INLINE];
-            for (slot, portal) in views.iter_mut().zip(&self.portals) {
+    /// The portals as seen from `p`: computed once, then sampled and evaluated as often as
+    /// needed (a renderer asks for the pdf of the same point's directions several times).
+    pub fn at(&self, p: Vec3) -> MaskedEnvViews<'_> {
+        let mut inline = [None; INLINE_VIEWS];
+        let mut spilled = Vec::new();
+        if self.portals.len() <= INLINE_VIEWS {
+            for (slot, portal) in inline.iter_mut().zip(&self.portals) {
                 *slot = portal.view(p);
             }
-            let views = &views[..self.portals.len()];
-            f(views, total(views))
         } else {
-            let views: Vec<_> = self.portals.iter().map(|portal| portal.view(p)).collect();
-            f(&views, total(&views))
+            spilled = self.portals.iter().map(|portal| portal.view(p)).collect();
         }
+        let mut views = MaskedEnvViews {
+            set: self,
+            inline,
+            spilled,
+            total: 0.0,
+        };
+        views.total = views.views().iter().flatten().map(|v| v.energy).sum();
+        views
     }
 
     /// Probability of selecting portal `index` at `p`: its share of the visible energy.
     pub fn selection_probability(&self, p: Vec3, index: usize) -> f32 {
-        self.with_views(p, |views, total| match views.get(index) {
-            Some(Some(view)) if total > 0.0 => (view.energy / total) as f32,
-            _ => 0.0,
-        })
+        self.at(p).selection_probability(index)
     }
 
-    /// Picks a portal with `u_select` (inverting the cumulative energies, so stratification
-    /// carries over) and samples it with `u`. The pdf is the combined density
-    /// `Σ_i P(i | p) pdf_i(direction)` over every portal the direction passes through,
-    /// exactly as [`pdf`](Self::pdf) returns it. `None` if no energy is visible at `p`.
+    /// Picks a portal with `u_select` and samples it with `u` ([`MaskedEnvViews::sample`]).
     pub fn sample(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<PortalSample> {
-        self.with_views(p, |views, total| {
-            if total <= 0.0 {
-                return None;
-            }
-            let target = f64::from(unit_interval(u_select)) * total;
-            // The last visible portal also catches a target that rounding left at the total.
-            let mut chosen = None;
-            let mut cumulative = 0.0;
-            for (index, view) in views.iter().enumerate() {
-                if let Some(view) = view {
-                    cumulative += view.energy;
-                    chosen = Some((index, view));
-                    if target < cumulative {
-                        break;
-                    }
-                }
-            }
-            let (index, view) = chosen?;
-            let mut sample = self.portals[index].sample_view(view, u)?;
-            sample.pdf = self.combined_pdf(views, total, sample.direction);
-            (sample.pdf > 0.0).then_some(sample)
-        })
+        self.at(p).sample(u_select, u)
     }
 
     /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
     /// `direction` from `p`; 0 if it passes through no portal that shows energy at `p`.
     pub fn pdf(&self, p: Vec3, direction: Vec3) -> f32 {
-        self.with_views(p, |views, total| self.combined_pdf(views, total, direction))
+        self.at(p).pdf(direction)
+    }
+}
+
+/// Portals a [`MaskedEnvSet`] keeps views of on the stack.
+const INLINE_VIEWS: usize = 8;
+
+/// The portals of a [`MaskedEnvSet`] seen from one shading point ([`MaskedEnvSet::at`]):
+/// each portal's window and visible energy (none where it does not face the point or
+/// shows no energy).
+#[derive(Clone, Debug)]
+pub struct MaskedEnvViews<'a> {
+    set: &'a MaskedEnvSet,
+    inline: [Option<MaskedView>; INLINE_VIEWS],
+    spilled: Vec<Option<MaskedView>>,
+    total: f64,
+}
+
+impl MaskedEnvViews<'_> {
+    fn views(&self) -> &[Option<MaskedView>] {
+        if self.set.portals.len() <= INLINE_VIEWS {
+            &self.inline[..self.set.portals.len()]
+        } else {
+            &self.spilled
+        }
     }
 
-    fn combined_pdf(&self, views: &[Option<MaskedView>], total: f64, direction: Vec3) -> f32 {
-        if total <= 0.0 {
+    /// Total tabulated energy visible through all portals (`Σ ∫_window L J ds dt`).
+    pub fn total_energy(&self) -> f64 {
+        self.total
+    }
+
+    /// Whether nothing can be sampled from this point (no portal faces it or none shows
+    /// energy): then [`sample`](Self::sample) is `None` and every pdf is 0.
+    pub fn is_empty(&self) -> bool {
+        !(self.total > 0.0)
+    }
+
+    /// Probability of selecting portal `index`: its share of the visible energy.
+    pub fn selection_probability(&self, index: usize) -> f32 {
+        match self.views().get(index) {
+            Some(Some(view)) if self.total > 0.0 => (view.energy / self.total) as f32,
+            _ => 0.0,
+        }
+    }
+
+    /// Picks a portal with `u_select` (inverting the cumulative energies, so stratification
+    /// carries over) and samples it with `u`. The pdf is the combined density
+    /// `Σ_i P(i | p) pdf_i(direction)` over every portal the direction passes through,
+    /// exactly as [`pdf`](Self::pdf) returns it. `None` if no energy is visible.
+    pub fn sample(&self, u_select: f32, u: Vec2) -> Option<PortalSample> {
+        if self.is_empty() {
+            return None;
+        }
+        let target = f64::from(unit_interval(u_select)) * self.total;
+        // The last visible portal also catches a target that rounding left at the total.
+        let mut chosen = None;
+        let mut cumulative = 0.0;
+        for (index, view) in self.views().iter().enumerate() {
+            if let Some(view) = view {
+                cumulative += view.energy;
+                chosen = Some((index, view));
+                if target < cumulative {
+                    break;
+                }
+            }
+        }
+        let (index, view) = chosen?;
+        let mut sample = self.set.portals[index].sample_view(view, u)?;
+        sample.pdf = self.pdf(sample.direction);
+        (sample.pdf > 0.0).then_some(sample)
+    }
+
+    /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
+    /// `direction`; 0 if it passes through no portal that shows energy.
+    pub fn pdf(&self, direction: Vec3) -> f32 {
+        if self.is_empty() {
             return 0.0;
         }
-        let weighted: f64 = views
+        let weighted: f64 = self
+            .views()
             .iter()
-            .zip(&self.portals)
+            .zip(&self.set.portals)
             .filter_map(|(view, portal)| {
                 let view = view.as_ref()?;
                 Some(view.energy * f64::from(portal.pdf_view(view, direction)))
             })
             .sum();
-        (weighted / total) as f32
+        (weighted / self.total) as f32
     }
 }
