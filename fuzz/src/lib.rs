@@ -100,7 +100,8 @@ fn render_small(mut desc: SceneDescription) {
     let strategy = if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix };
     let weight = scene.settings.portal_weight.filter(|w| (0.0..=1.0).contains(w)).unwrap_or(0.75);
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, weight);
+    let Ok(sampling) = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, weight) else { return };
+    integrator.dome_sampling = sampling;
     let settings = RenderSettings { spp: 1, seed: 0, threads: 1, integrator };
     if let Ok((image, _)) = render(&scene, &settings, &NoProgress) {
         assert!(image.pixels.iter().all(|p| p.is_finite()), "a NaN or infinity reached the film");

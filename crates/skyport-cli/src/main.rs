@@ -9,12 +9,12 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyport::compare::{compare, error_map};
-use skyport::experiment::{markdown_table, render_strategy, run_strategy, side_by_side, RunSettings};
+use skyport::experiment::{markdown_table, render_settings, render_strategy, run_strategy, side_by_side, RunSettings};
 use skyport::demo::demo_scene;
 use skyport::geometry::AccelKind;
 use skyport::image_io;
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
-use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::Diagnostic;
 use skyport::glam::Vec3;
 use skyport::render::{Progress, RenderSettings};
@@ -128,8 +128,8 @@ struct RenderArgs {
     /// Set a scene <default> parameter, e.g. -D spp=16.
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     define: Vec<String>,
-    /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle or
-    /// mix (default: mix when the scene has portals, else dome).
+    /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle,
+    /// portal-masked, mix or auto (default: mix when the scene has portals, else dome).
     #[arg(long, value_parser = parse_strategy)]
     dome_sampling: Option<DomeStrategy>,
     /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else
@@ -323,12 +323,28 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&portal_weight) {
         bail!("portal weight {portal_weight} is outside [0, 1]");
     }
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, args.portal_pick, portal_weight);
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    let settings = RenderSettings { spp, seed: args.seed, threads: args.threads, integrator };
+    let run = RunSettings { spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight };
+    let (setup_start, setup_cpu) = (Instant::now(), skyport::render::process_cpu_time());
+    let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
+    let ds = &settings.integrator.dome_sampling;
+    if ds.masked_table_count() > 0 || ds.tuning().is_some() {
+        let cpu = setup_cpu.zip(skyport::render::process_cpu_time()).map_or(String::new(), |(a, b)| format!(", {:.2} CPU s", (b - a).as_secs_f64()));
+        eprintln!(
+            "dome sampling {} set up in {:.2} s{cpu}: {} rectified tables, weights portal {:.2}, masked {:.2}, dome {:.2}",
+            strategy.name(),
+            setup_start.elapsed().as_secs_f64(),
+            ds.masked_table_count(),
+            ds.weights().portal,
+            ds.weights().masked,
+            ds.weights().dome
+        );
+    }
+    if let Some(tuning) = ds.tuning() {
+        eprintln!("{tuning}");
+    }
     let film = &scene.settings.film;
     eprintln!(
         "scene {}: {} triangles, {} spheres, {} portals, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",

@@ -20,7 +20,9 @@ fn strategy_color(s: DomeStrategy) -> RGBColor {
         DomeStrategy::Dome => RGBColor(90, 90, 90),
         DomeStrategy::PortalArea => RGBColor(230, 120, 20),
         DomeStrategy::PortalSolidAngle => RGBColor(30, 120, 200),
+        DomeStrategy::PortalMasked => RGBColor(40, 160, 70),
         DomeStrategy::Mix => RGBColor(170, 40, 150),
+        DomeStrategy::Auto => RGBColor(200, 30, 40),
     }
 }
 

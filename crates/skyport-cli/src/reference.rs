@@ -131,7 +131,7 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
         done,
         args.pass_spp
     );
-    let settings = render_settings(&scene, strategy, &run);
+    let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
     let passes: Vec<(u32, u32)> = (done..args.spp)
         .step_by(args.pass_spp as usize)
         .map(|a| (a, a.saturating_add(args.pass_spp).min(args.spp)))

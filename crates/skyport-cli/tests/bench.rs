@@ -77,7 +77,7 @@ fn table_numbers_equal_compare_on_the_written_images() {
         ["budget", "strategy", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 3 * 4, "three budgets times the demo's four strategies:\n{csv}");
+    assert_eq!(rows.len(), 3 * 6, "three budgets times the demo's six strategies:\n{csv}");
     for row in &rows {
         let image = out.join("images").join(format!("{}-{}.exr", row[1], row[0]));
         let stdout = String::from_utf8(ok(skyport(&["compare", s(&image), s(&reference)])).stdout).unwrap();

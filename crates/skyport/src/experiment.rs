@@ -52,16 +52,36 @@ pub struct RunSettings {
     pub portal_weight: f32,
 }
 
-/// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass).
-pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> RenderSettings {
+/// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
+/// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
+pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, String> {
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, run.pick, run.portal_weight);
-    RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(run.threads).build().map_err(|e| format!("cannot start worker threads: {e}"))?;
+    integrator.dome_sampling = pool.install(|| scene.dome_sampling(strategy, run.pick, run.portal_weight))?;
+    Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator })
 }
 
-/// Renders `scene` with `strategy` and the given settings.
+/// The time a strategy spends before rendering (the pilot pass of `auto`), which its
+/// timings include.
+fn setup_time(settings: &RenderSettings) -> Duration {
+    settings.integrator.dome_sampling.tuning().map_or(Duration::ZERO, |t| t.time)
+}
+
+/// Adds the pilot pass of `auto` (if any) to `stats`' wall and CPU times.
+fn add_setup(settings: &RenderSettings, stats: &mut RenderStats) {
+    if let Some(t) = settings.integrator.dome_sampling.tuning() {
+        stats.time += t.time;
+        stats.cpu_time = stats.cpu_time.zip(t.cpu_time).map(|(a, b)| a + b);
+    }
+}
+
+/// Renders `scene` with `strategy` and the given settings. The time includes the pilot
+/// pass of `auto`.
 pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
-    render(scene, &render_settings(scene, strategy, run), progress)
+    let settings = render_settings(scene, strategy, run)?;
+    let (image, mut stats) = render(scene, &settings, progress)?;
+    add_setup(&settings, &mut stats);
+    Ok((image, stats))
 }
 
 /// Renders `scene` with `strategy` in whole passes of `run.spp` samples per pixel for as long
@@ -78,7 +98,10 @@ pub fn render_strategy_for(
     let (width, height) = image_size(scene);
     let mut acc = AccumulationImage::new(width, height);
     let max_passes = u32::MAX / run.spp.max(1);
-    let (passes, stats) = render_for(scene, &render_settings(scene, strategy, run), 0..max_passes, budget, &mut acc, progress)?;
+    let settings = render_settings(scene, strategy, run)?;
+    let setup = setup_time(&settings);
+    let (passes, mut stats) = render_for(scene, &settings, 0..max_passes, budget.saturating_sub(setup), &mut acc, progress)?;
+    add_setup(&settings, &mut stats);
     Ok((acc.to_image(), stats, passes * run.spp))
 }
 

@@ -204,7 +204,7 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
 }
 
 /// The rendered region of the film: `(x0, y0, width, height)`.
-fn region(scene: &Scene) -> (u32, u32, u32, u32) {
+pub(crate) fn region(scene: &Scene) -> (u32, u32, u32, u32) {
     let film = &scene.settings.film;
     match film.crop {
         Some(c) => (c.offset_x, c.offset_y, c.width, c.height),
@@ -291,9 +291,9 @@ fn sweep(
     stats
 }
 
-/// User plus system CPU time of this process so far (`getrusage`, POSIX).
+/// User plus system CPU time of this process so far (`getrusage`, POSIX); `None` elsewhere.
 #[cfg(unix)]
-fn process_cpu_time() -> Option<Duration> {
+pub fn process_cpu_time() -> Option<Duration> {
     // SAFETY: getrusage only writes the struct it is given.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
@@ -303,8 +303,9 @@ fn process_cpu_time() -> Option<Duration> {
     Some(tv(usage.ru_utime) + tv(usage.ru_stime))
 }
 
+/// User plus system CPU time of this process so far; unknown on this platform.
 #[cfg(not(unix))]
-fn process_cpu_time() -> Option<Duration> {
+pub fn process_cpu_time() -> Option<Duration> {
     None
 }
 

@@ -27,7 +27,7 @@ fn load(file: &str, width: u32, height: u32, max_depth: Option<i32>) -> Option<s
 
 fn render_with(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5);
+    integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap();
     assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
     render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
 }
@@ -99,7 +99,7 @@ fn each_strategy_matches_the_exact_floor_irradiance() {
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     for strategy in DomeStrategy::ALL {
         let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-        integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5);
+        integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap();
         let n = if strategy == DomeStrategy::Dome { 1_000_000 } else { 100_000 };
         for (point, e_exact) in [(Vec3::new(1.5, 0.0, 2.0), 0.218254), (Vec3::new(2.0, 0.0, 2.0), 0.262926)] {
             let expected = 0.5 / PI as f64 * e_exact;

@@ -2,15 +2,18 @@
 //! solid-angle pdf, and evaluates that pdf for any direction, so that a BSDF-sampled ray that
 //! escapes to the sky gets its MIS weight from the same strategy.
 //!
-//! Portals are sampling strategies only: the dome's radiance is never masked, so light that
-//! enters where no portal is still arrives (through BSDF sampling, or through the dome
-//! sampling part of [`DomeStrategy::Mix`]).
+//! A strategy is a one-sample mixture (Veach 1997, sec. 9.2.4) of up to three techniques: the
+//! dome's own sampling, portal sampling (by area or solid angle) and portal-masked
+//! environment sampling (Bitterli et al. 2015). Portals are sampling techniques only: the
+//! dome's radiance is never masked, so light that enters where no portal is still arrives
+//! (through BSDF sampling, or through the dome technique of a mixture).
 
 use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
-use portal_sampling::{PortalSelection, PortalSet, PortalStrategy};
+use portal_sampling::{MaskedEnvSet, MaskedEnvViews, PortalSelection, PortalSet, PortalStrategy};
 
+use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::{DomeSample, EnvMap};
 use crate::lights::Dome;
 use crate::spectrum::luminance;
@@ -26,14 +29,28 @@ pub enum DomeStrategy {
     PortalArea,
     /// Uniform in the solid angle of a portal (Urena et al. 2013).
     PortalSolidAngle,
+    /// Directions through a portal with density proportional to the dome's luminance
+    /// inside the portal's window of the rectified map (Bitterli et al. 2015).
+    PortalMasked,
     /// One-sample mixture: portal solid-angle sampling with probability `portal_weight`,
     /// the dome's own sampling otherwise; the pdf is the mixture's.
     Mix,
+    /// A mixture of the dome's own sampling, portal solid-angle sampling and (for an image
+    /// dome) portal-masked sampling, with probabilities chosen for the scene by a short
+    /// pilot pass ([`super::mixture_tuning`]).
+    Auto,
 }
 
 impl DomeStrategy {
     /// All strategies, in the CLI's order.
-    pub const ALL: [DomeStrategy; 4] = [DomeStrategy::Dome, DomeStrategy::PortalArea, DomeStrategy::PortalSolidAngle, DomeStrategy::Mix];
+    pub const ALL: [DomeStrategy; 6] = [
+        DomeStrategy::Dome,
+        DomeStrategy::PortalArea,
+        DomeStrategy::PortalSolidAngle,
+        DomeStrategy::PortalMasked,
+        DomeStrategy::Mix,
+        DomeStrategy::Auto,
+    ];
 
     /// The CLI name.
     pub fn name(self) -> &'static str {
@@ -41,7 +58,9 @@ impl DomeStrategy {
             DomeStrategy::Dome => "dome",
             DomeStrategy::PortalArea => "portal-area",
             DomeStrategy::PortalSolidAngle => "portal-solid-angle",
+            DomeStrategy::PortalMasked => "portal-masked",
             DomeStrategy::Mix => "mix",
+            DomeStrategy::Auto => "auto",
         }
     }
 
@@ -68,6 +87,75 @@ pub enum PortalPick {
     SolidAngleRadiance,
 }
 
+/// The techniques of a dome sampling mixture, in the order the mixture's random number
+/// picks them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Technique {
+    /// Portal sampling (by area for [`DomeStrategy::PortalArea`], else by solid angle).
+    Portal = 0,
+    /// Portal-masked environment sampling.
+    Masked = 1,
+    /// The dome's own sampling.
+    Dome = 2,
+}
+
+impl Technique {
+    /// All techniques, in mixture order.
+    pub const ALL: [Technique; 3] = [Technique::Portal, Technique::Masked, Technique::Dome];
+}
+
+/// Probabilities of the techniques of a one-sample mixture. At a shading point where a
+/// technique cannot sample (no portal faces it, or no energy shows through the facing
+/// ones) the others share its probability; where none can, the dome's own sampling takes
+/// over. Both depend on the point only, so sample and pdf agree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MixtureWeights {
+    /// Probability of portal sampling.
+    pub portal: f32,
+    /// Probability of portal-masked environment sampling.
+    pub masked: f32,
+    /// Probability of the dome's own sampling.
+    pub dome: f32,
+}
+
+impl Default for MixtureWeights {
+    fn default() -> Self {
+        Self::DOME
+    }
+}
+
+impl MixtureWeights {
+    /// The dome's own sampling only.
+    pub const DOME: MixtureWeights = MixtureWeights { portal: 0.0, masked: 0.0, dome: 1.0 };
+
+    /// Weights normalised to sum to one (negative or NaN entries count as 0); the dome's
+    /// own sampling alone if all are 0.
+    pub fn normalized(self) -> MixtureWeights {
+        let clean = |w: f32| if w > 0.0 && w.is_finite() { w } else { 0.0 };
+        let [portal, masked, dome] = [clean(self.portal), clean(self.masked), clean(self.dome)];
+        let total = portal + masked + dome;
+        if total > 0.0 {
+            MixtureWeights { portal: portal / total, masked: masked / total, dome: dome / total }
+        } else {
+            Self::DOME
+        }
+    }
+
+    /// The weights as an array in [`Technique`] order.
+    pub fn to_array(self) -> [f32; 3] {
+        [self.portal, self.masked, self.dome]
+    }
+
+    /// Weights from an array in [`Technique`] order.
+    pub fn from_array([portal, masked, dome]: [f32; 3]) -> MixtureWeights {
+        MixtureWeights { portal, masked, dome }
+    }
+}
+
+/// Resolution of the rectified tables of portal-masked sampling (per portal orientation):
+/// 0.35 degrees a texel, the angular resolution of a 1k lat-long sky.
+pub const MASKED_TABLE_RESOLUTION: [usize; 2] = [512, 512];
+
 /// A dome sampling strategy with the portals it uses.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DomeSampling {
@@ -76,13 +164,26 @@ pub struct DomeSampling {
     /// Per portal: mean dome luminance over the directions leaving the room through it.
     radiance_weights: Vec<f32>,
     pick: PortalPick,
-    /// Probability of the portal strategy in [`DomeStrategy::Mix`].
-    portal_weight: f32,
+    /// The portals with their rectified tables; empty unless a technique needs them.
+    masked: MaskedEnvSet,
+    /// Normalised technique probabilities.
+    weights: MixtureWeights,
+    /// How [`DomeStrategy::Auto`] chose its weights.
+    tuning: Option<MixtureTuning>,
 }
 
 /// Portal probability of [`DomeStrategy::Mix`] when the scene sets none (see the README's
 /// measurements).
 pub const DEFAULT_PORTAL_WEIGHT: f32 = 0.75;
+
+/// A strategy's techniques as seen from one shading point.
+pub(crate) struct PointMixture<'a> {
+    /// Effective technique probabilities at the point, in [`Technique`] order.
+    pub probabilities: [f32; 3],
+    /// Whether each technique can sample at the point.
+    pub available: [bool; 3],
+    masked: Option<MaskedEnvViews<'a>>,
+}
 
 impl DomeSampling {
     /// The dome's own sampling.
@@ -91,11 +192,53 @@ impl DomeSampling {
     }
 
     /// A strategy over `portals` for `dome`. With no portals every strategy is the dome's
-    /// own sampling. `portal_weight` is clamped to [0, 1].
-    pub fn new(strategy: DomeStrategy, portals: PortalSet, dome: &Dome, pick: PortalPick, portal_weight: f32) -> Self {
+    /// own sampling. `portal_weight` (clamped to [0, 1]) is the portal probability of
+    /// [`DomeStrategy::Mix`]. [`DomeStrategy::Auto`] starts with the pilot pass's mixture
+    /// (every applicable technique equally likely) until [`with_tuning`](Self::with_tuning)
+    /// sets the chosen one. Errors if a rectified table cannot be built.
+    pub fn new(strategy: DomeStrategy, portals: PortalSet, dome: &Dome, pick: PortalPick, portal_weight: f32) -> Result<Self, String> {
+        if portals.is_empty() || strategy == DomeStrategy::Dome {
+            return Ok(Self::dome());
+        }
         let radiance_weights = portals.portals().iter().map(|p| mean_luminance_outside(dome, p.normal())).collect();
-        let strategy = if portals.is_empty() { DomeStrategy::Dome } else { strategy };
-        Self { strategy, portals, radiance_weights, pick, portal_weight: portal_weight.clamp(0.0, 1.0) }
+        let portal_weight = if portal_weight.is_nan() { DEFAULT_PORTAL_WEIGHT } else { portal_weight.clamp(0.0, 1.0) };
+        let weights = match strategy {
+            DomeStrategy::Dome => MixtureWeights::DOME,
+            DomeStrategy::PortalArea | DomeStrategy::PortalSolidAngle => MixtureWeights { portal: 1.0, masked: 0.0, dome: 0.0 },
+            DomeStrategy::PortalMasked => MixtureWeights { portal: 0.0, masked: 1.0, dome: 0.0 },
+            DomeStrategy::Mix => MixtureWeights { portal: portal_weight, masked: 0.0, dome: 1.0 - portal_weight },
+            DomeStrategy::Auto => Self::pilot_weights(dome),
+        };
+        let masked = if weights.masked > 0.0 {
+            let table = |d: Vec3| luminance(dome.radiance(d)).max(0.0);
+            MaskedEnvSet::new(portals.portals().to_vec(), MASKED_TABLE_RESOLUTION, table)
+                .map_err(|e| format!("cannot build the portal-masked sampling tables: {e}"))?
+        } else {
+            MaskedEnvSet::default()
+        };
+        Ok(Self { strategy, portals, radiance_weights, pick, masked, weights: weights.normalized(), tuning: None })
+    }
+
+    /// The techniques [`DomeStrategy::Auto`] chooses among for `dome`, equally likely. A
+    /// constant dome leaves out portal-masked sampling: under uniform radiance it is
+    /// solid-angle sampling, only dearer.
+    pub fn pilot_weights(dome: &Dome) -> MixtureWeights {
+        match dome {
+            Dome::Constant { .. } => MixtureWeights { portal: 0.5, masked: 0.0, dome: 0.5 },
+            Dome::EnvMap(_) => MixtureWeights { portal: 1.0 / 3.0, masked: 1.0 / 3.0, dome: 1.0 / 3.0 },
+        }
+    }
+
+    /// This strategy with the weights a pilot pass chose (only techniques this strategy
+    /// has; see [`super::mixture_tuning::tune`]).
+    pub fn with_tuning(mut self, tuning: MixtureTuning) -> Self {
+        let mut weights = tuning.weights.normalized();
+        if self.masked.is_empty() {
+            weights.masked = 0.0;
+        }
+        self.weights = weights.normalized();
+        self.tuning = Some(tuning);
+        self
     }
 
     /// The strategy in use.
@@ -106,6 +249,21 @@ impl DomeSampling {
     /// The portals.
     pub fn portals(&self) -> &PortalSet {
         &self.portals
+    }
+
+    /// The technique probabilities (before a shading point's unavailable ones are left out).
+    pub fn weights(&self) -> MixtureWeights {
+        self.weights
+    }
+
+    /// How [`DomeStrategy::Auto`] chose its weights, once it has.
+    pub fn tuning(&self) -> Option<&MixtureTuning> {
+        self.tuning.as_ref()
+    }
+
+    /// Number of rectified tables portal-masked sampling uses (one per portal orientation).
+    pub fn masked_table_count(&self) -> usize {
+        self.masked.table_count()
     }
 
     fn selection(&self) -> PortalSelection<'_> {
@@ -123,47 +281,108 @@ impl DomeSampling {
         }
     }
 
-    /// The probability of sampling a portal at `p`: zero where no portal faces `p` (the
-    /// dome's own sampling takes over there), which depends on `p` only, so sample and pdf
-    /// agree.
-    fn portal_probability(&self, p: Vec3) -> f32 {
-        let facing = self.portals.portals().iter().any(|q| q.faces(p));
-        match (self.strategy, facing) {
-            (DomeStrategy::Dome, _) | (_, false) => 0.0,
-            (DomeStrategy::Mix, true) => self.portal_weight,
-            (_, true) => 1.0,
+    /// The techniques at `p`: which can sample there, and their probabilities.
+    pub(crate) fn at(&self, p: Vec3) -> PointMixture<'_> {
+        let weights = self.weights.to_array();
+        let portal = weights[0] > 0.0 && self.portals.portals().iter().any(|q| q.faces(p));
+        let masked = (weights[1] > 0.0 && !self.masked.is_empty()).then(|| self.masked.at(p)).filter(|views| !views.is_empty());
+        let available = [portal, masked.is_some(), true];
+        let mut probabilities = [0.0; 3];
+        for k in 0..3 {
+            if available[k] {
+                probabilities[k] = weights[k];
+            }
         }
+        let total: f32 = probabilities.iter().sum();
+        if total > 0.0 {
+            probabilities.iter_mut().for_each(|w| *w /= total);
+        } else {
+            probabilities = [0.0, 0.0, 1.0];
+        }
+        PointMixture { probabilities, available, masked }
+    }
+
+    /// Samples technique `technique` alone at `p` (it must be available there): the
+    /// direction and that technique's own pdf.
+    pub(crate) fn sample_technique(&self, dome: &Dome, p: Vec3, point: &PointMixture, technique: Technique, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
+        match technique {
+            Technique::Portal => {
+                let s = self.portals.sample(p, self.portal_strategy(), self.selection(), u_select, u)?;
+                Some((s.direction, s.pdf))
+            }
+            Technique::Masked => {
+                let s = point.masked.as_ref()?.sample(u_select, u)?;
+                Some((s.direction, s.pdf))
+            }
+            Technique::Dome => dome.sample(u).map(|s| (s.direction, s.pdf)),
+        }
+    }
+
+    /// The pdf of technique `technique` alone producing `d` at `p` (0 where unavailable).
+    pub(crate) fn technique_pdf(&self, dome: &Dome, p: Vec3, point: &PointMixture, technique: Technique, d: Vec3) -> f32 {
+        if !point.available[technique as usize] {
+            return 0.0;
+        }
+        match technique {
+            Technique::Portal => self.portals.pdf(p, d, self.portal_strategy(), self.selection()),
+            Technique::Masked => point.masked.as_ref().map_or(0.0, |views| views.pdf(d)),
+            Technique::Dome => dome.pdf(d),
+        }
+    }
+
+    /// The mixture's pdf of `d` at `p`, with technique `skip` (if any) contributing
+    /// `skip_pdf` instead of being evaluated.
+    fn mixture_pdf(&self, dome: &Dome, p: Vec3, point: &PointMixture, d: Vec3, skip: Option<(Technique, f32)>) -> f32 {
+        Technique::ALL
+            .into_iter()
+            .map(|t| {
+                let w = point.probabilities[t as usize];
+                if w == 0.0 {
+                    0.0
+                } else if let Some((_, pdf)) = skip.filter(|(s, _)| *s == t) {
+                    w * pdf
+                } else {
+                    w * self.technique_pdf(dome, p, point, t, d)
+                }
+            })
+            .sum()
     }
 
     /// Samples a direction towards the dome from shading point `p`.
     pub fn sample(&self, dome: &Dome, p: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
-        let w = self.portal_probability(p);
-        if w == 0.0 {
+        let point = self.at(p);
+        if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.sample(u);
         }
-        if u_select < w {
-            let s = self.portals.sample(p, self.portal_strategy(), self.selection(), u_select / w, u)?;
-            let pdf = if w < 1.0 { w * s.pdf + (1.0 - w) * dome.pdf(s.direction) } else { s.pdf };
-            Some(DomeSample { direction: s.direction, pdf, radiance: dome.radiance(s.direction) })
-        } else {
-            let mut s = dome.sample(u)?;
-            s.pdf = w * self.portals.pdf(p, s.direction, self.portal_strategy(), self.selection()) + (1.0 - w) * s.pdf;
-            Some(s)
+        // Pick a technique by inverting the cumulative probabilities; the rest of
+        // `u_select` picks the portal within the technique.
+        // (The last technique with a probability also catches what rounding leaves over.)
+        let (mut start, mut chosen) = (0.0, (Technique::Dome, 0.0));
+        for t in Technique::ALL {
+            let w = point.probabilities[t as usize];
+            if w > 0.0 {
+                chosen = (t, start);
+                if u_select < start + w {
+                    break;
+                }
+                start += w;
+            }
         }
+        let (chosen, start) = chosen;
+        let w = point.probabilities[chosen as usize];
+        let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
+        let (direction, pdf) = self.sample_technique(dome, p, &point, chosen, u_rest, u)?;
+        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, p, &point, direction, Some((chosen, pdf))) };
+        Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p`.
     pub fn pdf(&self, dome: &Dome, p: Vec3, d: Vec3) -> f32 {
-        let w = self.portal_probability(p);
-        if w == 0.0 {
+        let point = self.at(p);
+        if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.pdf(d);
         }
-        let portal = self.portals.pdf(p, d, self.portal_strategy(), self.selection());
-        if w < 1.0 {
-            w * portal + (1.0 - w) * dome.pdf(d)
-        } else {
-            portal
-        }
+        self.mixture_pdf(dome, p, &point, d, None)
     }
 }
 

@@ -14,6 +14,7 @@ use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::lights::LightRef;
+use crate::materials::Material;
 use crate::sampler::Sampler;
 use crate::scene::description::IntegratorDesc;
 use crate::scene::Scene;
@@ -61,6 +62,34 @@ struct LightSample {
     t_max: f32,
 }
 
+/// A shading point where next-event estimation runs, as a [`VertexObserver`] sees it.
+pub struct NeeVertex<'a> {
+    /// The surface point.
+    pub si: &'a SurfaceInteraction,
+    /// Its shading frame.
+    pub frame: Frame,
+    /// Direction towards the previous vertex, world space.
+    pub wo_world: Vec3,
+    /// The same in the shading frame.
+    pub wo: Vec3,
+    /// The material there.
+    pub material: &'a Material,
+    /// Path throughput up to this vertex.
+    pub beta: Rgb,
+}
+
+/// Sees every vertex where a path does next-event estimation (the pilot pass of
+/// [`super::mixture_tuning`]); `()` sees nothing and costs nothing.
+pub trait VertexObserver {
+    /// Called before next-event estimation at `vertex`.
+    fn observe(&mut self, scene: &Scene, vertex: &NeeVertex<'_>);
+}
+
+impl VertexObserver for () {
+    #[inline(always)]
+    fn observe(&mut self, _scene: &Scene, _vertex: &NeeVertex<'_>) {}
+}
+
 impl PathIntegrator {
     /// The integrator a scene asks for, with the dome's own sampling.
     pub fn from_desc(desc: &IntegratorDesc) -> Self {
@@ -73,7 +102,19 @@ impl PathIntegrator {
     }
 
     /// Radiance arriving along `ray` (an estimate with one path).
-    pub fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, counters: &mut PathCounters) -> Rgb {
+    pub fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut PathCounters) -> Rgb {
+        self.li_observed(scene, ray, sampler, counters, &mut ())
+    }
+
+    /// [`li`](Self::li), showing `observer` every vertex where next-event estimation runs.
+    pub fn li_observed<O: VertexObserver>(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut PathCounters,
+        observer: &mut O,
+    ) -> Rgb {
         let max_depth = self.max_depth.unwrap_or(u32::MAX);
         let mut l = Rgb::ZERO;
         if max_depth == 0 {
@@ -121,6 +162,7 @@ impl PathIntegrator {
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
             let mask_seed = sampler.next_u64();
             if material.has_smooth_component() {
+                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta });
                 if let Some(ls) = self.sample_light(scene, &si, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
@@ -235,7 +277,7 @@ impl PathIntegrator {
 /// shading frame (reflection seen as transmission or vice versa), the usual guard against
 /// light leaks from shading normals (Veach 1997, section 5.3).
 #[inline]
-fn same_side_consistent(si: &SurfaceInteraction, wo_world: Vec3, wi_world: Vec3, wo: Vec3, wi: Vec3) -> bool {
+pub(crate) fn same_side_consistent(si: &SurfaceInteraction, wo_world: Vec3, wi_world: Vec3, wo: Vec3, wi: Vec3) -> bool {
     let geometric_reflection = si.ng.dot(wo_world) * si.ng.dot(wi_world) > 0.0;
     let shading_reflection = wo.z * wi.z > 0.0;
     geometric_reflection == shading_reflection

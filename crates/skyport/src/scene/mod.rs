@@ -181,13 +181,21 @@ impl Scene {
         }
     }
 
-    /// The dome sampling strategy `strategy` over this scene's portals.
-    pub fn dome_sampling(&self, strategy: DomeStrategy, pick: PortalPick, portal_weight: f32) -> DomeSampling {
+    /// The dome sampling strategy `strategy` over this scene's portals; for
+    /// [`DomeStrategy::Auto`] this runs its pilot pass (on the current rayon pool). Errors if
+    /// portal-masked sampling's tables cannot be built.
+    pub fn dome_sampling(&self, strategy: DomeStrategy, pick: PortalPick, portal_weight: f32) -> Result<DomeSampling, String> {
         match &self.lights.dome {
             Some(dome) if strategy.uses_portals() && !self.portals.is_empty() => {
-                DomeSampling::new(strategy, self.portals.clone(), dome, pick, portal_weight)
+                let sampling = DomeSampling::new(strategy, self.portals.clone(), dome, pick, portal_weight)?;
+                if strategy == DomeStrategy::Auto {
+                    let tuning = crate::integrator::mixture_tuning::tune(self, &sampling);
+                    Ok(sampling.with_tuning(tuning))
+                } else {
+                    Ok(sampling)
+                }
             }
-            _ => DomeSampling::dome(),
+            _ => Ok(DomeSampling::dome()),
         }
     }
 

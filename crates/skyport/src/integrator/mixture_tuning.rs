@@ -1,0 +1,284 @@
+//! The mixture weights of [`DomeStrategy::Auto`](super::DomeStrategy::Auto), chosen per
+//! scene by a short pilot pass.
+//!
+//! At a vertex with next-event integrand `f` (BSDF × cosine × dome radiance × visibility),
+//! a light mixture of density `q_α = P(dome) Σ_t α_t p_t` and BSDF density `p_b`, the MIS
+//! estimator with the power heuristic (NEE term `f q / (q² + p_b²)` drawn from `q`, BSDF term
+//! `f p_b / (q² + p_b²)` drawn from `p_b`) has second moment
+//! `M(α) = ∫ f² (q³ + p_b³) / (q² + p_b²)² dω`. The pilot draws one direction from every
+//! candidate technique and one from the BSDF at each such vertex, and estimates `M(α)` for
+//! every `α` on a grid with the multi-sample balance estimator `Σ_k g(ω_k) / Σ_j p_j(ω_k)`
+//! (Veach 1997, eq. 9.12: unbiased for `∫ g` over the union of the techniques' supports),
+//! so that one pilot scores every candidate. The `α` with the least second moment summed
+//! over the pilot's vertices (weighted by path throughput) wins: a proxy for the image's
+//! error at equal sample count. Deterministic: a fixed seed, results gathered in path order.
+
+use std::time::{Duration, Instant};
+
+use glam::Vec2;
+use portal_sampling::hash_u64s;
+use rayon::prelude::*;
+
+use super::dome_sampling::{DomeSampling, MixtureWeights, Technique};
+use super::path::{same_side_consistent, NeeVertex, PathCounters, PathIntegrator, VertexObserver};
+use crate::film::PixelFilter;
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::Ray;
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+use crate::spectrum::luminance;
+
+/// Camera paths of the pilot pass (about 1/7 sample per pixel at 320 x 180).
+pub const PILOT_PATHS: u32 = 8192;
+
+/// Steps of the weight grid per unit: every weight is a multiple of `1 / GRID_STEPS`.
+pub const GRID_STEPS: u32 = 20;
+
+/// Seed of the pilot's random streams (the same for every render: the weights depend on
+/// the scene only).
+const PILOT_SEED: u64 = 0x7069_6c6f_7420_7061;
+
+/// What the pilot pass chose and measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MixtureTuning {
+    /// The chosen technique probabilities.
+    pub weights: MixtureWeights,
+    /// Camera paths traced.
+    pub paths: u32,
+    /// Vertices at which the techniques were scored.
+    pub vertices: u64,
+    /// Pilot directions that carried light (unoccluded, non-zero integrand).
+    pub contributing: u64,
+    /// Wall-clock time of the pilot pass.
+    pub time: Duration,
+    /// CPU time of the process during the pilot pass (user + system; `None` where unknown).
+    pub cpu_time: Option<Duration>,
+    /// Predicted second moment of some fixed mixtures relative to the chosen one (> 1 is
+    /// worse): the single techniques and the 50/50 mixture of portal and dome sampling.
+    pub predictions: Vec<(&'static str, f64)>,
+}
+
+impl std::fmt::Display for MixtureTuning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let w = self.weights;
+        write!(
+            f,
+            "auto mixture: portal {:.2}, masked {:.2}, dome {:.2} (pilot: {} paths, {} vertices, {:.2} s",
+            w.portal,
+            w.masked,
+            w.dome,
+            self.paths,
+            self.vertices,
+            self.time.as_secs_f64()
+        )?;
+        if let Some(cpu) = self.cpu_time {
+            write!(f, ", {:.2} CPU s", cpu.as_secs_f64())?;
+        }
+        if !self.predictions.is_empty() {
+            write!(f, "; predicted second moment relative to it:")?;
+            for (name, ratio) in &self.predictions {
+                write!(f, " {name} {ratio:.2}x")?;
+            }
+        }
+        write!(f, ")")
+    }
+}
+
+/// One pilot direction that carried light.
+struct PilotRecord {
+    /// `f² / Σ_j p_j`: the integrand squared over the pilot's balance density.
+    weight: f64,
+    /// Each technique's own pdf of the direction (0 where it is unavailable or not a candidate).
+    pdfs: [f32; 3],
+    /// Which techniques can sample at the vertex.
+    available: [bool; 3],
+    /// The BSDF's pdf of the direction.
+    bsdf_pdf: f32,
+    /// Probability that next-event estimation picks the dome.
+    selection: f32,
+}
+
+impl PilotRecord {
+    /// The record's share of `M(α)`.
+    fn second_moment(&self, weights: [f32; 3]) -> f64 {
+        let (mut total, mut mixed) = (0.0f64, 0.0f64);
+        for t in 0..3 {
+            if self.available[t] {
+                total += f64::from(weights[t]);
+                mixed += f64::from(weights[t]) * f64::from(self.pdfs[t]);
+            }
+        }
+        // As at the render's shading points: with no candidate available, the dome's own
+        // sampling takes over.
+        let q = f64::from(self.selection) * if total > 0.0 { mixed / total } else { f64::from(self.pdfs[Technique::Dome as usize]) };
+        let b = f64::from(self.bsdf_pdf);
+        let denominator = (q * q + b * b).powi(2);
+        if denominator > 0.0 {
+            self.weight * (q.powi(3) + b.powi(3)) / denominator
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The pilot's [`VertexObserver`]: scores the candidate techniques at every vertex.
+struct Pilot<'a> {
+    sampling: &'a DomeSampling,
+    sampler: Sampler,
+    records: Vec<PilotRecord>,
+    vertices: u64,
+}
+
+impl VertexObserver for Pilot<'_> {
+    fn observe(&mut self, scene: &Scene, v: &NeeVertex<'_>) {
+        let Some(dome) = &scene.lights.dome else { return };
+        self.vertices += 1;
+        let p = v.si.p;
+        let point = self.sampling.at(p);
+        let candidate = point.probabilities.map(|w| w > 0.0);
+        let mut directions = [None; 4];
+        for t in Technique::ALL {
+            let (u_select, u) = (self.sampler.next_1d(), self.sampler.next_2d());
+            if candidate[t as usize] {
+                directions[t as usize] = self.sampling.sample_technique(dome, p, &point, t, u_select, u).map(|(d, _)| d);
+            }
+        }
+        let (u_lobe, u) = (self.sampler.next_1d(), self.sampler.next_2d());
+        if let Some(bs) = v.material.sample(v.si.uv, v.wo, u_lobe, u).filter(|bs| !bs.delta) {
+            directions[3] = Some(v.frame.to_world(bs.wi));
+        }
+        for d in directions.into_iter().flatten() {
+            let mask_seed = self.sampler.next_u64();
+            let wi = v.frame.to_local(d);
+            if !same_side_consistent(v.si, v.wo_world, d, v.wo, wi) {
+                continue;
+            }
+            let y = luminance(v.beta * v.material.eval(v.si.uv, v.wo, wi) * dome.radiance(d));
+            if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
+                continue;
+            }
+            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, p, &point, t, d) } else { 0.0 });
+            let bsdf_pdf = v.material.pdf(v.si.uv, v.wo, wi);
+            let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
+            if balance > 0.0 {
+                self.records.push(PilotRecord {
+                    weight: f64::from(y) * f64::from(y) / balance,
+                    pdfs,
+                    available: candidate,
+                    bsdf_pdf,
+                    selection: scene.lights.selection_probability(),
+                });
+            }
+        }
+    }
+}
+
+/// Runs the pilot pass for `sampling` (a [`DomeStrategy::Auto`](super::DomeStrategy::Auto)
+/// strategy with its pilot weights) with the scene's path settings, on the current rayon
+/// pool, and chooses the weights. Thread count does not change the result.
+pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
+    let start = Instant::now();
+    let cpu_start = crate::render::process_cpu_time();
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.dome_sampling = sampling.clone();
+    let (x0, y0, width, height) = crate::render::region(scene);
+    let pixels = u64::from(width) * u64::from(height);
+    let filter = PixelFilter::new(scene.settings.film.filter);
+    const CHUNK: u32 = 64;
+    let chunks: Vec<(Vec<PilotRecord>, u64)> = (0..PILOT_PATHS.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|chunk| {
+            let mut records = Vec::new();
+            let mut vertices = 0;
+            let mut counters = PathCounters::default();
+            for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(PILOT_PATHS) {
+                // Paths spread evenly over the image's pixels.
+                let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(PILOT_PATHS));
+                let (x, y) = (x0 + (index % u64::from(width.max(1))) as u32, y0 + (index / u64::from(width.max(1))) as u32);
+                let mut sampler = Sampler::new(PILOT_SEED, x, y, path);
+                let mut pilot = Pilot { sampling, sampler: Sampler::new(hash_u64s(&[PILOT_SEED, 1]), x, y, path), records, vertices };
+                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
+                integrator.li_observed(scene, scene.camera.generate_ray(pos), &mut sampler, &mut counters, &mut pilot);
+                records = pilot.records;
+                vertices = pilot.vertices;
+            }
+            (records, vertices)
+        })
+        .collect();
+    let vertices = chunks.iter().map(|(_, v)| v).sum();
+    let records: Vec<PilotRecord> = chunks.into_iter().flat_map(|(r, _)| r).collect();
+    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>();
+    let candidates = sampling.weights().to_array().map(|w| w > 0.0);
+    let mut best = (sampling.weights(), f64::INFINITY);
+    for weights in grid(candidates) {
+        let m = score(weights.to_array());
+        if m < best.1 {
+            best = (weights, m);
+        }
+    }
+    let mut predictions = Vec::new();
+    for (name, w) in [
+        ("dome", MixtureWeights::DOME),
+        ("portal-solid-angle", MixtureWeights { portal: 1.0, masked: 0.0, dome: 0.0 }),
+        ("portal-masked", MixtureWeights { portal: 0.0, masked: 1.0, dome: 0.0 }),
+        ("mix 50/50", MixtureWeights { portal: 0.5, masked: 0.0, dome: 0.5 }),
+    ] {
+        let admissible = w.to_array().iter().zip(candidates).all(|(&x, c)| c || x == 0.0);
+        if admissible && best.1 > 0.0 && best.1.is_finite() {
+            predictions.push((name, score(w.to_array()) / best.1));
+        }
+    }
+    MixtureTuning {
+        weights: if best.1.is_finite() { best.0 } else { sampling.weights() },
+        paths: PILOT_PATHS,
+        vertices,
+        contributing: records.len() as u64,
+        time: start.elapsed(),
+        cpu_time: cpu_start.zip(crate::render::process_cpu_time()).map(|(a, b)| b.saturating_sub(a)),
+        predictions,
+    }
+}
+
+/// Every weight vector on the grid of step `1 / GRID_STEPS` over the candidate techniques.
+fn grid(candidates: [bool; 3]) -> Vec<MixtureWeights> {
+    let n = GRID_STEPS;
+    let mut out = Vec::new();
+    for portal in 0..=n {
+        for masked in 0..=n - portal {
+            let dome = n - portal - masked;
+            let w = [portal, masked, dome];
+            if w.iter().zip(candidates).all(|(&x, c)| c || x == 0) {
+                out.push(MixtureWeights::from_array(w.map(|x| x as f32 / n as f32)));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_covers_the_simplex_of_the_candidates() {
+        assert_eq!(grid([true, false, true]).len(), GRID_STEPS as usize + 1);
+        assert_eq!(grid([true, true, true]).len(), ((GRID_STEPS + 1) * (GRID_STEPS + 2) / 2) as usize);
+        for w in grid([true, true, true]) {
+            assert!((w.portal + w.masked + w.dome - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_record_scores_the_power_heuristic_second_moment() {
+        let r = PilotRecord { weight: 2.0, pdfs: [1.0, 0.0, 3.0], available: [true, false, true], bsdf_pdf: 0.5, selection: 1.0 };
+        // α = (1/2, 0, 1/2): q = 2.
+        let (q, b) = (2.0f64, 0.5f64);
+        let expected = 2.0 * (q.powi(3) + b.powi(3)) / (q * q + b * b).powi(2);
+        assert!((r.second_moment([0.5, 0.0, 0.5]) - expected).abs() < 1e-12);
+        // Without BSDF sampling it is f²/q.
+        let r = PilotRecord { bsdf_pdf: 0.0, ..r };
+        assert!((r.second_moment([0.5, 0.0, 0.5]) - 1.0).abs() < 1e-12);
+        // The masked technique is unavailable: its weight goes to the others.
+        assert_eq!(r.second_moment([0.25, 0.5, 0.25]), r.second_moment([0.5, 0.0, 0.5]));
+    }
+}

@@ -1,0 +1,186 @@
+//! Portal-masked environment sampling and the `auto` mixture in the renderer: their
+//! densities are what they sample (chi-square, pdf consistency, integral), the pilot's
+//! choice does not depend on the thread count, and under a sunny sky every strategy
+//! converges to the dome image on `box-room`.
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec2, Vec3};
+use portal_sampling::chi2::{check_pdf_consistency, sidak_significance, ChiSquareTest};
+use skyport::film::Image;
+use skyport::integrator::dome_sampling::DomeSampling;
+use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::lights::dome::EnvMap;
+use skyport::materials::Bitmap;
+use skyport::render::{render, NoProgress, RenderSettings};
+use skyport::scene::description::DomeDesc;
+use skyport::scene::load::{load_scene, EnvSpec, SceneLoadOptions};
+use skyport::scene::{BuildOptions, Scene};
+use skyport::Rgb;
+
+const SIGNIFICANCE: f64 = 0.01;
+
+/// box-room with its two portals at `width` x `height`, under `env`.
+fn box_room(env: Option<EnvSpec>, width: u32, height: u32) -> Option<skyport::scene::SceneDescription> {
+    let shared = common::shared_scenes()?;
+    let options = SceneLoadOptions { env, ..Default::default() };
+    let mut desc = load_scene(&shared.join("box-room/scene-with-portals.xml"), &options).expect("scene loads");
+    desc.film.width = width;
+    desc.film.height = height;
+    Some(desc)
+}
+
+/// A smooth but strongly non-uniform sky: a broad lobe 60 times brighter than the rest,
+/// towards the window and up, so that every technique has something to find.
+fn lobe_sky() -> DomeDesc {
+    let (w, h) = (128u32, 64u32);
+    let centre = Vec3::new(1.0, 0.6, 0.2).normalize();
+    let texels = (0..w * h)
+        .map(|i| {
+            let uv = Vec2::new(((i % w) as f32 + 0.5) / w as f32, ((i / w) as f32 + 0.5) / h as f32);
+            let d = EnvMap::uv_to_direction(uv);
+            Rgb::splat(0.2 + 12.0 * (-(1.0 - d.dot(centre)) / 0.04).exp())
+        })
+        .collect();
+    DomeDesc::EnvMap { image: Arc::new(Bitmap { width: w, height: h, texels }), scale: 1.0, to_world: Mat4::IDENTITY, source: "lobe sky".into() }
+}
+
+fn sampling(scene: &Scene, strategy: DomeStrategy) -> DomeSampling {
+    scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap()
+}
+
+/// Shading points: beside the window, mid-room, on the floor under the skylight, and
+/// outside, above and beyond the window wall (no portal faces it: the dome's own sampling
+/// takes over).
+const POINTS: [Vec3; 4] = [Vec3::new(3.5, 1.5, 2.0), Vec3::new(2.0, 1.0, 2.0), Vec3::new(1.5, 0.01, 2.0), Vec3::new(5.0, 4.0, 2.0)];
+
+/// Each mixture's directions follow its own pdf, which integrates to one, and `sample`
+/// returns `pdf` of its direction: the three-technique mixture before tuning (every
+/// technique 1/3) and portal-masked sampling alone, whose samples may rarely fail at the
+/// portal's rim (the chi-square test's extra cell counts them against `1 − ∫pdf`).
+/// (Relative tolerance 1e-2: near the poles an `f32` direction fixes `sin θ`, and with it
+/// the env map's density, only to a few parts in a thousand.)
+#[test]
+fn every_mixture_samples_its_own_pdf() {
+    let Some(mut desc) = box_room(None, 16, 12) else { return };
+    desc.dome = Some(lobe_sky());
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let dome = scene.lights.dome.as_ref().unwrap();
+    let untuned = DomeSampling::new(DomeStrategy::Auto, scene.portals.clone(), dome, PortalPick::SolidAngleRadiance, 0.5).unwrap();
+    assert!(untuned.weights().to_array().iter().all(|&w| (w - 1.0 / 3.0).abs() < 1e-6));
+    let cases = [("three techniques", untuned), ("portal-masked", sampling(&scene, DomeStrategy::PortalMasked))];
+    let tests = cases.len() * POINTS.len();
+    for (name, s) in &cases {
+        for (k, &p) in POINTS.iter().enumerate() {
+            let seed = 17 + k as u64;
+            let pdf = |d: Vec3| f64::from(s.pdf(dome, p, d));
+            let consistency = check_pdf_consistency(20_000, seed, 1e-2, |u, u1| s.sample(dome, p, u1, u).map(|x| (x.direction, x.pdf)), |d| pdf(*d));
+            assert!(consistency.passes(), "{name} at {p}: {consistency:?}");
+            // Bins split at most twice: the portals' rims make the density discontinuous, and
+            // deeper quadrature costs seconds per case for no change in the verdict.
+            let result = ChiSquareTest::sphere(32, 64).with_max_depth(2).run(100_000, seed, |u, u1| s.sample(dome, p, u1, u).map(|x| x.direction), pdf);
+            assert!(result.passes(sidak_significance(SIGNIFICANCE, tests)), "{name} at {p}: {result}");
+            // The chi-square bins' quadrature is coarse at the portals' rims (5e-3); a finer
+            // one, good to 1e-4, at one point (each technique alone is integrated to 1e-4 in
+            // portal-sampling's tests).
+            let (integral, tolerance) = if k == 1 {
+                (ChiSquareTest::sphere(64, 128).with_max_depth(2).integrate(pdf), 5e-4)
+            } else {
+                (result.pdf_integral, 1e-2)
+            };
+            assert!((integral - 1.0).abs() < tolerance, "{name} at {p}: ∫pdf = {integral}");
+        }
+    }
+}
+
+/// The techniques' probabilities at a point: an unavailable technique's share goes to the
+/// others, and where no portal faces the point only the dome's sampling is left.
+#[test]
+fn unavailable_techniques_hand_their_probability_to_the_others() {
+    let Some(mut desc) = box_room(None, 16, 12) else { return };
+    desc.dome = Some(lobe_sky());
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let dome = scene.lights.dome.as_ref().unwrap();
+    let masked = sampling(&scene, DomeStrategy::PortalMasked);
+    let outside = POINTS[3];
+    // Outside the room portal-masked sampling is the dome's own sampling, pdf for pdf.
+    for d in [Vec3::Y, Vec3::new(1.0, 0.6, 0.2).normalize(), -Vec3::Z] {
+        assert_eq!(masked.pdf(dome, outside, d), dome.pdf(d));
+    }
+    // Inside, the pdf of a direction through no portal is 0 for portal-masked sampling alone.
+    assert_eq!(masked.pdf(dome, POINTS[1], -Vec3::Y), 0.0);
+}
+
+/// The pilot's choice is the same for any thread count and any render seed.
+#[test]
+fn auto_weights_do_not_depend_on_the_thread_count() {
+    let Some(mut desc) = box_room(None, 32, 24) else { return };
+    desc.dome = Some(lobe_sky());
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let tuned = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let s = pool.install(|| sampling(&scene, DomeStrategy::Auto));
+        let t = s.tuning().unwrap().clone();
+        (t.weights, t.vertices, t.contributing, t.predictions)
+    };
+    let one = tuned(1);
+    assert_eq!(one, tuned(2));
+    assert!(one.2 > 1000, "the pilot saw too little light: {one:?}");
+}
+
+fn render_with(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.dome_sampling = sampling(scene, strategy);
+    assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
+    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
+}
+
+/// Means and standard errors of the luminance over a grid of image blocks.
+fn block_means(img: &Image, blocks: u32) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for by in 0..blocks {
+        for bx in 0..blocks {
+            let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
+            for y in by * img.height / blocks..(by + 1) * img.height / blocks {
+                for x in bx * img.width / blocks..(bx + 1) * img.width / blocks {
+                    let i = (y * img.width + x) as usize;
+                    sum += img.pixels[i].y as f64;
+                    var += img.variance[i].y as f64;
+                    n += 1.0;
+                }
+            }
+            out.push((sum / n, var.sqrt() / n));
+        }
+    }
+    out
+}
+
+/// Under the strong-sun sky (rustig_koppie), portal-masked sampling, the auto mixture and
+/// `mix` converge to the dome-sampled image: the whole image's mean within 4.5 combined
+/// standard errors (below 0.8% of it), and every one of 3 x 3 blocks too (each below 3%:
+/// the dome-sampled reference is noisy where only the sky, not the sun, reaches a block).
+/// Direct light only: that is where the strategies differ; deeper vertices repeat the same
+/// estimator, and light bounced off the small sunlit patches would swamp the test's noise.
+#[test]
+fn every_strategy_converges_to_the_dome_image_under_a_sun() {
+    let Some(shared) = common::shared_scenes() else { return };
+    let sky = shared.join("env/rustig_koppie_puresky_1k.hdr");
+    let Some(mut desc) = box_room(Some(EnvSpec::File(sky)), 36, 27) else { return };
+    desc.integrator.max_depth = 2;
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let reference = render_with(&scene, DomeStrategy::Dome, 4096, 11);
+    for strategy in [DomeStrategy::PortalMasked, DomeStrategy::Auto, DomeStrategy::Mix] {
+        let img = render_with(&scene, strategy, 1024, 12);
+        for (blocks, max_se) in [(1, 0.008), (3, 0.03)] {
+            for (k, ((xa, sa), (xb, sb))) in block_means(&img, blocks).iter().zip(&block_means(&reference, blocks)).enumerate() {
+                let se = (sa * sa + sb * sb).sqrt();
+                let z = (xa - xb) / se;
+                let name = format!("{} (block {k} of {})", strategy.name(), blocks * blocks);
+                assert!(z.abs() < 4.5, "{name}: {xa:.5} vs {xb:.5} (z = {z:.2}, se {se:.2e})");
+                assert!(se < max_se * xb.abs(), "{name}: standard error {se:.2e} of {xb:.4} too large to be useful");
+            }
+        }
+    }
+}
