@@ -302,30 +302,43 @@ fn check_len(path: &Path, width: u32, height: u32, pixels: &[Rgb]) -> Result<(),
 
 /// Largest width or height of an image skyport reads.
 pub const MAX_IMAGE_SIDE: u32 = 1 << 16;
-/// Most memory a decoder may allocate for one image (4 GiB: a 16k x 16k RGBA float image).
-pub const MAX_IMAGE_BYTES: u64 = 4 << 30;
+/// Most texels of an image skyport reads (2^27: a 16k x 8k environment map). Each becomes
+/// 12 bytes of linear RGB, and as many again for an alpha channel.
+pub const MAX_IMAGE_TEXELS: u64 = 1 << 27;
+/// Most memory a decoder may allocate for one image (2 GiB: 2^27 RGBA float texels).
+pub const MAX_IMAGE_BYTES: u64 = 2 << 30;
 
 fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
     let io_err = |source| ImageError::Io { path: path.to_path_buf(), source };
-    let reader = image::ImageReader::open(path).map_err(io_err)?.with_guessed_format().map_err(io_err)?;
+    let open = || image::ImageReader::open(path).map_err(io_err)?.with_guessed_format().map_err(io_err);
+    let reader = open()?;
     if reader.format().is_none() {
         return Err(ImageError::Decode {
             path: path.to_path_buf(),
             message: "unknown image format (supported: PNG, JPEG, Radiance HDR, OpenEXR)".into(),
         });
     }
+    let decode_err = |e: image::ImageError| match e {
+        image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
+        other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },
+    };
+    // The header first: a header claiming a gigantic image is an error, not an attempt to
+    // allocate it (found by fuzzing: a 19-byte PNG header asked for 275 GB, a 53-byte one for
+    // 16384 x 65536 texels, 4 GiB to decode and 12 GiB as floats).
+    let (width, height) = open()?.into_dimensions().map_err(decode_err)?;
+    if width as u64 * height as u64 > MAX_IMAGE_TEXELS || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+        return Err(ImageError::Decode {
+            path: path.to_path_buf(),
+            message: format!("{width} x {height} texels is more than skyport reads (at most {MAX_IMAGE_TEXELS} texels, {MAX_IMAGE_SIDE} a side)"),
+        });
+    }
     let mut reader = reader;
-    // Bounded, so that a header claiming a gigantic image is an error and not an attempt to
-    // allocate it (found by fuzzing: a 19-byte PNG header asked for 275 GB and aborted).
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
     limits.max_alloc = Some(MAX_IMAGE_BYTES);
     reader.limits(limits);
-    reader.decode().map_err(|e| match e {
-        image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
-        other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },
-    })
+    reader.decode().map_err(decode_err)
 }
 
 /// 8-bit sRGB to linear lookup table.

@@ -24,9 +24,26 @@ pub struct TriangleSoup {
     pub emitters: Vec<u32>,
 }
 
-/// Largest vertex coordinate magnitude a triangle may have (1e15, a tenth of a light year in
-/// metres): squared extents and cross products of edges stay far from `f32::MAX`.
-pub const MAX_COORDINATE: f32 = 1e15;
+/// Largest vertex coordinate magnitude a triangle may have (1e8: 100 000 km in metres, 1000 km
+/// in centimetres). Beyond it `f32` cannot hold unit-sized detail, and obvhs's quantised
+/// CWBVH boxes lost triangles (found by fuzzing: slivers reaching 2.7e11 beside a 4 m room
+/// made rays miss its walls); bounding-box arithmetic overflows near 1e19.
+pub const MAX_COORDINATE: f32 = 1e8;
+
+/// What [`TriangleSoup::push_mesh`] left out of a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SkippedTriangles {
+    /// Triangles with out-of-range indices or non-finite or out-of-range vertices: the
+    /// mesh is damaged, worth a warning.
+    pub invalid: usize,
+    /// Triangles of zero area or repeating an earlier one: invisible, dropped silently.
+    pub degenerate: usize,
+}
+
+/// `v` with its subnormal components set to 0.
+fn flush_subnormals(v: Vec3) -> Vec3 {
+    Vec3::from_array(v.to_array().map(|x| if x.is_subnormal() { 0.0 } else { x }))
+}
 
 impl TriangleSoup {
     /// Number of triangles.
@@ -40,25 +57,28 @@ impl TriangleSoup {
     }
 
     /// Appends a mesh's triangles, tagged with `emitter` (or [`NO_EMITTER`]). Skipped, and
-    /// counted in the returned number: triangles with out-of-range indices; with vertices that
+    /// counted in the returned [`SkippedTriangles`]: triangles with out-of-range indices; with vertices that
     /// are non-finite or beyond [`MAX_COORDINATE`] (where bounding-box and intersection
     /// arithmetic would overflow); of zero area (no ray can hit them, no light leaves them);
     /// and exact repeats of an earlier triangle of the mesh (the same three positions). Many
     /// coincident triangles would otherwise make the BVH a chain deeper than its traversal
     /// stack.
-    pub fn push_mesh(&mut self, mesh: &MeshDesc, emitter: u32) -> usize {
-        let mut skipped = 0;
+    pub fn push_mesh(&mut self, mesh: &MeshDesc, emitter: u32) -> SkippedTriangles {
+        let mut skipped = SkippedTriangles::default();
         let mut seen = std::collections::HashSet::new();
         let nv = mesh.positions.len();
         for tri in &mesh.indices {
             if tri.iter().any(|&i| i as usize >= nv) {
-                skipped += 1;
+                skipped.invalid += 1;
                 continue;
             }
             let [a, b, c] = tri.map(|i| i as usize);
-            let p = [mesh.positions[a], mesh.positions[b], mesh.positions[c]];
+            // Subnormal coordinates (below 1.2e-38) become 0: they carry no geometry, and
+            // in a BVH's bounds arithmetic they made a node's box miss its triangle (found by
+            // fuzzing: glTF indices read as positions).
+            let p = [mesh.positions[a], mesh.positions[b], mesh.positions[c]].map(flush_subnormals);
             if !p.iter().all(|v| v.is_finite() && v.abs().max_element() <= MAX_COORDINATE) {
-                skipped += 1;
+                skipped.invalid += 1;
                 continue;
             }
             // The positions' bits, rotated to start at the smallest, identify the triangle
@@ -67,7 +87,7 @@ impl TriangleSoup {
             let first = (0..3).min_by_key(|&k| bits[k]).unwrap_or(0);
             let key = [bits[first], bits[(first + 1) % 3], bits[(first + 2) % 3]];
             if (p[1] - p[0]).cross(p[2] - p[0]) == Vec3::ZERO || !seen.insert(key) {
-                skipped += 1;
+                skipped.degenerate += 1;
                 continue;
             }
             let n = mesh.normals.as_ref().and_then(|ns| {

@@ -93,11 +93,16 @@ impl Scene {
             };
             let first = triangles.len();
             let skipped = triangles.push_mesh(mesh, emitter);
-            if skipped > 0 {
+            if skipped.invalid > 0 {
                 warnings.push(Diagnostic::new(
                     &source,
                     None,
-                    format!("mesh '{}': skipped {skipped} triangles with bad indices, non-finite or out-of-range (beyond 1e15) vertices, zero area, or repeating another", mesh.name),
+                    format!(
+                        "mesh '{}': skipped {} triangles with bad indices or with non-finite or out-of-range (beyond {:e}) vertices",
+                        mesh.name,
+                        skipped.invalid,
+                        crate::geometry::mesh::MAX_COORDINATE
+                    ),
                 ));
             }
             if emitter != NO_EMITTER {

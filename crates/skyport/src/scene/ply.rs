@@ -8,8 +8,8 @@ use std::io::BufReader;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{DefaultElement, Property};
+use ply_rs_bw::parser::{Parser, Reader};
+use ply_rs_bw::ply::{DefaultElement, Encoding, Header, Property, PropertyType, ScalarType};
 
 use super::obj::TriangleMesh;
 use crate::SceneError;
@@ -17,9 +17,10 @@ use crate::SceneError;
 /// Loads a PLY file into a triangle mesh.
 pub fn load_ply(path: &Path) -> Result<TriangleMesh, SceneError> {
     let file = File::open(path).map_err(|e| SceneError::new(path, None, format!("cannot open mesh: {e}")))?;
-    let mut reader = BufReader::with_capacity(1 << 16, file);
+    let file_len = file.metadata().map_or(u64::MAX, |m| m.len());
+    let mut reader = Reader::new(BufReader::with_capacity(1 << 16, file));
     let parser = Parser::<DefaultElement>::new();
-    let ply = parser.read_ply(&mut reader).map_err(|e| {
+    let parse_err = |e: ply_rs_bw::parser::ParseError| {
         let line = e.line().map(|l| l as u32);
         let msg = e.to_string();
         let msg = match msg.split_once(": ") {
@@ -27,11 +28,14 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, SceneError> {
             _ => msg,
         };
         SceneError::new(path, line, format!("PLY parse error: {msg}"))
-    })?;
+    };
+    let header = parser.read_header(&mut reader).map_err(parse_err)?;
+    check_element_counts(path, &header, file_len)?;
+    let payload = parser.read_payload(&mut reader, &header).map_err(parse_err)?;
 
     let err = |msg: String| SceneError::new(path, None, msg);
-    let vertices = ply.payload.get("vertex").ok_or_else(|| err("PLY file has no `vertex` element".into()))?;
-    let faces = ply.payload.get("face").ok_or_else(|| err("PLY file has no `face` element".into()))?;
+    let vertices = payload.get("vertex").ok_or_else(|| err("PLY file has no `vertex` element".into()))?;
+    let faces = payload.get("face").ok_or_else(|| err("PLY file has no `face` element".into()))?;
 
     let scalar = |e: &DefaultElement, name: &str| e.get(name).and_then(Property::to_f32_lossy);
     let mut positions = Vec::with_capacity(vertices.len());
@@ -72,4 +76,42 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, SceneError> {
     let mesh = TriangleMesh { positions, normals, uvs, indices };
     mesh.validate(path)?;
     Ok(mesh)
+}
+
+/// Rejects a header whose element counts the file cannot hold: each entry takes at least
+/// one byte per property in ASCII and its scalars' sizes in binary, and an element without
+/// properties cannot have entries (found by fuzzing: a propertyless element of 2e15
+/// entries made the parser loop for ever).
+fn check_element_counts(path: &Path, header: &Header, file_len: u64) -> Result<(), SceneError> {
+    let size = |t: &ScalarType| match t {
+        ScalarType::Char | ScalarType::UChar => 1u64,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    };
+    for (name, element) in &header.elements {
+        if element.count == 0 {
+            continue;
+        }
+        if element.properties.is_empty() {
+            return Err(SceneError::new(path, None, format!("PLY element `{name}` declares {} entries but no properties", element.count)));
+        }
+        let entry_bytes: u64 = element
+            .properties
+            .values()
+            .map(|p| match (&header.encoding, &p.data_type) {
+                (Encoding::Ascii, _) => 1,
+                (_, PropertyType::Scalar(t)) => size(t),
+                (_, PropertyType::List(count, _)) => size(count),
+            })
+            .sum();
+        if (element.count as u64).saturating_mul(entry_bytes) > file_len {
+            return Err(SceneError::new(
+                path,
+                None,
+                format!("PLY element `{name}` declares {} entries, more than the file's {file_len} bytes can hold", element.count),
+            ));
+        }
+    }
+    Ok(())
 }

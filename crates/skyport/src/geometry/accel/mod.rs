@@ -419,7 +419,8 @@ mod tests {
             emission: None,
         };
         let mut soup = TriangleSoup::default();
-        assert_eq!(soup.push_mesh(&mesh, crate::geometry::mesh::NO_EMITTER), 400, "399 repeats and one point skipped");
+        let skipped = soup.push_mesh(&mesh, crate::geometry::mesh::NO_EMITTER);
+        assert_eq!((skipped.invalid, skipped.degenerate), (0, 400), "399 repeats and one point skipped");
         assert_eq!(soup.len(), 1);
         let copies = vec![tri; 600];
         let e = try_build(AccelKind::Obvhs, &copies, &vec![false; 600]).err().expect("600 coincident triangles are refused");
