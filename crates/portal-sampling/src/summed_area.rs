@@ -229,14 +229,15 @@ fn invert_cumulative(
     n: usize,
     target: f64,
     total: f64,
-    mass: impl Fn(f64) -> f64,
+    mass_at_edge: impl Fn(usize) -> f64,
 ) -> (usize, f64) {
     let edge = |cell: usize| cell as f64 / n as f64;
+    let mass = |cell: usize| mass_at_edge(cell);
     // Smallest cell whose upper edge holds more mass than the target (the last one does).
     let (mut low, mut high) = (first, last);
     while low < high {
         let mid = low + (high - low) / 2;
-        if mass(edge(mid + 1)) <= target {
+        if mass(mid + 1) <= target {
             low = mid + 1;
         } else {
             high = mid;
@@ -246,12 +247,12 @@ fn invert_cumulative(
     let (left, left_mass) = if cell == first {
         (lo, 0.0)
     } else {
-        (edge(cell), mass(edge(cell)))
+        (edge(cell), mass(cell))
     };
     let (right, right_mass) = if cell == last {
         (hi, total)
     } else {
-        (edge(cell + 1), mass(edge(cell + 1)))
+        (edge(cell + 1), mass(cell + 1))
     };
     let fraction = if right_mass > left_mass {
         ((target - left_mass) / (right_mass - left_mass)).clamp(0.0, 1.0)
@@ -331,17 +332,28 @@ impl WindowedDistribution {
         let columns = Window::cells(window.min.x, window.max.x, w);
         let rows = Window::cells(window.min.y, window.max.y, h);
 
-        // Marginal in x: mass of [min.x, x] × [min.y, max.y].
+        // Marginal in x: mass of [min.x, x] × [min.y, max.y], evaluated (in the search) at
+        // column edges only, where it is four table entries interpolated between two rows.
         let strip_min = self.table.strip(min.x, min.y, max.y);
+        let (j0, fy0) = SummedAreaTable::split(min.y, h);
+        let (j1, fy1) = SummedAreaTable::split(max.y, h);
+        let at_column = |k: usize| {
+            let lerp = |j: usize, f: f64| {
+                let below = self.table.sum(k, j);
+                below + (self.table.sum(k, j + 1) - below) * f
+            };
+            lerp(j1, fy1) - lerp(j0, fy0)
+        };
         let (column, x) = invert_cumulative(
             (min.x, max.x),
             columns,
             w,
             f64::from(u.x) * total,
             total,
-            |x| self.table.strip(x, min.y, max.y) - strip_min,
+            |k| at_column(k) - strip_min,
         );
-        // Conditional in y: mass of column `column` over [min.y, y].
+        // Conditional in y: mass of column `column` over [min.y, y]; at row edges, two
+        // table entries.
         let prefix = |y: f64| {
             self.table.cumulative_at_column(column + 1, y)
                 - self.table.cumulative_at_column(column, y)
@@ -357,7 +369,7 @@ impl WindowedDistribution {
             h,
             f64::from(u.y) * column_total,
             column_total,
-            |y| prefix(y) - prefix_min,
+            |r| self.table.sum(column + 1, r) - self.table.sum(column, r) - prefix_min,
         );
         let point = Vec2::new(
             into_cell(x, column, w, window.min.x, window.max.x),

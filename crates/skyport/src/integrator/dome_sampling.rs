@@ -350,7 +350,11 @@ impl DomeSampling {
 
     /// Samples a direction towards the dome from shading point `p`.
     pub fn sample(&self, dome: &Dome, p: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
-        let point = self.at(p);
+        self.sample_at(dome, p, &self.at(p), u_select, u)
+    }
+
+    /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
+    pub(crate) fn sample_at(&self, dome: &Dome, p: Vec3, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
         if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.sample(u);
         }
@@ -371,18 +375,22 @@ impl DomeSampling {
         let (chosen, start) = chosen;
         let w = point.probabilities[chosen as usize];
         let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
-        let (direction, pdf) = self.sample_technique(dome, p, &point, chosen, u_rest, u)?;
-        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, p, &point, direction, Some((chosen, pdf))) };
+        let (direction, pdf) = self.sample_technique(dome, p, point, chosen, u_rest, u)?;
+        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, p, point, direction, Some((chosen, pdf))) };
         Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p`.
     pub fn pdf(&self, dome: &Dome, p: Vec3, d: Vec3) -> f32 {
-        let point = self.at(p);
+        self.pdf_at(dome, p, &self.at(p), d)
+    }
+
+    /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).
+    pub(crate) fn pdf_at(&self, dome: &Dome, p: Vec3, point: &PointMixture, d: Vec3) -> f32 {
         if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.pdf(d);
         }
-        self.mixture_pdf(dome, p, &point, d, None)
+        self.mixture_pdf(dome, p, point, d, None)
     }
 }
 

@@ -9,6 +9,7 @@ use glam::Vec3;
 use portal_sampling::frame::Frame;
 use portal_sampling::mis::power_heuristic;
 
+use super::dome_sampling::PointMixture;
 use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::ray::offset_ray_origin;
@@ -44,11 +45,13 @@ pub struct PathIntegrator {
 }
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
-#[derive(Clone, Copy)]
-struct PrevVertex {
+struct PrevVertex<'a> {
     p: Vec3,
     bsdf_pdf: f32,
     delta: bool,
+    /// The dome techniques there, kept from next-event estimation (computing them again
+    /// for the escaped ray's pdf costs as much, for portal-masked sampling, as sampling).
+    mixture: Option<PointMixture<'a>>,
 }
 
 /// A light sample as seen from a shading point, before its shadow ray is traced.
@@ -129,8 +132,8 @@ impl PathIntegrator {
             let show_emitters = depth > 0 || !self.hide_emitters;
             let Some(si) = scene.intersect(&ray, f32::INFINITY, sampler.next_u64()) else {
                 if let (Some(dome), true) = (&scene.lights.dome, show_emitters) {
-                    let weight = match prev {
-                        Some(pv) if !pv.delta => power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.dome_pdf(scene, pv.p, ray.d)),
+                    let weight = match &prev {
+                        Some(pv) if !pv.delta => power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.dome_pdf(scene, pv, ray.d)),
                         _ => 1.0,
                     };
                     l += beta * dome.radiance(ray.d) * weight;
@@ -141,7 +144,7 @@ impl PathIntegrator {
             if si.emitter != NO_EMITTER && show_emitters {
                 let le = scene.emitted(&si, wo_world);
                 if le != Rgb::ZERO {
-                    let weight = match prev {
+                    let weight = match &prev {
                         Some(pv) if !pv.delta => {
                             power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.area_pdf(scene, &si, pv.p, ray.d))
                         }
@@ -161,9 +164,11 @@ impl PathIntegrator {
             // used, so that each path consumes its stream in the same pattern.
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
             let mask_seed = sampler.next_u64();
+            let mut mixture = None;
             if material.has_smooth_component() {
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta });
-                if let Some(ls) = self.sample_light(scene, &si, u_light, u_light_extra, u_light2) {
+                mixture = scene.lights.dome.as_ref().map(|_| self.dome_sampling.at(si.p));
+                if let Some(ls) = self.sample_light(scene, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval(si.uv, wo, wi) } else { Rgb::ZERO };
@@ -186,7 +191,7 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta });
+            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta, mixture });
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;
 
@@ -207,12 +212,15 @@ impl PathIntegrator {
         l
     }
 
-    /// Solid-angle pdf with which next-event estimation would pick dome direction `d` at `p`.
-    fn dome_pdf(&self, scene: &Scene, p: Vec3, d: Vec3) -> f32 {
-        match &scene.lights.dome {
-            Some(dome) => scene.lights.selection_probability() * self.dome_sampling.pdf(dome, p, d),
-            None => 0.0,
-        }
+    /// Solid-angle pdf with which next-event estimation would pick dome direction `d` at
+    /// vertex `pv`.
+    fn dome_pdf(&self, scene: &Scene, pv: &PrevVertex, d: Vec3) -> f32 {
+        let Some(dome) = &scene.lights.dome else { return 0.0 };
+        let pdf = match &pv.mixture {
+            Some(point) => self.dome_sampling.pdf_at(dome, pv.p, point, d),
+            None => self.dome_sampling.pdf(dome, pv.p, d),
+        };
+        scene.lights.selection_probability() * pdf
     }
 
     /// Solid-angle pdf with which next-event estimation would pick the area-light point `si`
@@ -228,13 +236,24 @@ impl PathIntegrator {
     }
 
     /// Samples a light and a point or direction on it, with the shadow ray that must be free.
-    fn sample_light(&self, scene: &Scene, si: &SurfaceInteraction, u_select: f32, u_extra: f32, u: glam::Vec2) -> Option<LightSample> {
+    fn sample_light(
+        &self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        mixture: Option<&PointMixture>,
+        u_select: f32,
+        u_extra: f32,
+        u: glam::Vec2,
+    ) -> Option<LightSample> {
         let lights = &scene.lights;
         let selection = lights.selection_probability();
         match lights.choose(u_select)? {
             LightRef::Dome => {
                 let dome = lights.dome.as_ref()?;
-                let s = self.dome_sampling.sample(dome, si.p, u_extra, u)?;
+                let s = match mixture {
+                    Some(point) => self.dome_sampling.sample_at(dome, si.p, point, u_extra, u)?,
+                    None => self.dome_sampling.sample(dome, si.p, u_extra, u)?,
+                };
                 if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
                     return None;
                 }
