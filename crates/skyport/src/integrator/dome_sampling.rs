@@ -156,6 +156,11 @@ impl MixtureWeights {
 /// 0.35 degrees a texel, the angular resolution of a 1k lat-long sky.
 pub const MASKED_TABLE_RESOLUTION: [usize; 2] = [512, 512];
 
+/// Resolution of the rectified tables [`DomeStrategy::Auto`]'s pilot pass samples with
+/// (a quarter of the cost to build); the full ones are built only if the pilot chooses
+/// portal-masked sampling.
+pub const PILOT_TABLE_RESOLUTION: [usize; 2] = [256, 256];
+
 /// A dome sampling strategy with the portals it uses.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DomeSampling {
@@ -210,9 +215,8 @@ impl DomeSampling {
             DomeStrategy::Auto => Self::pilot_weights(dome),
         };
         let masked = if weights.masked > 0.0 {
-            let table = |d: Vec3| luminance(dome.radiance(d)).max(0.0);
-            MaskedEnvSet::new(portals.portals().to_vec(), MASKED_TABLE_RESOLUTION, table)
-                .map_err(|e| format!("cannot build the portal-masked sampling tables: {e}"))?
+            let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
+            masked_tables(&portals, dome, resolution)?
         } else {
             MaskedEnvSet::default()
         };
@@ -230,15 +234,17 @@ impl DomeSampling {
     }
 
     /// This strategy with the weights a pilot pass chose (only techniques this strategy
-    /// has; see [`super::mixture_tuning::tune`]).
-    pub fn with_tuning(mut self, tuning: MixtureTuning) -> Self {
+    /// has; see [`super::mixture_tuning::tune`]), and the full-resolution rectified tables
+    /// for `dome` if it chose portal-masked sampling (none otherwise).
+    pub fn with_tuning(mut self, tuning: MixtureTuning, dome: &Dome) -> Result<Self, String> {
         let mut weights = tuning.weights.normalized();
         if self.masked.is_empty() {
             weights.masked = 0.0;
         }
         self.weights = weights.normalized();
+        self.masked = if self.weights.masked > 0.0 { masked_tables(&self.portals, dome, MASKED_TABLE_RESOLUTION)? } else { MaskedEnvSet::default() };
         self.tuning = Some(tuning);
-        self
+        Ok(self)
     }
 
     /// The strategy in use.
@@ -392,6 +398,12 @@ impl DomeSampling {
         }
         self.mixture_pdf(dome, p, point, d, None)
     }
+}
+
+/// The rectified tables of `dome`'s luminance for `portals` at `resolution`.
+fn masked_tables(portals: &PortalSet, dome: &Dome, resolution: [usize; 2]) -> Result<MaskedEnvSet, String> {
+    let table = |d: Vec3| luminance(dome.radiance(d)).max(0.0);
+    MaskedEnvSet::new(portals.portals().to_vec(), resolution, table).map_err(|e| format!("cannot build the portal-masked sampling tables: {e}"))
 }
 
 /// Mean luminance of the dome over the hemisphere of directions leaving the room through a

@@ -10,8 +10,9 @@
 //! every `α` on a grid with the multi-sample balance estimator `Σ_k g(ω_k) / Σ_j p_j(ω_k)`
 //! (Veach 1997, eq. 9.12: unbiased for `∫ g` over the union of the techniques' supports),
 //! so that one pilot scores every candidate. The `α` with the least second moment summed
-//! over the pilot's vertices (weighted by path throughput) wins: a proxy for the image's
-//! error at equal sample count. Deterministic: a fixed seed, results gathered in path order.
+//! over the pilot's vertices (weighted by path throughput) times its cost per sample
+//! ([`TECHNIQUE_COST`]) wins: a proxy for the image's time to unit variance. Deterministic:
+//! a fixed seed, fixed costs, results gathered in path order.
 
 use std::time::{Duration, Instant};
 
@@ -34,6 +35,19 @@ pub const PILOT_PATHS: u32 = 8192;
 /// Steps of the weight grid per unit: every weight is a multiple of `1 / GRID_STEPS`.
 pub const GRID_STEPS: u32 = 20;
 
+/// Extra cost of a sample of each technique (in [`Technique`] order) relative to a path
+/// sample that uses the dome's own sampling: the technique's own work plus its longer shadow
+/// rays (they reach the sky through the opening instead of hitting a nearby wall). Measured
+/// with 16-spp 320x180 renders on one thread (Sponza: dome 10.9 CPU s, portal solid angle
+/// 13.5, portal-masked 17.2; living room: 11.3, 10.4, about 17). Fixed numbers, so that the
+/// choice stays deterministic.
+pub const TECHNIQUE_COST: [f64; 3] = [0.15, 0.4, 0.0];
+
+/// Relative cost per sample of a mixture with `weights` ([`TECHNIQUE_COST`]).
+fn relative_cost(weights: [f32; 3]) -> f64 {
+    1.0 + weights.iter().zip(TECHNIQUE_COST).map(|(&w, c)| f64::from(w) * c).sum::<f64>()
+}
+
 /// Seed of the pilot's random streams (the same for every render: the weights depend on
 /// the scene only).
 const PILOT_SEED: u64 = 0x7069_6c6f_7420_7061;
@@ -53,8 +67,9 @@ pub struct MixtureTuning {
     pub time: Duration,
     /// CPU time of the process during the pilot pass (user + system; `None` where unknown).
     pub cpu_time: Option<Duration>,
-    /// Predicted second moment of some fixed mixtures relative to the chosen one (> 1 is
-    /// worse): the single techniques and the 50/50 mixture of portal and dome sampling.
+    /// Predicted time to unit variance (second moment times [`TECHNIQUE_COST`]) of some
+    /// fixed mixtures relative to the chosen one (> 1 is worse): the single techniques and
+    /// the 50/50 mixture of portal and dome sampling.
     pub predictions: Vec<(&'static str, f64)>,
 }
 
@@ -75,7 +90,7 @@ impl std::fmt::Display for MixtureTuning {
             write!(f, ", {:.2} CPU s", cpu.as_secs_f64())?;
         }
         if !self.predictions.is_empty() {
-            write!(f, "; predicted second moment relative to it:")?;
+            write!(f, "; predicted time to unit variance relative to it:")?;
             for (name, ratio) in &self.predictions {
                 write!(f, " {name} {ratio:.2}x")?;
             }
@@ -207,13 +222,20 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
         .collect();
     let vertices = chunks.iter().map(|(_, v)| v).sum();
     let records: Vec<PilotRecord> = chunks.into_iter().flat_map(|(r, _)| r).collect();
-    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>();
+    // Time to unit variance, up to a constant: second moment times cost per sample.
+    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>() * relative_cost(w);
     let candidates = sampling.weights().to_array().map(|w| w > 0.0);
+    let scored: Vec<(MixtureWeights, f64)> = grid(candidates).into_iter().map(|w| (w, score(w.to_array()))).collect();
+    let least = scored.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
+    // Within 2% of the least (the pilot's own noise), the cheapest mixture wins: it saves
+    // the portal-masked tables, and time the cost model does not see.
     let mut best = (sampling.weights(), f64::INFINITY);
-    for weights in grid(candidates) {
-        let m = score(weights.to_array());
-        if m < best.1 {
+    let mut best_cost = f64::INFINITY;
+    for &(weights, m) in &scored {
+        let cost = relative_cost(weights.to_array());
+        if m <= least * 1.02 && (cost < best_cost || (cost == best_cost && m < best.1)) {
             best = (weights, m);
+            best_cost = cost;
         }
     }
     let mut predictions = Vec::new();

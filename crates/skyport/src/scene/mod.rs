@@ -195,7 +195,7 @@ impl Scene {
                 let sampling = DomeSampling::new(strategy, self.portals.clone(), dome, pick, portal_weight)?;
                 if strategy == DomeStrategy::Auto {
                     let tuning = crate::integrator::mixture_tuning::tune(self, &sampling);
-                    Ok(sampling.with_tuning(tuning))
+                    sampling.with_tuning(tuning, dome)
                 } else {
                     Ok(sampling)
                 }
