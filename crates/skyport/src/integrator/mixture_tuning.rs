@@ -10,7 +10,8 @@
 //! every `α` on a grid with the multi-sample balance estimator `Σ_k g(ω_k) / Σ_j p_j(ω_k)`
 //! (Veach 1997, eq. 9.12: unbiased for `∫ g` over the union of the techniques' supports),
 //! so that one pilot scores every candidate. The `α` with the least second moment summed
-//! over the pilot's vertices (weighted by path throughput) times its cost per sample
+//! over the pilot's vertices (weighted by path throughput, and per pixel as relMSE weighs
+//! it, [`WEIGHT_BLOCK`]) times its cost per sample
 //! ([`TECHNIQUE_COST`]) wins: a proxy for the image's time to unit variance. Deterministic:
 //! a fixed seed, fixed costs, results gathered in path order.
 
@@ -36,17 +37,22 @@ pub const PILOT_PATHS: u32 = 8192;
 pub const GRID_STEPS: u32 = 20;
 
 /// Extra cost of a sample of each technique (in [`Technique`] order) relative to a path
-/// sample that uses the dome's own sampling: the technique's own work plus its longer shadow
-/// rays (they reach the sky through the opening instead of hitting a nearby wall). Measured
-/// with 16-spp 320x180 renders on one thread (Sponza: dome 10.9 CPU s, portal solid angle
-/// 13.5, portal-masked 17.2; living room: 11.3, 10.4, about 17). Fixed numbers, so that the
-/// choice stays deterministic.
-pub const TECHNIQUE_COST: [f64; 3] = [0.15, 0.4, 0.0];
+/// sample that uses the dome's own sampling: the technique's own work and its shadow rays'
+/// (through the opening to the sky, rather than into a nearby wall). Measured with 16-spp
+/// 320x180 renders on one thread (Sponza: dome 10.9 CPU s, portal solid angle 13.5,
+/// portal-masked 17.2; living room: 12.6, 10.5, 17.3): portal sampling costs about as much
+/// as the dome's, portal-masked about half as much again. Fixed numbers, so that the choice
+/// stays deterministic.
+pub const TECHNIQUE_COST: [f64; 3] = [0.05, 0.5, 0.0];
 
 /// Relative cost per sample of a mixture with `weights` ([`TECHNIQUE_COST`]).
 fn relative_cost(weights: [f32; 3]) -> f64 {
     1.0 + weights.iter().zip(TECHNIQUE_COST).map(|(&w, c)| f64::from(w) * c).sum::<f64>()
 }
+
+/// Edge in pixels of the image blocks over which the pilot averages its paths' luminance
+/// to weight them as relMSE does.
+pub const WEIGHT_BLOCK: usize = 16;
 
 /// Seed of the pilot's random streams (the same for every render: the weights depend on
 /// the scene only).
@@ -200,28 +206,50 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
     let pixels = u64::from(width) * u64::from(height);
     let filter = PixelFilter::new(scene.settings.film.filter);
     const CHUNK: u32 = 64;
-    let chunks: Vec<(Vec<PilotRecord>, u64)> = (0..PILOT_PATHS.div_ceil(CHUNK))
+    // Per path: its block of the image, its luminance estimate, and its records.
+    type PathResult = (usize, f64, Vec<PilotRecord>);
+    let blocks_x = (width as usize).div_ceil(WEIGHT_BLOCK);
+    let blocks_y = (height as usize).div_ceil(WEIGHT_BLOCK);
+    let chunks: Vec<(Vec<PathResult>, u64)> = (0..PILOT_PATHS.div_ceil(CHUNK))
         .into_par_iter()
         .map(|chunk| {
-            let mut records = Vec::new();
+            let mut paths = Vec::new();
             let mut vertices = 0;
             let mut counters = PathCounters::default();
             for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(PILOT_PATHS) {
                 // Paths spread evenly over the image's pixels.
                 let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(PILOT_PATHS));
-                let (x, y) = (x0 + (index % u64::from(width.max(1))) as u32, y0 + (index / u64::from(width.max(1))) as u32);
+                let (col, row) = ((index % u64::from(width.max(1))) as u32, (index / u64::from(width.max(1))) as u32);
+                let (x, y) = (x0 + col, y0 + row);
                 let mut sampler = Sampler::new(PILOT_SEED, x, y, path);
-                let mut pilot = Pilot { sampling, sampler: Sampler::new(hash_u64s(&[PILOT_SEED, 1]), x, y, path), records, vertices };
+                let mut pilot = Pilot { sampling, sampler: Sampler::new(hash_u64s(&[PILOT_SEED, 1]), x, y, path), records: Vec::new(), vertices };
                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
-                integrator.li_observed(scene, scene.camera.generate_ray(pos), &mut sampler, &mut counters, &mut pilot);
-                records = pilot.records;
+                let l = luminance(integrator.li_observed(scene, scene.camera.generate_ray(pos), &mut sampler, &mut counters, &mut pilot));
+                let block = (row as usize / WEIGHT_BLOCK) * blocks_x + col as usize / WEIGHT_BLOCK;
+                paths.push((block, if l.is_finite() { f64::from(l.max(0.0)) } else { 0.0 }, pilot.records));
                 vertices = pilot.vertices;
             }
-            (records, vertices)
+            (paths, vertices)
         })
         .collect();
     let vertices = chunks.iter().map(|(_, v)| v).sum();
-    let records: Vec<PilotRecord> = chunks.into_iter().flat_map(|(r, _)| r).collect();
+    let paths: Vec<PathResult> = chunks.into_iter().flat_map(|(p, _)| p).collect();
+    // Weighted as relMSE weighs a pixel, by 1 / (b² + 0.01), with b the pilot's mean
+    // luminance over the pixel's block: the mean per-pixel *relative* error is the measure.
+    let mut block_sums = vec![(0.0f64, 0u32); blocks_x * blocks_y];
+    for (block, l, _) in &paths {
+        block_sums[*block].0 += l;
+        block_sums[*block].1 += 1;
+    }
+    let records: Vec<PilotRecord> = paths
+        .into_iter()
+        .flat_map(|(block, _, records)| {
+            let (sum, n) = block_sums[block];
+            let b = sum / f64::from(n.max(1));
+            let weight = 1.0 / (b * b + 1e-2);
+            records.into_iter().map(move |r| PilotRecord { weight: r.weight * weight, ..r })
+        })
+        .collect();
     // Time to unit variance, up to a constant: second moment times cost per sample.
     let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>() * relative_cost(w);
     let candidates = sampling.weights().to_array().map(|w| w > 0.0);
