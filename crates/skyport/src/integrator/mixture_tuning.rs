@@ -12,7 +12,7 @@
 //! so that one pilot scores every candidate. The `α` with the least second moment summed
 //! over the pilot's vertices (weighted by path throughput, and per pixel as relMSE weighs
 //! it, [`WEIGHT_BLOCK`]) times its cost per sample
-//! ([`TECHNIQUE_COST`]) wins: a proxy for the image's time to unit variance. Deterministic:
+//! ([`TECHNIQUE_FIXED_COST`], [`TECHNIQUE_SAMPLE_COST`]) wins: a proxy for the image's time to unit variance. Deterministic:
 //! a fixed seed, fixed costs, results gathered in path order.
 
 use std::time::{Duration, Instant};
@@ -36,18 +36,28 @@ pub const PILOT_PATHS: u32 = 8192;
 /// Steps of the weight grid per unit: every weight is a multiple of `1 / GRID_STEPS`.
 pub const GRID_STEPS: u32 = 20;
 
-/// Extra cost of a sample of each technique (in [`Technique`] order) relative to a path
-/// sample that uses the dome's own sampling: the technique's own work and its shadow rays'
-/// (through the opening to the sky, rather than into a nearby wall). Measured with 16-spp
-/// 320x180 renders on one thread (Sponza: dome 10.9 CPU s, portal solid angle 13.5,
-/// portal-masked 17.2; living room: 12.6, 10.5, 17.3): portal sampling costs about as much
-/// as the dome's, portal-masked about half as much again. Fixed numbers, so that the choice
-/// stays deterministic.
-pub const TECHNIQUE_COST: [f64; 3] = [0.05, 0.5, 0.0];
+/// Extra cost, relative to a path sample that uses the dome's own sampling, of having each
+/// technique (in [`Technique`] order) in the mixture at all, per portal: every sample then
+/// evaluates its pdf, which needs each portal's view of the shading point.
+pub const TECHNIQUE_FIXED_COST: [f64; 3] = [0.06, 0.15, 0.0];
 
-/// Relative cost per sample of a mixture with `weights` ([`TECHNIQUE_COST`]).
-fn relative_cost(weights: [f32; 3]) -> f64 {
-    1.0 + weights.iter().zip(TECHNIQUE_COST).map(|(&w, c)| f64::from(w) * c).sum::<f64>()
+/// Extra cost of a sample drawn from each technique (in [`Technique`] order), relative to
+/// one of the dome's own sampling: its own work and its shadow ray's (through the opening to
+/// the sky, rather than into a nearby wall).
+///
+/// Both fitted to 16-spp 320x180 renders on one thread (CPU s; dome / portal solid angle /
+/// portal-masked / a 10% portal-masked mixture): Sponza (1 portal) 10.9 / 13.5 / 17.2,
+/// Sponza under the sun 11.6 / 14.3 / 18.9 / 15.0 (20%), the living room (5 portals) under
+/// the sun 6.1 / 9.2 / 14.4 / 11.1. Fixed numbers, so that the choice stays deterministic
+/// (timing the pilot would make it depend on the machine's load).
+pub const TECHNIQUE_SAMPLE_COST: [f64; 3] = [0.05, 0.3, 0.0];
+
+/// Relative cost per sample of a mixture with `weights` over `portals` portals.
+fn relative_cost(weights: [f32; 3], portals: usize) -> f64 {
+    1.0 + (0..3)
+        .filter(|&t| weights[t] > 0.0)
+        .map(|t| TECHNIQUE_FIXED_COST[t] * portals as f64 + f64::from(weights[t]) * TECHNIQUE_SAMPLE_COST[t])
+        .sum::<f64>()
 }
 
 /// Edge in pixels of the image blocks over which the pilot averages its paths' luminance
@@ -73,7 +83,7 @@ pub struct MixtureTuning {
     pub time: Duration,
     /// CPU time of the process during the pilot pass (user + system; `None` where unknown).
     pub cpu_time: Option<Duration>,
-    /// Predicted time to unit variance (second moment times [`TECHNIQUE_COST`]) of some
+    /// Predicted time to unit variance (second moment times the cost model) of some
     /// fixed mixtures relative to the chosen one (> 1 is worse): the single techniques and
     /// the 50/50 mixture of portal and dome sampling.
     pub predictions: Vec<(&'static str, f64)>,
@@ -251,7 +261,8 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
         })
         .collect();
     // Time to unit variance, up to a constant: second moment times cost per sample.
-    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>() * relative_cost(w);
+    let portals = sampling.portals().len();
+    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>() * relative_cost(w, portals);
     let candidates = sampling.weights().to_array().map(|w| w > 0.0);
     let scored: Vec<(MixtureWeights, f64)> = grid(candidates).into_iter().map(|w| (w, score(w.to_array()))).collect();
     let least = scored.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
@@ -260,7 +271,7 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
     let mut best = (sampling.weights(), f64::INFINITY);
     let mut best_cost = f64::INFINITY;
     for &(weights, m) in &scored {
-        let cost = relative_cost(weights.to_array());
+        let cost = relative_cost(weights.to_array(), portals);
         if m <= least * 1.02 && (cost < best_cost || (cost == best_cost && m < best.1)) {
             best = (weights, m);
             best_cost = cost;
