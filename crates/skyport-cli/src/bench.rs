@@ -30,8 +30,8 @@ pub struct BenchArgs {
     /// The converged image to measure every run against (make one with `skyport reference`).
     #[arg(long)]
     reference: Option<PathBuf>,
-    /// Strategies, comma-separated: dome, portal-area, portal-solid-angle, mix (default: all
-    /// the scene supports). The first is the baseline of the ratio columns.
+    /// Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix,
+    /// auto (default: all the scene supports). The first is the baseline of the ratio columns.
     #[arg(long, value_delimiter = ',')]
     strategies: Vec<String>,
     /// Samples per pixel, comma-separated (default 4,8,16,32 unless --time-budget is given).
