@@ -11,9 +11,9 @@
 //! (Veach 1997, eq. 9.12: unbiased for `∫ g` over the union of the techniques' supports),
 //! so that one pilot scores every candidate. The `α` with the least second moment summed
 //! over the pilot's vertices (weighted by path throughput, and per pixel as relMSE weighs
-//! it, [`WEIGHT_BLOCK`]) times its cost per sample
-//! ([`TECHNIQUE_FIXED_COST`], [`TECHNIQUE_SAMPLE_COST`]) wins: a proxy for the image's time to unit variance. Deterministic:
-//! a fixed seed, fixed costs, results gathered in path order.
+//! it, [`WEIGHT_BLOCK`]) times its cost per sample ([`TECHNIQUE_FIXED_COST`],
+//! [`TECHNIQUE_SAMPLE_COST`]) wins: a proxy for the image's time to unit variance.
+//! Deterministic: a fixed seed, fixed costs, results gathered in path order.
 
 use std::time::{Duration, Instant};
 
@@ -327,6 +327,15 @@ mod tests {
         for w in grid([true, true, true]) {
             assert!((w.portal + w.masked + w.dome - 1.0).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn a_technique_costs_per_portal_once_it_is_in_the_mixture() {
+        assert_eq!(relative_cost([0.0, 0.0, 1.0], 5), 1.0);
+        let a_little_masked = relative_cost([0.0, 0.1, 0.9], 5);
+        // (0.1 as f32 is 0.1 to 1.5e-9.)
+        assert!((a_little_masked - (1.0 + 5.0 * TECHNIQUE_FIXED_COST[1] + 0.1 * TECHNIQUE_SAMPLE_COST[1])).abs() < 1e-8);
+        assert!(relative_cost([0.0, 0.1, 0.9], 1) < a_little_masked);
     }
 
     #[test]
