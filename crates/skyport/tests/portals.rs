@@ -9,7 +9,6 @@ use glam::Vec3;
 use skyport::diagnostics::Diagnostic;
 use skyport::film::Image;
 use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
-use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::PortalDesc;
 use skyport::scene::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
@@ -25,37 +24,9 @@ fn load(file: &str, width: u32, height: u32, max_depth: Option<i32>) -> Option<s
     Some(desc)
 }
 
-fn render_with(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap();
-    assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
-    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
-}
-
-/// Means and standard errors over a grid of image blocks (pixels are independent, so the
-/// block's variance is the sum of its pixels' variances over the squared pixel count).
-fn block_means(img: &Image, blocks: u32) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for by in 0..blocks {
-        for bx in 0..blocks {
-            let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
-            for y in by * img.height / blocks..(by + 1) * img.height / blocks {
-                for x in bx * img.width / blocks..(bx + 1) * img.width / blocks {
-                    let i = (y * img.width + x) as usize;
-                    sum += img.pixels[i].x as f64;
-                    var += img.variance[i].x as f64;
-                    n += 1.0;
-                }
-            }
-            out.push((sum / n, var.sqrt() / n));
-        }
-    }
-    out
-}
-
 /// Every block of `a` agrees with the same block of `b` within 4.5 combined standard errors.
 fn assert_images_agree(name: &str, a: &Image, b: &Image) {
-    let (ma, mb) = (block_means(a, 4), block_means(b, 4));
+    let (ma, mb) = (common::block_means(a, 4, 0), common::block_means(b, 4, 0));
     for (k, ((xa, sa), (xb, sb))) in ma.iter().zip(&mb).enumerate() {
         let se = (sa * sa + sb * sb).sqrt();
         let z = (xa - xb) / se;
@@ -70,9 +41,9 @@ fn every_strategy_converges_to_the_dome_image_on_box_room() {
     let Some(desc) = load("box-room/scene-with-portals.xml", 48, 36, None) else { return };
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     assert_eq!(scene.portals.len(), 2);
-    let reference = render_with(&scene, DomeStrategy::Dome, 1024, 1);
+    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 1024, 1);
     for (strategy, spp) in [(DomeStrategy::PortalArea, 256), (DomeStrategy::PortalSolidAngle, 256), (DomeStrategy::Mix, 256)] {
-        let img = render_with(&scene, strategy, spp, 2);
+        let img = common::render_with_strategy(&scene, strategy, spp, 2);
         assert_images_agree(strategy.name(), &img, &reference);
     }
 }
@@ -85,9 +56,9 @@ fn an_opening_without_portal_still_receives_light() {
     let window = [Vec3::new(4.0, 0.9, 1.0), Vec3::new(4.0, 0.9, 3.0), Vec3::new(4.0, 2.1, 3.0), Vec3::new(4.0, 2.1, 1.0)];
     desc.portals = vec![PortalDesc { corners: window, origin: Diagnostic::new("test", None, "window") }];
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
-    let reference = render_with(&scene, DomeStrategy::Dome, 1024, 3);
+    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 1024, 3);
     for strategy in [DomeStrategy::PortalSolidAngle, DomeStrategy::Mix] {
-        let img = render_with(&scene, strategy, 512, 4);
+        let img = common::render_with_strategy(&scene, strategy, 512, 4);
         assert_images_agree(&format!("{} with the window portal only", strategy.name()), &img, &reference);
     }
 }

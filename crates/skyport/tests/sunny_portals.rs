@@ -9,12 +9,10 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3};
 use portal_sampling::chi2::{check_pdf_consistency, sidak_significance, ChiSquareTest};
-use skyport::film::Image;
 use skyport::integrator::dome_sampling::DomeSampling;
-use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::lights::dome::EnvMap;
 use skyport::materials::Bitmap;
-use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::DomeDesc;
 use skyport::scene::load::{load_scene, EnvSpec, SceneLoadOptions};
 use skyport::scene::{BuildOptions, Scene};
@@ -130,32 +128,6 @@ fn auto_weights_do_not_depend_on_the_thread_count() {
     assert!(one.2 > 1000, "the pilot saw too little light: {one:?}");
 }
 
-fn render_with(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = sampling(scene, strategy);
-    assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
-    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
-}
-
-/// Means and standard errors of the luminance over a grid of image blocks.
-fn block_means(img: &Image, blocks: u32) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for by in 0..blocks {
-        for bx in 0..blocks {
-            let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
-            for y in by * img.height / blocks..(by + 1) * img.height / blocks {
-                for x in bx * img.width / blocks..(bx + 1) * img.width / blocks {
-                    let i = (y * img.width + x) as usize;
-                    sum += img.pixels[i].y as f64;
-                    var += img.variance[i].y as f64;
-                    n += 1.0;
-                }
-            }
-            out.push((sum / n, var.sqrt() / n));
-        }
-    }
-    out
-}
 
 /// Under the strong-sun sky (rustig_koppie), portal-masked sampling, the auto mixture and
 /// `mix` converge to the dome-sampled image: the whole image's mean within 4.5 combined
@@ -170,13 +142,13 @@ fn every_strategy_converges_to_the_dome_image_under_a_sun() {
     let Some(mut desc) = box_room(Some(EnvSpec::File(sky)), 36, 27) else { return };
     desc.integrator.max_depth = 2;
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
-    let reference = render_with(&scene, DomeStrategy::Dome, 4096, 11);
+    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 4096, 11);
     // auto may choose mostly dome sampling here (the cheapest, on this small image): it
     // gets more samples, as noisy as the reference.
     for (strategy, spp) in [(DomeStrategy::PortalMasked, 1024), (DomeStrategy::Auto, 2048), (DomeStrategy::Mix, 1024)] {
-        let img = render_with(&scene, strategy, spp, 12);
+        let img = common::render_with_strategy(&scene, strategy, spp, 12);
         for (blocks, max_se) in [(1, 0.008), (3, 0.05)] {
-            for (k, ((xa, sa), (xb, sb))) in block_means(&img, blocks).iter().zip(&block_means(&reference, blocks)).enumerate() {
+            for (k, ((xa, sa), (xb, sb))) in common::block_means(&img, blocks, 1).iter().zip(&common::block_means(&reference, blocks, 1)).enumerate() {
                 let se = (sa * sa + sb * sb).sqrt();
                 let z = (xa - xb) / se;
                 let name = format!("{} (block {k} of {})", strategy.name(), blocks * blocks);

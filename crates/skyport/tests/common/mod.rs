@@ -63,3 +63,34 @@ pub fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
     }
     (rel, noise / (3 * a.pixels.len()) as f64)
 }
+
+/// Renders `scene` with dome strategy `strategy` (portals picked by solid angle times
+/// radiance, `mix` at 0.5), checking that the strategy is in effect.
+pub fn render_with_strategy(scene: &Scene, strategy: skyport::integrator::DomeStrategy, spp: u32, seed: u64) -> Image {
+    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    integrator.dome_sampling = scene.dome_sampling(strategy, skyport::integrator::PortalPick::SolidAngleRadiance, 0.5).unwrap();
+    assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
+    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
+}
+
+/// Means and standard errors of channel `channel` over a grid of `blocks` x `blocks` image
+/// blocks (pixels are independent, so a block's variance is the sum of its pixels'
+/// variances over the squared pixel count).
+pub fn block_means(img: &Image, blocks: u32, channel: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for by in 0..blocks {
+        for bx in 0..blocks {
+            let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
+            for y in by * img.height / blocks..(by + 1) * img.height / blocks {
+                for x in bx * img.width / blocks..(bx + 1) * img.width / blocks {
+                    let i = (y * img.width + x) as usize;
+                    sum += img.pixels[i][channel] as f64;
+                    var += img.variance[i][channel] as f64;
+                    n += 1.0;
+                }
+            }
+            out.push((sum / n, var.sqrt() / n));
+        }
+    }
+    out
+}
