@@ -56,8 +56,14 @@ pub struct RunSettings {
 /// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, String> {
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(run.threads).build().map_err(|e| format!("cannot start worker threads: {e}"))?;
-    integrator.dome_sampling = pool.install(|| scene.dome_sampling(strategy, run.pick, run.portal_weight))?;
+    let dome_sampling = || scene.dome_sampling(strategy, run.pick, run.portal_weight);
+    integrator.dome_sampling = if strategy == DomeStrategy::Auto {
+        // Only the pilot pass needs threads here.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(run.threads).build().map_err(|e| format!("cannot start worker threads: {e}"))?;
+        pool.install(dome_sampling)?
+    } else {
+        dome_sampling()?
+    };
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator })
 }
 
