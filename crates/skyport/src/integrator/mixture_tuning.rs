@@ -125,13 +125,12 @@ struct PilotRecord {
     available: [bool; 3],
     /// The BSDF's pdf of the direction.
     bsdf_pdf: f32,
-    /// Probability that next-event estimation picks the dome.
-    selection: f32,
 }
 
 impl PilotRecord {
-    /// The record's share of `M(α)`.
-    fn second_moment(&self, weights: [f32; 3]) -> f64 {
+    /// The record's share of `M(α)`, next-event estimation picking the dome with
+    /// probability `selection`.
+    fn second_moment(&self, weights: [f32; 3], selection: f64) -> f64 {
         let (mut total, mut mixed) = (0.0f64, 0.0f64);
         for t in 0..3 {
             if self.available[t] {
@@ -141,7 +140,7 @@ impl PilotRecord {
         }
         // As at the render's shading points: with no candidate available, the dome's own
         // sampling takes over.
-        let q = f64::from(self.selection) * if total > 0.0 { mixed / total } else { f64::from(self.pdfs[Technique::Dome as usize]) };
+        let q = selection * if total > 0.0 { mixed / total } else { f64::from(self.pdfs[Technique::Dome as usize]) };
         let b = f64::from(self.bsdf_pdf);
         let denominator = (q * q + b * b).powi(2);
         if denominator > 0.0 {
@@ -197,7 +196,6 @@ impl VertexObserver for Pilot<'_> {
                     pdfs,
                     available: candidate,
                     bsdf_pdf,
-                    selection: scene.lights.selection_probability(),
                 });
             }
         }
@@ -262,7 +260,8 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
         .collect();
     // Time to unit variance, up to a constant: second moment times cost per sample.
     let portals = sampling.portals().len();
-    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w)).sum::<f64>() * relative_cost(w, portals);
+    let selection = f64::from(scene.lights.selection_probability());
+    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w, selection)).sum::<f64>() * relative_cost(w, portals);
     let candidates = sampling.weights().to_array().map(|w| w > 0.0);
     let scored: Vec<(MixtureWeights, f64)> = grid(candidates).into_iter().map(|w| (w, score(w.to_array()))).collect();
     let least = scored.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
@@ -340,15 +339,15 @@ mod tests {
 
     #[test]
     fn a_record_scores_the_power_heuristic_second_moment() {
-        let r = PilotRecord { weight: 2.0, pdfs: [1.0, 0.0, 3.0], available: [true, false, true], bsdf_pdf: 0.5, selection: 1.0 };
+        let r = PilotRecord { weight: 2.0, pdfs: [1.0, 0.0, 3.0], available: [true, false, true], bsdf_pdf: 0.5 };
         // α = (1/2, 0, 1/2): q = 2.
         let (q, b) = (2.0f64, 0.5f64);
         let expected = 2.0 * (q.powi(3) + b.powi(3)) / (q * q + b * b).powi(2);
-        assert!((r.second_moment([0.5, 0.0, 0.5]) - expected).abs() < 1e-12);
+        assert!((r.second_moment([0.5, 0.0, 0.5], 1.0) - expected).abs() < 1e-12);
         // Without BSDF sampling it is f²/q.
         let r = PilotRecord { bsdf_pdf: 0.0, ..r };
-        assert!((r.second_moment([0.5, 0.0, 0.5]) - 1.0).abs() < 1e-12);
+        assert!((r.second_moment([0.5, 0.0, 0.5], 1.0) - 1.0).abs() < 1e-12);
         // The masked technique is unavailable: its weight goes to the others.
-        assert_eq!(r.second_moment([0.25, 0.5, 0.25]), r.second_moment([0.5, 0.0, 0.5]));
+        assert_eq!(r.second_moment([0.25, 0.5, 0.25], 1.0), r.second_moment([0.5, 0.0, 0.5], 1.0));
     }
 }
