@@ -81,6 +81,11 @@ pub struct Distribution1D {
     total: f64,
     inv_integral: f64,
     inv_total: f64,
+    /// Guide table (Chen and Asau 1974, "On generating random variates from an empirical
+    /// distribution"): `guide[j]` is the cell holding `u = j / n`, so the cell of any `u`
+    /// lies between two neighbouring entries and the search touches a few cache lines,
+    /// not a binary search's worth of a large map's rows.
+    guide: Vec<u32>,
 }
 
 impl Distribution1D {
@@ -114,12 +119,22 @@ impl Distribution1D {
         } else {
             (0.0, 0.0)
         };
+        let mut guide = Vec::with_capacity(n + 1);
+        let mut i = 0;
+        for j in 0..=n {
+            let u = j as f64 / n as f64;
+            while i + 1 < n && cdf[i + 1] <= u {
+                i += 1;
+            }
+            guide.push(i as u32);
+        }
         Self {
             values,
             cdf,
             total,
             inv_integral,
             inv_total,
+            guide,
         }
     }
 
@@ -159,6 +174,21 @@ impl Distribution1D {
         (self.values[i] * self.inv_integral) as f32
     }
 
+    /// Largest `i` with `cdf[i] <= u` (for `u ∈ [0, 1)`): as `cdf[n] = 1 > u`, also
+    /// `cdf[i + 1] > u`, so the cell is not empty. Searches between the guide entries
+    /// around `u`, and the whole CDF where rounding put `u` outside them.
+    #[inline]
+    fn cell_of_u(&self, u: f64) -> usize {
+        let n = self.len();
+        let j = ((u * n as f64) as usize).min(n - 1);
+        let (lo, hi) = (self.guide[j] as usize, self.guide[j + 1] as usize);
+        if self.cdf[lo] <= u && u < self.cdf[hi + 1] {
+            lo + self.cdf[lo + 1..=hi].partition_point(|&c| c <= u)
+        } else {
+            (self.cdf.partition_point(|&c| c <= u) - 1).min(n - 1)
+        }
+    }
+
     /// Cell whose CDF interval contains `u` and `u`'s position inside that interval.
     /// Zero-probability cells have empty intervals and are never returned.
     #[inline]
@@ -167,8 +197,7 @@ impl Distribution1D {
             return None;
         }
         let u = f64::from(unit_interval(u));
-        // Largest i with cdf[i] <= u; as cdf[n] = 1 > u, cdf[i + 1] > u, so the cell is not empty.
-        let i = (self.cdf.partition_point(|&c| c <= u) - 1).min(self.len() - 1);
+        let i = self.cell_of_u(u);
         let width = self.cdf[i + 1] - self.cdf[i];
         let offset = if width > 0.0 {
             (u - self.cdf[i]) / width
@@ -302,5 +331,39 @@ impl Distribution2D {
         let v = self.marginal.invert(uv.y)?;
         let row = &self.rows[cell_of(uv.y, self.height())];
         Some(Vec2::new(row.invert(uv.x)?, v))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The guided search finds the cell a search of the whole CDF finds, for every `u`
+    /// (on a grid, at the CDF's own values and their neighbours), with empty cells,
+    /// a hot spot and cells too faint to hold a guide entry.
+    #[test]
+    fn the_guided_search_agrees_with_a_full_search() {
+        let mut values = vec![0.0f32; 1000];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = match i % 7 {
+                0 | 3 => 0.0,
+                1 => 1e-6,
+                _ => (i % 13) as f32,
+            };
+        }
+        values[500] = 1e7;
+        let d = Distribution1D::new(&values).unwrap();
+        let full = |u: f64| (d.cdf.partition_point(|&c| c <= u) - 1).min(d.len() - 1);
+        let mut us: Vec<f64> = (0..100_000).map(|k| k as f64 / 100_000.0).collect();
+        for &c in &d.cdf {
+            for u in [c, f64::from(next_down(c as f32)), f64::from(next_up(c as f32))] {
+                if (0.0..1.0).contains(&u) {
+                    us.push(u);
+                }
+            }
+        }
+        for u in us {
+            assert_eq!(d.cell_of_u(u), full(u), "u = {u}");
+        }
     }
 }
