@@ -4,6 +4,7 @@
 
 use crate::distribution::DistributionError;
 use crate::float::unit_interval;
+use crate::per_portal::PerPortal;
 use crate::portal::{Portal, PortalSample};
 use crate::rectified::{jacobian, rectify, unrectify, RectifiedEnvMap};
 use crate::summed_area::Window;
@@ -247,23 +248,13 @@ impl MaskedEnvSet {
     /// The portals as seen from `p`: computed once, then sampled and evaluated as often as
     /// needed (a renderer asks for the pdf of the same point's directions several times).
     pub fn at(&self, p: Vec3) -> MaskedEnvViews<'_> {
-        let mut inline = [None; INLINE_VIEWS];
-        let mut spilled = Vec::new();
-        if self.portals.len() <= INLINE_VIEWS {
-            for (slot, portal) in inline.iter_mut().zip(&self.portals) {
-                *slot = portal.view(p);
-            }
-        } else {
-            spilled = self.portals.iter().map(|portal| portal.view(p)).collect();
-        }
-        let mut views = MaskedEnvViews {
+        let views = PerPortal::collect(self.portals.len(), |index| self.portals[index].view(p));
+        let total = views.as_slice().iter().flatten().map(|v| v.energy).sum();
+        MaskedEnvViews {
             set: self,
-            inline,
-            spilled,
-            total: 0.0,
-        };
-        views.total = views.views().iter().flatten().map(|v| v.energy).sum();
-        views
+            views,
+            total,
+        }
     }
 
     /// Probability of selecting portal `index` at `p`: its share of the visible energy.
@@ -283,27 +274,19 @@ impl MaskedEnvSet {
     }
 }
 
-/// Portals a [`MaskedEnvSet`] keeps views of on the stack.
-const INLINE_VIEWS: usize = 8;
-
 /// The portals of a [`MaskedEnvSet`] seen from one shading point ([`MaskedEnvSet::at`]):
 /// each portal's window and visible energy (none where it does not face the point or
 /// shows no energy).
 #[derive(Clone, Debug)]
 pub struct MaskedEnvViews<'a> {
     set: &'a MaskedEnvSet,
-    inline: [Option<MaskedView>; INLINE_VIEWS],
-    spilled: Vec<Option<MaskedView>>,
+    views: PerPortal<MaskedView>,
     total: f64,
 }
 
 impl MaskedEnvViews<'_> {
     fn views(&self) -> &[Option<MaskedView>] {
-        if self.set.portals.len() <= INLINE_VIEWS {
-            &self.inline[..self.set.portals.len()]
-        } else {
-            &self.spilled
-        }
+        self.views.as_slice()
     }
 
     /// Total tabulated energy visible through all portals (`Σ ∫_window L J ds dt`).

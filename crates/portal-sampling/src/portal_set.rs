@@ -1,6 +1,7 @@
 //! Several portals: choosing one per sample and the combined density of a direction.
 
 use crate::float::unit_interval;
+use crate::per_portal::PerPortal;
 use crate::portal::{Portal, PortalSample, PortalStrategy, PortalView};
 use glam::{Vec2, Vec3};
 
@@ -47,70 +48,36 @@ impl PortalSet {
         self.portals.is_empty()
     }
 
-    /// Calls `f` with every portal's view from `p` (`None` where it does not face `p`),
-    /// kept on the stack for small sets.
-    fn with_views<R>(
-        &self,
-        p: Vec3,
-        with_solid_angle: bool,
-        f: impl FnOnce(&[Option<PortalView>]) -> R,
-    ) -> R {
-        const INLINE: usize = 8;
-        let view = |portal: &Portal| portal.view(p, with_solid_angle);
-        if self.portals.len() <= INLINE {
-            let mut views = [None; INLINE];
-            for (slot, portal) in views.iter_mut().zip(&self.portals) {
-                *slot = view(portal);
-            }
-            f(&views[..self.portals.len()])
-        } else {
-            f(&self.portals.iter().map(view).collect::<Vec<_>>())
-        }
-    }
-
-    /// Views from `p` with what `strategy` and `selection` need, their selection weights
-    /// and total, passed to `f`; `None` if nothing can be selected.
-    fn with_weighted_views<R>(
-        &self,
-        p: Vec3,
-        strategy: PortalStrategy,
-        selection: PortalSelection,
-        f: impl FnOnce(&[Option<PortalView>], &dyn Fn(usize) -> f32, f32) -> Option<R>,
-    ) -> Option<R> {
-        if let PortalSelection::SolidAngleWeighted(weights) = selection {
-            if weights.len() != self.portals.len() {
-                return None;
-            }
-        }
+    /// The portals as seen from `p` with what `strategy` and `selection` need: computed
+    /// once, then sampled and evaluated as often as needed (a renderer asks for the pdf of
+    /// the same point's directions several times).
+    pub fn at(&self, p: Vec3, strategy: PortalStrategy, selection: PortalSelection) -> PortalViews<'_> {
+        let usable = match selection {
+            PortalSelection::SolidAngleWeighted(weights) => weights.len() == self.portals.len(),
+            _ => true,
+        };
         let with_solid_angle =
             strategy == PortalStrategy::SolidAngle || selection != PortalSelection::Uniform;
-        self.with_views(p, with_solid_angle, |views| {
-            let weight = |index: usize| selection_weight(selection, index, views[index].as_ref());
-            let total: f32 = (0..views.len()).map(weight).sum();
-            if total > 0.0 && total.is_finite() {
-                f(views, &weight, total)
-            } else {
-                None
-            }
-        })
+        let views = PerPortal::collect(if usable { self.portals.len() } else { 0 }, |index| {
+            let view = self.portals[index].view(p, with_solid_angle)?;
+            let weight = selection_weight(selection, index, &view);
+            (weight > 0.0).then_some((view, weight))
+        });
+        let total: f32 = views.as_slice().iter().flatten().map(|(_, w)| w).sum();
+        PortalViews {
+            set: self,
+            strategy,
+            views,
+            total: if total > 0.0 && total.is_finite() { total } else { 0.0 },
+        }
     }
 
     /// Probability of selecting portal `index` at `p` (the strategy does not matter).
     pub fn selection_probability(&self, p: Vec3, selection: PortalSelection, index: usize) -> f32 {
-        if index >= self.portals.len() {
-            return 0.0;
-        }
-        self.with_weighted_views(p, PortalStrategy::Area, selection, |_, weight, total| {
-            Some(weight(index) / total)
-        })
-        .unwrap_or(0.0)
+        self.at(p, PortalStrategy::Area, selection).selection_probability(index)
     }
 
-    /// Picks a portal with `u_select` (by inverting the cumulative selection weights, so
-    /// stratification of `u_select` carries over) and samples it with `u`. The returned pdf
-    /// is the combined density of the direction, `Σ_i P(i | p) · pdf_i(direction)` over all
-    /// portals it passes through, exactly as [`pdf`](Self::pdf) returns it. `None` if no
-    /// portal can be selected at `p`.
+    /// Picks a portal with `u_select` and samples it with `u` ([`PortalViews::sample`]).
     pub fn sample(
         &self,
         p: Vec3,
@@ -119,32 +86,7 @@ impl PortalSet {
         u_select: f32,
         u: Vec2,
     ) -> Option<PortalSample> {
-        self.with_weighted_views(p, strategy, selection, |views, weight, total| {
-            let target = unit_interval(u_select) * total;
-            let mut cumulative = 0.0;
-            let mut chosen = None;
-            for index in 0..views.len() {
-                let w = weight(index);
-                if w > 0.0 {
-                    cumulative += w;
-                    chosen = Some((index, w));
-                    if target < cumulative {
-                        break;
-                    }
-                }
-            }
-            let (chosen, chosen_weight) = chosen?;
-            let mut sample = views[chosen]?.sample(&self.portals[chosen], strategy, u);
-            // The chosen portal contributes its own (exact) sample pdf; the others if hit.
-            let mut weighted_pdf = chosen_weight * sample.pdf;
-            for (index, (view, portal)) in views.iter().zip(&self.portals).enumerate() {
-                if let Some(view) = view.filter(|_| index != chosen) {
-                    weighted_pdf += weight(index) * view.pdf(portal, sample.direction, strategy);
-                }
-            }
-            sample.pdf = weighted_pdf / total;
-            Some(sample)
-        })
+        self.at(p, strategy, selection).sample(u_select, u)
     }
 
     /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
@@ -156,28 +98,97 @@ impl PortalSet {
         strategy: PortalStrategy,
         selection: PortalSelection,
     ) -> f32 {
-        self.with_weighted_views(p, strategy, selection, |views, weight, total| {
-            let weighted_pdf: f32 = views
-                .iter()
-                .zip(&self.portals)
-                .enumerate()
-                .filter_map(|(index, (view, portal))| {
-                    Some(weight(index) * view.as_ref()?.pdf(portal, direction, strategy))
-                })
-                .sum();
-            Some(weighted_pdf / total)
-        })
-        .unwrap_or(0.0)
+        self.at(p, strategy, selection).pdf(direction)
     }
 }
 
-/// Unnormalised selection weight of portal `index` given its view (0 if it does not face
-/// the point, and for zero, negative, NaN or infinite weights).
+/// The portals of a [`PortalSet`] seen from one shading point ([`PortalSet::at`]): each
+/// selectable portal's view and selection weight (none where a portal does not face the
+/// point or has weight 0).
+#[derive(Clone, Debug)]
+pub struct PortalViews<'a> {
+    set: &'a PortalSet,
+    strategy: PortalStrategy,
+    views: PerPortal<(PortalView, f32)>,
+    /// Sum of the selection weights (0 if nothing can be selected).
+    total: f32,
+}
+
+impl PortalViews<'_> {
+    /// Whether nothing can be sampled from this point: then [`sample`](Self::sample) is
+    /// `None` and every pdf is 0.
+    pub fn is_empty(&self) -> bool {
+        !(self.total > 0.0)
+    }
+
+    /// Probability of selecting portal `index`.
+    pub fn selection_probability(&self, index: usize) -> f32 {
+        match self.views.as_slice().get(index) {
+            Some(Some((_, weight))) if !self.is_empty() => weight / self.total,
+            _ => 0.0,
+        }
+    }
+
+    /// Picks a portal with `u_select` (by inverting the cumulative selection weights, so
+    /// stratification of `u_select` carries over) and samples it with `u`. The returned pdf
+    /// is the combined density of the direction, `Σ_i P(i | p) · pdf_i(direction)` over all
+    /// portals it passes through, exactly as [`pdf`](Self::pdf) returns it. `None` if no
+    /// portal can be selected.
+    pub fn sample(&self, u_select: f32, u: Vec2) -> Option<PortalSample> {
+        if self.is_empty() {
+            return None;
+        }
+        let views = self.views.as_slice();
+        let target = unit_interval(u_select) * self.total;
+        let mut cumulative = 0.0;
+        let mut chosen = None;
+        for (index, entry) in views.iter().enumerate() {
+            if let Some((view, weight)) = entry {
+                cumulative += weight;
+                chosen = Some((index, view, *weight));
+                if target < cumulative {
+                    break;
+                }
+            }
+        }
+        let (chosen, view, chosen_weight) = chosen?;
+        let portals = &self.set.portals;
+        let mut sample = view.sample(&portals[chosen], self.strategy, u);
+        // The chosen portal contributes its own (exact) sample pdf; the others if hit.
+        let mut weighted_pdf = chosen_weight * sample.pdf;
+        for (index, (entry, portal)) in views.iter().zip(portals).enumerate() {
+            if let Some((view, weight)) = entry.as_ref().filter(|_| index != chosen) {
+                weighted_pdf += weight * view.pdf(portal, sample.direction, self.strategy);
+            }
+        }
+        sample.pdf = weighted_pdf / self.total;
+        Some(sample)
+    }
+
+    /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
+    /// `direction`; 0 if it passes through no selectable portal.
+    pub fn pdf(&self, direction: Vec3) -> f32 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        let weighted_pdf: f32 = self
+            .views
+            .as_slice()
+            .iter()
+            .zip(&self.set.portals)
+            .filter_map(|(entry, portal)| {
+                let (view, weight) = entry.as_ref()?;
+                Some(weight * view.pdf(portal, direction, self.strategy))
+            })
+            .sum();
+        weighted_pdf / self.total
+    }
+}
+
+/// Unnormalised selection weight of portal `index` given its view (0 for zero, negative,
+/// NaN or infinite weights).
 #[inline]
-fn selection_weight(selection: PortalSelection, index: usize, view: Option<&PortalView>) -> f32 {
-    let Some(view) = view else {
-        return 0.0;
-    };
+fn selection_weight(selection: PortalSelection, index: usize, view: &PortalView) -> f32 {
     let weight = match selection {
         PortalSelection::Uniform => 1.0,
         PortalSelection::SolidAngle => view.solid_angle(),

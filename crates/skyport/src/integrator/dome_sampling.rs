@@ -11,7 +11,7 @@
 use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
-use portal_sampling::{MaskedEnvSet, MaskedEnvViews, PortalSelection, PortalSet, PortalStrategy};
+use portal_sampling::{MaskedEnvSet, MaskedEnvViews, PortalSelection, PortalSet, PortalStrategy, PortalViews};
 
 use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::{DomeSample, EnvMap};
@@ -187,6 +187,7 @@ pub(crate) struct PointMixture<'a> {
     pub probabilities: [f32; 3],
     /// Whether each technique can sample at the point.
     pub available: [bool; 3],
+    portal: Option<PortalViews<'a>>,
     masked: Option<MaskedEnvViews<'a>>,
 }
 
@@ -205,7 +206,8 @@ impl DomeSampling {
         if portals.is_empty() || strategy == DomeStrategy::Dome {
             return Ok(Self::dome());
         }
-        let radiance_weights = portals.portals().iter().map(|p| mean_luminance_outside(dome, p.normal())).collect();
+        let normals: Vec<Vec3> = portals.portals().iter().map(|p| p.normal()).collect();
+        let radiance_weights = mean_luminance_outside(dome, &normals);
         let portal_weight = if portal_weight.is_nan() { DEFAULT_PORTAL_WEIGHT } else { portal_weight.clamp(0.0, 1.0) };
         let weights = match strategy {
             DomeStrategy::Dome => MixtureWeights::DOME,
@@ -290,9 +292,9 @@ impl DomeSampling {
     /// The techniques at `p`: which can sample there, and their probabilities.
     pub(crate) fn at(&self, p: Vec3) -> PointMixture<'_> {
         let weights = self.weights.to_array();
-        let portal = weights[0] > 0.0 && self.portals.portals().iter().any(|q| q.faces(p));
+        let portal = (weights[0] > 0.0).then(|| self.portals.at(p, self.portal_strategy(), self.selection())).filter(|views| !views.is_empty());
         let masked = (weights[1] > 0.0 && !self.masked.is_empty()).then(|| self.masked.at(p)).filter(|views| !views.is_empty());
-        let available = [portal, masked.is_some(), true];
+        let available = [portal.is_some(), masked.is_some(), true];
         let mut probabilities = [0.0; 3];
         for k in 0..3 {
             if available[k] {
@@ -305,15 +307,15 @@ impl DomeSampling {
         } else {
             probabilities = [0.0, 0.0, 1.0];
         }
-        PointMixture { probabilities, available, masked }
+        PointMixture { probabilities, available, portal, masked }
     }
 
-    /// Samples technique `technique` alone at `p` (it must be available there): the
+    /// Samples technique `technique` alone at `point` (it must be available there): the
     /// direction and that technique's own pdf.
-    pub(crate) fn sample_technique(&self, dome: &Dome, p: Vec3, point: &PointMixture, technique: Technique, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
+    pub(crate) fn sample_technique(&self, dome: &Dome, point: &PointMixture, technique: Technique, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
         match technique {
             Technique::Portal => {
-                let s = self.portals.sample(p, self.portal_strategy(), self.selection(), u_select, u)?;
+                let s = point.portal.as_ref()?.sample(u_select, u)?;
                 Some((s.direction, s.pdf))
             }
             Technique::Masked => {
@@ -324,21 +326,21 @@ impl DomeSampling {
         }
     }
 
-    /// The pdf of technique `technique` alone producing `d` at `p` (0 where unavailable).
-    pub(crate) fn technique_pdf(&self, dome: &Dome, p: Vec3, point: &PointMixture, technique: Technique, d: Vec3) -> f32 {
+    /// The pdf of technique `technique` alone producing `d` at `point` (0 where unavailable).
+    pub(crate) fn technique_pdf(&self, dome: &Dome, point: &PointMixture, technique: Technique, d: Vec3) -> f32 {
         if !point.available[technique as usize] {
             return 0.0;
         }
         match technique {
-            Technique::Portal => self.portals.pdf(p, d, self.portal_strategy(), self.selection()),
+            Technique::Portal => point.portal.as_ref().map_or(0.0, |views| views.pdf(d)),
             Technique::Masked => point.masked.as_ref().map_or(0.0, |views| views.pdf(d)),
             Technique::Dome => dome.pdf(d),
         }
     }
 
-    /// The mixture's pdf of `d` at `p`, with technique `skip` (if any) contributing
+    /// The mixture's pdf of `d` at `point`, with technique `skip` (if any) contributing
     /// `skip_pdf` instead of being evaluated.
-    fn mixture_pdf(&self, dome: &Dome, p: Vec3, point: &PointMixture, d: Vec3, skip: Option<(Technique, f32)>) -> f32 {
+    fn mixture_pdf(&self, dome: &Dome, point: &PointMixture, d: Vec3, skip: Option<(Technique, f32)>) -> f32 {
         Technique::ALL
             .into_iter()
             .map(|t| {
@@ -348,7 +350,7 @@ impl DomeSampling {
                 } else if let Some((_, pdf)) = skip.filter(|(s, _)| *s == t) {
                     w * pdf
                 } else {
-                    w * self.technique_pdf(dome, p, point, t, d)
+                    w * self.technique_pdf(dome, point, t, d)
                 }
             })
             .sum()
@@ -356,11 +358,11 @@ impl DomeSampling {
 
     /// Samples a direction towards the dome from shading point `p`.
     pub fn sample(&self, dome: &Dome, p: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
-        self.sample_at(dome, p, &self.at(p), u_select, u)
+        self.sample_at(dome, &self.at(p), u_select, u)
     }
 
     /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
-    pub(crate) fn sample_at(&self, dome: &Dome, p: Vec3, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
+    pub(crate) fn sample_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
         if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.sample(u);
         }
@@ -381,22 +383,22 @@ impl DomeSampling {
         let (chosen, start) = chosen;
         let w = point.probabilities[chosen as usize];
         let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
-        let (direction, pdf) = self.sample_technique(dome, p, point, chosen, u_rest, u)?;
-        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, p, point, direction, Some((chosen, pdf))) };
+        let (direction, pdf) = self.sample_technique(dome, point, chosen, u_rest, u)?;
+        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, point, direction, Some((chosen, pdf))) };
         Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p`.
     pub fn pdf(&self, dome: &Dome, p: Vec3, d: Vec3) -> f32 {
-        self.pdf_at(dome, p, &self.at(p), d)
+        self.pdf_at(dome, &self.at(p), d)
     }
 
     /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).
-    pub(crate) fn pdf_at(&self, dome: &Dome, p: Vec3, point: &PointMixture, d: Vec3) -> f32 {
+    pub(crate) fn pdf_at(&self, dome: &Dome, point: &PointMixture, d: Vec3) -> f32 {
         if point.probabilities[Technique::Dome as usize] == 1.0 {
             return dome.pdf(d);
         }
-        self.mixture_pdf(dome, p, point, d, None)
+        self.mixture_pdf(dome, point, d, None)
     }
 }
 
@@ -406,32 +408,31 @@ fn masked_tables(portals: &PortalSet, dome: &Dome, resolution: [usize; 2]) -> Re
     MaskedEnvSet::new(portals.portals().to_vec(), resolution, table).map_err(|e| format!("cannot build the portal-masked sampling tables: {e}"))
 }
 
-/// Mean luminance of the dome over the hemisphere of directions leaving the room through a
-/// portal of inward normal `n` (directions `d` with `d . n < 0`).
-fn mean_luminance_outside(dome: &Dome, n: Vec3) -> f32 {
+/// Per portal normal `n` (inward): mean luminance of the dome over the hemisphere of
+/// directions leaving the room through it (directions `d` with `d . n < 0`). One pass over
+/// the map serves every portal.
+fn mean_luminance_outside(dome: &Dome, normals: &[Vec3]) -> Vec<f32> {
     match dome {
-        Dome::Constant { radiance } => luminance(*radiance),
+        Dome::Constant { radiance } => vec![luminance(*radiance); normals.len()],
         Dome::EnvMap(map) => {
             // Integrate over the map's texels: d omega = 2 pi^2 sin(theta) du dv.
             let (w, h) = map.resolution();
-            let mut sum = 0.0f64;
-            let mut solid_angle = 0.0f64;
+            let mut sums = vec![(0.0f64, 0.0f64); normals.len()];
             for y in 0..h {
                 for x in 0..w {
                     let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
                     let d = map.to_world() * EnvMap::uv_to_direction(uv);
-                    if d.dot(n) < 0.0 {
-                        let dw = (2.0 * PI * PI * (uv.y * PI).sin()) as f64 / (w * h) as f64;
-                        sum += luminance(map.radiance(d)) as f64 * dw;
-                        solid_angle += dw;
+                    let dw = (2.0 * PI * PI * (uv.y * PI).sin()) as f64 / (w * h) as f64;
+                    let mut radiance = None;
+                    for ((sum, solid_angle), n) in sums.iter_mut().zip(normals) {
+                        if d.dot(*n) < 0.0 {
+                            *sum += *radiance.get_or_insert_with(|| luminance(map.radiance(d)) as f64) * dw;
+                            *solid_angle += dw;
+                        }
                     }
                 }
             }
-            if solid_angle > 0.0 {
-                (sum / solid_angle) as f32
-            } else {
-                0.0
-            }
+            sums.into_iter().map(|(sum, solid_angle)| if solid_angle > 0.0 { (sum / solid_angle) as f32 } else { 0.0 }).collect()
         }
     }
 }

@@ -170,7 +170,7 @@ impl VertexObserver for Pilot<'_> {
         for t in Technique::ALL {
             let (u_select, u) = (self.sampler.next_1d(), self.sampler.next_2d());
             if candidate[t as usize] {
-                directions[t as usize] = self.sampling.sample_technique(dome, p, &point, t, u_select, u).map(|(d, _)| d);
+                directions[t as usize] = self.sampling.sample_technique(dome, &point, t, u_select, u).map(|(d, _)| d);
             }
         }
         let (u_lobe, u) = (self.sampler.next_1d(), self.sampler.next_2d());
@@ -187,7 +187,7 @@ impl VertexObserver for Pilot<'_> {
             if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
                 continue;
             }
-            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, p, &point, t, d) } else { 0.0 });
+            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, &point, t, d) } else { 0.0 });
             let bsdf_pdf = v.material.pdf(v.si.uv, v.wo, wi);
             let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
             if balance > 0.0 {

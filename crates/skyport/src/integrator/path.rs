@@ -217,7 +217,7 @@ impl PathIntegrator {
     fn dome_pdf(&self, scene: &Scene, pv: &PrevVertex, d: Vec3) -> f32 {
         let Some(dome) = &scene.lights.dome else { return 0.0 };
         let pdf = match &pv.mixture {
-            Some(point) => self.dome_sampling.pdf_at(dome, pv.p, point, d),
+            Some(point) => self.dome_sampling.pdf_at(dome, point, d),
             None => self.dome_sampling.pdf(dome, pv.p, d),
         };
         scene.lights.selection_probability() * pdf
@@ -251,7 +251,7 @@ impl PathIntegrator {
             LightRef::Dome => {
                 let dome = lights.dome.as_ref()?;
                 let s = match mixture {
-                    Some(point) => self.dome_sampling.sample_at(dome, si.p, point, u_extra, u)?,
+                    Some(point) => self.dome_sampling.sample_at(dome, point, u_extra, u)?,
                     None => self.dome_sampling.sample(dome, si.p, u_extra, u)?,
                 };
                 if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
