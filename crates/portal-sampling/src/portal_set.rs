@@ -118,7 +118,7 @@ impl PortalViews<'_> {
     /// Whether nothing can be sampled from this point: then [`sample`](Self::sample) is
     /// `None` and every pdf is 0.
     pub fn is_empty(&self) -> bool {
-        !(self.total > 0.0)
+        self.total <= 0.0
     }
 
     /// Probability of selecting portal `index`.
