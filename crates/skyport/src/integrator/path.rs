@@ -79,6 +79,8 @@ pub struct NeeVertex<'a> {
     pub material: &'a Material,
     /// Path throughput up to this vertex.
     pub beta: Rgb,
+    /// The dome techniques at the point (`None` without a dome).
+    pub(crate) mixture: Option<&'a PointMixture<'a>>,
 }
 
 /// Sees every vertex where a path does next-event estimation (the pilot pass of
@@ -166,8 +168,8 @@ impl PathIntegrator {
             let mask_seed = sampler.next_u64();
             let mut mixture = None;
             if material.has_smooth_component() {
-                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta });
                 mixture = scene.lights.dome.as_ref().map(|_| self.dome_sampling.at(si.p));
+                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta, mixture: mixture.as_ref() });
                 if let Some(ls) = self.sample_light(scene, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
