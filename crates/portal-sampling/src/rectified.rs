@@ -16,9 +16,11 @@ use crate::summed_area::{Window, WindowedDistribution};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI};
 
-/// Directions per texel edge when tabulating (`SUPERSAMPLES²` per texel), so that a sun
-/// of a few texels is resolved by its coverage and not by one point.
-pub const SUPERSAMPLES: usize = 4;
+/// Directions per texel edge when tabulating (`SUPERSAMPLES²` per texel): enough to find
+/// the texels a sun touches, which [`REFINED_SUPERSAMPLES`] then resolves by coverage
+/// (4 per edge cost 3.5x as much to build, and Sponza's sun renders with portal-masked
+/// sampling came out equal to 4 digits of relMSE).
+pub const SUPERSAMPLES: usize = 2;
 
 /// Directions per texel edge in and around texels whose first `SUPERSAMPLES²` luminances
 /// differ by more than [`REFINE_CONTRAST`] (the edge of a sun, the horizon), so that

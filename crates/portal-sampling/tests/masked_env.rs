@@ -9,7 +9,7 @@ use glam::{DVec3, Vec2, Vec3};
 use portal_sampling::chi2::{
     check_pdf_consistency, integrate_over_square, Chi2Result, ChiSquareTest, Domain, Location,
 };
-use portal_sampling::rectified::{jacobian, rectify, unrectify};
+use portal_sampling::rectified::{jacobian, rectify, unrectify, SUPERSAMPLES};
 use portal_sampling::warp::sample_uniform_sphere;
 use portal_sampling::{
     Frame, MaskedEnvError, MaskedEnvPortal, MaskedEnvSet, Pcg32, Portal, RectifiedEnvMap,
@@ -553,7 +553,9 @@ fn every_texel_has_positive_weight() {
 fn tiny_sun_only() -> MaskedEnvPortal {
     let portal = wall_window();
     let map = RectifiedEnvMap::for_portal(&portal, [1, 1], |_| 0.0).unwrap();
-    let st = Vec2::new(70.125 / RESOLUTION[0] as f32, 60.125 / RESOLUTION[1] as f32);
+    // The first supersample of texel (70, 60).
+    let first = 0.5 / SUPERSAMPLES as f32;
+    let st = Vec2::new((70.0 + first) / RESOLUTION[0] as f32, (60.0 + first) / RESOLUTION[1] as f32);
     let centre = map.to_world(unrectify(st));
     let chord = (2.0 * (0.1f64.to_radians()).sin()) as f32;
     MaskedEnvPortal::build(portal, RESOLUTION, move |d| {
