@@ -39,18 +39,20 @@ pub const GRID_STEPS: u32 = 20;
 /// Extra cost, relative to a path sample that uses the dome's own sampling, of having each
 /// technique (in [`Technique`] order) in the mixture at all, per portal: every sample then
 /// evaluates its pdf, which needs each portal's view of the shading point.
-pub const TECHNIQUE_FIXED_COST: [f64; 3] = [0.06, 0.15, 0.0];
+pub const TECHNIQUE_FIXED_COST: [f64; 3] = [0.047, 0.12, 0.0];
 
 /// Extra cost of a sample drawn from each technique (in [`Technique`] order), relative to
 /// one of the dome's own sampling: its own work and its shadow ray's (through the opening to
 /// the sky, rather than into a nearby wall).
 ///
-/// Both fitted to 16-spp 320x180 renders on one thread (CPU s; dome / portal solid angle /
-/// portal-masked / a 10% portal-masked mixture): Sponza (1 portal) 10.9 / 13.5 / 17.2,
-/// Sponza under the sun 11.6 / 14.3 / 18.9 / 15.0 (20%), the living room (5 portals) under
-/// the sun 6.1 / 9.2 / 14.4 / 11.1. Fixed numbers, so that the choice stays deterministic
+/// Both least-squares fits to 4-spp 320x180 renders on one thread (least CPU s of three;
+/// dome / portal solid angle / mix 50/50 / portal-masked): the living room (5 portals) under
+/// its own sky 2.07 / 2.47 / 2.53 / 3.64 and under the sun 1.46 / 2.43 / 2.22 / 3.46, Sponza
+/// (1 portal) under a constant dome 2.36 / 2.95 / 2.69 / 3.68 and under the sun 2.39 / 3.09 /
+/// 2.98 / 3.87. The model is rough (the dome's own cost varies with the sky: 1.46 vs 2.07 s
+/// in the same room; residuals up to 20%), but fixed numbers keep the choice deterministic
 /// (timing the pilot would make it depend on the machine's load).
-pub const TECHNIQUE_SAMPLE_COST: [f64; 3] = [0.05, 0.3, 0.0];
+pub const TECHNIQUE_SAMPLE_COST: [f64; 3] = [0.22, 0.47, 0.0];
 
 /// Relative cost per sample of a mixture with `weights` over `portals` portals.
 fn relative_cost(weights: [f32; 3], portals: usize) -> f64 {
@@ -161,16 +163,15 @@ struct Pilot<'a> {
 
 impl VertexObserver for Pilot<'_> {
     fn observe(&mut self, scene: &Scene, v: &NeeVertex<'_>) {
-        let Some(dome) = &scene.lights.dome else { return };
+        let (Some(dome), Some(point)) = (&scene.lights.dome, v.mixture) else { return };
         self.vertices += 1;
         let p = v.si.p;
-        let point = self.sampling.at(p);
         let candidate = point.probabilities.map(|w| w > 0.0);
         let mut directions = [None; 4];
         for t in Technique::ALL {
             let (u_select, u) = (self.sampler.next_1d(), self.sampler.next_2d());
             if candidate[t as usize] {
-                directions[t as usize] = self.sampling.sample_technique(dome, &point, t, u_select, u).map(|(d, _)| d);
+                directions[t as usize] = self.sampling.sample_technique(dome, point, t, u_select, u).map(|(d, _)| d);
             }
         }
         let (u_lobe, u) = (self.sampler.next_1d(), self.sampler.next_2d());
@@ -187,7 +188,7 @@ impl VertexObserver for Pilot<'_> {
             if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
                 continue;
             }
-            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, &point, t, d) } else { 0.0 });
+            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, point, t, d) } else { 0.0 });
             let bsdf_pdf = v.material.pdf(v.si.uv, v.wo, wi);
             let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
             if balance > 0.0 {
