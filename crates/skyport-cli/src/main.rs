@@ -129,7 +129,7 @@ struct RenderArgs {
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     define: Vec<String>,
     /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle,
-    /// portal-masked, mix or auto (default: mix when the scene has portals, else dome).
+    /// portal-masked, mix or auto (default: auto when the scene has portals, else dome).
     #[arg(long, value_parser = parse_strategy)]
     dome_sampling: Option<DomeStrategy>,
     /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else
@@ -315,7 +315,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     let scene = Scene::build(desc, &build_options)?;
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
-    let strategy = args.dome_sampling.unwrap_or(if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix });
+    let strategy = args.dome_sampling.unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
     if strategy.uses_portals() && scene.portals.is_empty() {
         eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
     }

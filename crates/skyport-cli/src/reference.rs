@@ -38,7 +38,7 @@ pub struct ReferenceArgs {
     /// Output image (OpenEXR; default <scene stem>-ref.exr). The state goes beside it.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Strategy (default: mix when the scene has portals, else dome).
+    /// Strategy (default: auto when the scene has portals, else dome).
     #[arg(long)]
     strategy: Option<String>,
     /// Samples per pixel of one pass (a save point); does not change the image.
@@ -85,8 +85,7 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
     let scene = args.scene.build()?;
     let strategy = match &args.strategy {
         Some(name) => strategies_for(std::slice::from_ref(name), &scene)?[0],
-        None if scene.portals.is_empty() => DomeStrategy::Dome,
-        None => DomeStrategy::Mix,
+        None => DomeStrategy::default_for(!scene.portals.is_empty()),
     };
     let run = RunSettings { spp: 1, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight: portal_weight(args.portal_weight, &scene)? };
     let mut identity: Vec<(String, String)> = args.scene.identity().into_iter().map(|(k, v)| (k.to_string(), v)).collect();
@@ -132,6 +131,9 @@ pub fn run_reference(args: ReferenceArgs) -> Result<()> {
         args.pass_spp
     );
     let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
+    if let Some(tuning) = settings.integrator.dome_sampling.tuning() {
+        eprintln!("{tuning}");
+    }
     let passes: Vec<(u32, u32)> = (done..args.spp)
         .step_by(args.pass_spp as usize)
         .map(|a| (a, a.saturating_add(args.pass_spp).min(args.spp)))

@@ -126,7 +126,7 @@ fn resumed_reference_equals_one_uninterrupted_render() {
     let out = ok(reference("7", "3"));
     assert!(String::from_utf8_lossy(&out.stderr).contains("3 done"), "it resumed: {}", String::from_utf8_lossy(&out.stderr));
     let plain = dir.join("plain.exr");
-    ok(skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "7", "--seed", "1000003", "--dome-sampling", "mix", "--quiet", "-o", s(&plain)]));
+    ok(skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "7", "--seed", "1000003", "--dome-sampling", "auto", "--quiet", "-o", s(&plain)]));
     assert_eq!(pixels(&path), pixels(&plain), "passes 0..3 then 3..7 equal one 7-spp render bit for bit");
 
     // Done already: nothing to render, the image stays.

@@ -69,6 +69,16 @@ impl DomeStrategy {
         Self::ALL.into_iter().find(|s| s.name() == name)
     }
 
+    /// The strategy used where none is asked for: the dome's own sampling without
+    /// portals, [`DomeStrategy::Auto`] with them (see the README's measurements).
+    pub fn default_for(has_portals: bool) -> DomeStrategy {
+        if has_portals {
+            DomeStrategy::Auto
+        } else {
+            DomeStrategy::Dome
+        }
+    }
+
     /// True when the strategy samples portals.
     pub fn uses_portals(self) -> bool {
         self != DomeStrategy::Dome

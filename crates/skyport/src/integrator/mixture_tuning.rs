@@ -30,7 +30,8 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use crate::spectrum::luminance;
 
-/// Camera paths of the pilot pass (about 1/7 sample per pixel at 320 x 180).
+/// Camera paths of the pilot pass (about 1/7 sample per pixel at 320 x 180); at most one
+/// per pixel, so that a small image does not pay for a pilot larger than itself.
 pub const PILOT_PATHS: u32 = 8192;
 
 /// Steps of the weight grid per unit: every weight is a multiple of `1 / GRID_STEPS`.
@@ -213,21 +214,22 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
     integrator.dome_sampling = sampling.clone();
     let (x0, y0, width, height) = crate::render::region(scene);
     let pixels = u64::from(width) * u64::from(height);
+    let pilot_paths = u32::try_from(pixels).unwrap_or(u32::MAX).clamp(1, PILOT_PATHS);
     let filter = PixelFilter::new(scene.settings.film.filter);
     const CHUNK: u32 = 64;
     // Per path: its block of the image, its luminance estimate, and its records.
     type PathResult = (usize, f64, Vec<PilotRecord>);
     let blocks_x = (width as usize).div_ceil(WEIGHT_BLOCK);
     let blocks_y = (height as usize).div_ceil(WEIGHT_BLOCK);
-    let chunks: Vec<(Vec<PathResult>, u64)> = (0..PILOT_PATHS.div_ceil(CHUNK))
+    let chunks: Vec<(Vec<PathResult>, u64)> = (0..pilot_paths.div_ceil(CHUNK))
         .into_par_iter()
         .map(|chunk| {
             let mut paths = Vec::new();
             let mut vertices = 0;
             let mut counters = PathCounters::default();
-            for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(PILOT_PATHS) {
+            for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(pilot_paths) {
                 // Paths spread evenly over the image's pixels.
-                let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(PILOT_PATHS));
+                let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(pilot_paths));
                 let (col, row) = ((index % u64::from(width.max(1))) as u32, (index / u64::from(width.max(1))) as u32);
                 let (x, y) = (x0 + col, y0 + row);
                 let mut sampler = Sampler::new(PILOT_SEED, x, y, path);
@@ -291,7 +293,7 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
     }
     MixtureTuning {
         weights: if best.1.is_finite() { best.0 } else { sampling.weights() },
-        paths: PILOT_PATHS,
+        paths: pilot_paths,
         vertices,
         contributing: records.len() as u64,
         time: start.elapsed(),
