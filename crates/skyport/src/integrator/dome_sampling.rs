@@ -195,9 +195,9 @@ pub const DEFAULT_PORTAL_WEIGHT: f32 = 0.75;
 pub(crate) struct PointMixture<'a> {
     /// Effective technique probabilities at the point, in [`Technique`] order.
     pub probabilities: [f32; 3],
-    /// Whether each technique can sample at the point.
-    pub available: [bool; 3],
+    /// The portals' views, if portal sampling can sample at the point.
     portal: Option<PortalViews<'a>>,
+    /// The portal-masked views, if portal-masked sampling can sample at the point.
     masked: Option<MaskedEnvViews<'a>>,
 }
 
@@ -317,7 +317,7 @@ impl DomeSampling {
         } else {
             probabilities = [0.0, 0.0, 1.0];
         }
-        PointMixture { probabilities, available, portal, masked }
+        PointMixture { probabilities, portal, masked }
     }
 
     /// Samples technique `technique` alone at `point` (it must be available there): the
@@ -338,9 +338,6 @@ impl DomeSampling {
 
     /// The pdf of technique `technique` alone producing `d` at `point` (0 where unavailable).
     pub(crate) fn technique_pdf(&self, dome: &Dome, point: &PointMixture, technique: Technique, d: Vec3) -> f32 {
-        if !point.available[technique as usize] {
-            return 0.0;
-        }
         match technique {
             Technique::Portal => point.portal.as_ref().map_or(0.0, |views| views.pdf(d)),
             Technique::Masked => point.masked.as_ref().map_or(0.0, |views| views.pdf(d)),
