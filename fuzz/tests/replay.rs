@@ -6,6 +6,7 @@
 //! A fresh CI machine has no nightly toolchain for libFuzzer, so this is the smoke run CI
 //! does; `cargo fuzz run` does the coverage-guided fuzzing.
 
+use portal_sampling::rng::SplitMix64;
 use std::path::Path;
 
 /// Mutated inputs per target.
@@ -21,24 +22,6 @@ fn inputs(dir: &Path) -> Vec<Vec<u8>> {
     paths.iter().map(|p| std::fs::read(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))).collect()
 }
 
-/// SplitMix64: a fixed sequence of random numbers.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// A number in `0..n` (`n > 0`).
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
-
 /// Bytes that often matter to the parsers: delimiters, signs, digits, NaN and huge numbers.
 const INTERESTING: &[&[u8]] = &[
     b"<", b">", b"/>", b"\"", b"[", b"]", b"#", b"\n", b" ", b"-", b"-1", b"0", b"1e38", b"1e-45", b"nan", b"inf", b"-inf",
@@ -46,7 +29,7 @@ const INTERESTING: &[&[u8]] = &[
 ];
 
 /// One mutation of `input`, spliced with `other` sometimes.
-fn mutate(rng: &mut Rng, input: &[u8], other: &[u8]) -> Vec<u8> {
+fn mutate(rng: &mut SplitMix64, input: &[u8], other: &[u8]) -> Vec<u8> {
     let mut out = input.to_vec();
     for _ in 0..1 + rng.below(4) {
         let len = out.len();
@@ -57,7 +40,7 @@ fn mutate(rng: &mut Rng, input: &[u8], other: &[u8]) -> Vec<u8> {
             }
             1 if len > 0 => {
                 let i = rng.below(len);
-                out[i] = rng.next() as u8;
+                out[i] = rng.next_u64() as u8;
             }
             2 => {
                 let word = INTERESTING[rng.below(INTERESTING.len())];
@@ -107,7 +90,7 @@ fn replay(target: &str, body: fn(&[u8])) {
     for input in seeds.iter().chain(&inputs(&root.join("regressions").join(target))) {
         run(target, body, input);
     }
-    let mut rng = Rng(0x5eed ^ target.len() as u64);
+    let mut rng = SplitMix64(0x5eed ^ target.len() as u64);
     for k in 0..MUTATIONS {
         let input = &seeds[k % seeds.len()];
         let other = &seeds[rng.below(seeds.len())];

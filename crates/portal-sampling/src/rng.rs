@@ -1,4 +1,5 @@
-//! Random numbers for the renderer: a PCG32 generator and a seed mixer.
+//! Random numbers for the renderer: a PCG32 generator, a seed mixer, and the SplitMix64
+//! sequence (for tests and fuzzing: fixed sequences of 64-bit numbers).
 
 use glam::Vec2;
 
@@ -69,6 +70,26 @@ pub fn splitmix64(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The SplitMix64 generator (Steele, Lea, Flood 2014): [`splitmix64`] of a state that
+/// advances by the golden-ratio increment. Tiny and fixed, for tests and fuzzing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next number of the sequence.
+    pub fn next_u64(&mut self) -> u64 {
+        let z = splitmix64(self.0);
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z
+    }
+
+    /// A number in `0..n` (`n > 0`), by the remainder: slightly biased unless `n` is a power
+    /// of two, which tests and fuzzing do not mind.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
 /// Hashes a sequence of integers (e.g. `[seed, pixel, sample_index]`) into one well-mixed
 /// seed by chaining [`splitmix64`]; order and length matter.
 #[inline]
@@ -120,6 +141,15 @@ mod tests {
         assert_ne!(a, hash_u64s(&[1, 2, 4]));
         assert_ne!(hash_u64s(&[0]), hash_u64s(&[0, 0]));
         assert_ne!(hash_u64s(&[]), hash_u64s(&[0]));
+    }
+
+    #[test]
+    fn splitmix64_matches_the_reference_sequence() {
+        // First outputs of the reference splitmix64.c seeded with 1234567.
+        let mut rng = SplitMix64(1234567);
+        for e in [6457827717110365317u64, 3203168211198807973, 9817491932198370423, 4593380528125082431, 16408922859458223821] {
+            assert_eq!(rng.next_u64(), e);
+        }
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
+use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
@@ -318,21 +319,6 @@ AttributeEnd
 
 // --- Fuzzing: never panic, always a located error or a scene. ---
 
-/// A small deterministic generator (SplitMix64).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
-
 /// Runs the tokenizer and the whole loader on `bytes`; a panic fails the test, naming the
 /// input (catch_unwind only reports it).
 fn must_not_panic(bytes: &[u8], what: &str) {
@@ -349,12 +335,12 @@ fn must_not_panic(bytes: &[u8], what: &str) {
 
 #[test]
 fn fuzz_random_bytes_never_panic() {
-    let mut rng = Rng(1);
+    let mut rng = SplitMix64(1);
     let alphabet = b"[]\"\\#\n \t.-+e0123456789abcxyzSWAT";
     for i in 0..3000 {
         let len = rng.below(120);
         let bytes: Vec<u8> = (0..len)
-            .map(|_| if i % 2 == 0 { rng.next() as u8 } else { alphabet[rng.below(alphabet.len())] })
+            .map(|_| if i % 2 == 0 { rng.next_u64() as u8 } else { alphabet[rng.below(alphabet.len())] })
             .collect();
         must_not_panic(&bytes, "random bytes");
     }
@@ -373,7 +359,7 @@ fn fuzz_token_soup_never_panics() {
         "\"normal N\"", "\"rgb L\"", "\"point3 portal\"", "\"string type\"", "\"texture reflectance\"", "\"float fov\"",
         "\"imagemap\"", "\"spectrum\"", "\"float\"", "\"shape\"", "\"camera\"", "\"a\"", "\"\"", "\"x y z\"",
     ];
-    let mut rng = Rng(2);
+    let mut rng = SplitMix64(2);
     for _ in 0..3000 {
         let n = rng.below(60);
         let mut text = String::from(if rng.below(2) == 0 { "WorldBegin\n" } else { "" });
