@@ -45,6 +45,13 @@ fn lobe_sky() -> DomeDesc {
     DomeDesc::EnvMap { image: Arc::new(Bitmap { width: w, height: h, texels }), scale: 1.0, to_world: Mat4::IDENTITY, source: "lobe sky".into() }
 }
 
+/// box-room at `width` x `height` under [`lobe_sky`], built.
+fn box_room_under_lobe_sky(width: u32, height: u32) -> Option<Scene> {
+    let mut desc = box_room(None, width, height)?;
+    desc.dome = Some(lobe_sky());
+    Some(Scene::build(desc, &BuildOptions::default()).unwrap())
+}
+
 fn sampling(scene: &Scene, strategy: DomeStrategy) -> DomeSampling {
     scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap()
 }
@@ -62,9 +69,7 @@ const POINTS: [Vec3; 4] = [Vec3::new(3.5, 1.5, 2.0), Vec3::new(2.0, 1.0, 2.0), V
 /// the env map's density, only to a few parts in a thousand.)
 #[test]
 fn every_mixture_samples_its_own_pdf() {
-    let Some(mut desc) = box_room(None, 16, 12) else { return };
-    desc.dome = Some(lobe_sky());
-    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let Some(scene) = box_room_under_lobe_sky(16, 12) else { return };
     let dome = scene.lights.dome.as_ref().unwrap();
     let untuned = DomeSampling::new(DomeStrategy::Auto, scene.portals.clone(), dome, PortalPick::SolidAngleRadiance, 0.5).unwrap();
     assert!(untuned.weights().to_array().iter().all(|&w| (w - 1.0 / 3.0).abs() < 1e-6));
@@ -97,9 +102,7 @@ fn every_mixture_samples_its_own_pdf() {
 /// others, and where no portal faces the point only the dome's sampling is left.
 #[test]
 fn unavailable_techniques_hand_their_probability_to_the_others() {
-    let Some(mut desc) = box_room(None, 16, 12) else { return };
-    desc.dome = Some(lobe_sky());
-    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let Some(scene) = box_room_under_lobe_sky(16, 12) else { return };
     let dome = scene.lights.dome.as_ref().unwrap();
     let masked = sampling(&scene, DomeStrategy::PortalMasked);
     let outside = POINTS[3];
@@ -114,9 +117,7 @@ fn unavailable_techniques_hand_their_probability_to_the_others() {
 /// The pilot's choice is the same for any thread count and any render seed.
 #[test]
 fn auto_weights_do_not_depend_on_the_thread_count() {
-    let Some(mut desc) = box_room(None, 32, 24) else { return };
-    desc.dome = Some(lobe_sky());
-    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let Some(scene) = box_room_under_lobe_sky(32, 24) else { return };
     let tuned = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let s = pool.install(|| sampling(&scene, DomeStrategy::Auto));
