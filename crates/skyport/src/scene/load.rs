@@ -128,7 +128,7 @@ pub fn load_scene(path: &Path, options: &SceneLoadOptions) -> Result<SceneDescri
                 }
                 desc.dome = Some(DomeDesc::Constant { radiance });
             }
-            return Ok(with_camera(desc, options));
+            return with_camera(desc, path, options);
         }
         "pbrt" => pbrt::load(path, &pbrt::LoadOptions { env: options.env.clone() })?,
         "gltf" | "glb" => {
@@ -150,7 +150,7 @@ pub fn load_scene(path: &Path, options: &SceneLoadOptions) -> Result<SceneDescri
             }];
             let mut warnings = Vec::new();
             let dome = Some(mesh_dome(path, options, &mut warnings)?);
-            let camera = frame_bounds(&meshes, &[]);
+            let camera = frame_bounds(&meshes, &[]).map_err(|e| SceneError::new(path, None, e))?;
             mesh_scene(path, camera, 640, 480, vec![Material::diffuse(Rgb::splat(0.5))], meshes, dome, warnings)
         }
         _ => {
@@ -164,14 +164,14 @@ pub fn load_scene(path: &Path, options: &SceneLoadOptions) -> Result<SceneDescri
     if !options.defaults.is_empty() {
         desc.warnings.push(Diagnostic::new(path, None, "-D sets Mitsuba <default> parameters: it has no effect on this file"));
     }
-    Ok(with_camera(desc, options))
+    with_camera(desc, path, options)
 }
 
-fn with_camera(mut desc: SceneDescription, options: &SceneLoadOptions) -> SceneDescription {
+fn with_camera(mut desc: SceneDescription, path: &Path, options: &SceneLoadOptions) -> Result<SceneDescription, SceneError> {
     if let Some(spec) = &options.camera {
-        desc.camera = spec.camera().expect("checked when parsed");
+        desc.camera = spec.camera().map_err(|e| SceneError::new(path, None, format!("--camera: {e}")))?;
     }
-    desc
+    Ok(desc)
 }
 
 /// The dome of a plain mesh: `--env`, or a uniform dome of radiance 1 with a warning.
@@ -205,7 +205,8 @@ pub fn dome_from_env(env: &EnvSpec) -> Result<DomeDesc, SceneError> {
 /// field of view. Where that camera is not representable (coordinates so large that the
 /// distance overflows, or so far from the origin that the eye rounds onto the centre), the
 /// camera frames the box [-1, 1]^3 instead: the scene still loads, and `--camera` can fix it.
-pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> CameraDesc {
+/// Errs only if even that box cannot be framed.
+pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> Result<CameraDesc, String> {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in meshes.iter().flat_map(|m| m.positions.iter()) {
         lo = lo.min(*p);
@@ -226,7 +227,7 @@ pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> CameraDesc {
         let eye = center + distance * Vec3::new(1.0, 0.6, 1.0).normalize();
         CameraSpec { eye, target: center, up: Vec3::Y, fov_degrees: fov }.camera()
     };
-    framing(lo, hi).or_else(|_| framing(Vec3::splat(-1.0), Vec3::ONE)).expect("the unit box can always be framed")
+    framing(lo, hi).or_else(|_| framing(Vec3::splat(-1.0), Vec3::ONE))
 }
 
 /// A description for a plain mesh file.

@@ -204,7 +204,7 @@ impl<'a> Builder<'a> {
         let tex = match &prop.val {
             Val::Obj(t) if t.tag == "texture" => self.bitmap_texture(t, mode)?,
             _ => {
-                let c = p.color(name)?.expect("present");
+                let c = p.color_value(prop)?;
                 if c.min_element() < 0.0 {
                     return Err(prop.elem.err(format!("{}: \"{name}\" must not be negative", p.plugin.describe())));
                 }
@@ -265,7 +265,7 @@ fn ior_value(p: &Props, name: &str, default: f32) -> Result<f32, SceneError> {
         Val::Str(s) => dielectric_ior(s).ok_or_else(|| {
             prop.elem.err(format!("{}: unknown index of refraction name \"{s}\" for \"{name}\"", p.plugin.describe()))
         })?,
-        _ => p.float(name)?.expect("present"),
+        _ => p.float_value(prop)?,
     };
     if v <= 0.0 {
         return Err(prop.elem.err(format!("{}: \"{name}\" must be positive", p.plugin.describe())));

@@ -338,8 +338,9 @@ impl<'a> Builder<'a> {
                     suggest_env(elem.dir())
                 )))
             }
-            (Some(DomePlan::EnvMap { filename, scale, to_world, elem }), None) => {
-                (filename.expect("checked when parsed"), scale, to_world, Some(elem))
+            (Some(DomePlan::EnvMap { filename: Some(filename), scale, to_world, elem }), None) => (filename, scale, to_world, Some(elem)),
+            (Some(DomePlan::EnvMap { filename: None, elem, .. }), None) => {
+                return Err(elem.err("<emitter type=\"envmap\"> is missing the \"filename\" parameter"))
             }
             (Some(DomePlan::EnvMap { scale, to_world, elem, .. }), Some(env)) => (env, scale, to_world, Some(elem)),
             (Some(DomePlan::SunSky { elem }), Some(env)) => {

@@ -232,24 +232,24 @@ fn rectangle() -> TriangleMesh {
 
 /// Mitsuba's `cube`: [-1, 1]^3, outward normals, 4 vertices per face.
 fn cube() -> TriangleMesh {
-    let mut m = TriangleMesh { normals: Some(Vec::new()), uvs: Some(Vec::new()), ..Default::default() };
+    let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
             let n = Vec3::from_array(std::array::from_fn(|i| if i == axis { sign } else { 0.0 }));
             // Two tangents with t x b = n.
             let t = Vec3::from_array(std::array::from_fn(|i| if i == (axis + 1) % 3 { 1.0 } else { 0.0 }));
             let b = n.cross(t);
-            let base = m.positions.len() as u32;
+            let base = positions.len() as u32;
             for (u, v) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                m.positions.push(n + u * t + v * b);
-                m.normals.as_mut().expect("set").push(n);
-                m.uvs.as_mut().expect("set").push(Vec2::new(0.5 * u + 0.5, 0.5 * v + 0.5));
+                positions.push(n + u * t + v * b);
+                normals.push(n);
+                uvs.push(Vec2::new(0.5 * u + 0.5, 0.5 * v + 0.5));
             }
-            m.indices.push([base, base + 1, base + 2]);
-            m.indices.push([base, base + 2, base + 3]);
+            indices.push([base, base + 1, base + 2]);
+            indices.push([base, base + 2, base + 3]);
         }
     }
-    m
+    TriangleMesh { positions, normals: Some(normals), uvs: Some(uvs), indices }
 }
 
 #[cfg(test)]

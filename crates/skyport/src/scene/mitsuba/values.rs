@@ -168,13 +168,15 @@ impl<'a> Props<'a> {
     }
 
     pub fn float(&self, name: &str) -> Result<Option<f32>, SceneError> {
-        match self.find(name) {
-            None => Ok(None),
-            Some(p) => match &p.val {
-                Val::Float(v) => Ok(Some(*v)),
-                Val::Int(v) => Ok(Some(*v as f32)),
-                _ => Err(self.type_err(p, "float")),
-            },
+        self.find(name).map(|p| self.float_value(p)).transpose()
+    }
+
+    /// The value of `p` (one of these props) as a float.
+    pub fn float_value(&self, p: &Prop) -> Result<f32, SceneError> {
+        match &p.val {
+            Val::Float(v) => Ok(*v),
+            Val::Int(v) => Ok(*v as f32),
+            _ => Err(self.type_err(p, "float")),
         }
     }
 
@@ -218,14 +220,16 @@ impl<'a> Props<'a> {
 
     /// A constant colour (an `rgb`/`spectrum` or a single float).
     pub fn color(&self, name: &str) -> Result<Option<Rgb>, SceneError> {
-        match self.find(name) {
-            None => Ok(None),
-            Some(p) => match &p.val {
-                Val::Color(c) => Ok(Some(*c)),
-                Val::Float(v) => Ok(Some(Rgb::splat(*v))),
-                Val::Int(v) => Ok(Some(Rgb::splat(*v as f32))),
-                _ => Err(self.type_err(p, "colour (rgb, spectrum or float)")),
-            },
+        self.find(name).map(|p| self.color_value(p)).transpose()
+    }
+
+    /// The value of `p` (one of these props) as a constant colour.
+    pub fn color_value(&self, p: &Prop) -> Result<Rgb, SceneError> {
+        match &p.val {
+            Val::Color(c) => Ok(*c),
+            Val::Float(v) => Ok(Rgb::splat(*v)),
+            Val::Int(v) => Ok(Rgb::splat(*v as f32)),
+            _ => Err(self.type_err(p, "colour (rgb, spectrum or float)")),
         }
     }
 

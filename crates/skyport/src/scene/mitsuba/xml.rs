@@ -108,8 +108,11 @@ fn parse_file(path: &Path, ctx: &mut ParseContext, included_from: Option<&Elem>)
     })?;
     let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     if ctx.stack.contains(&canonical) {
-        let inc = included_from.expect("only includes can form cycles");
-        return Err(inc.err(format!("include cycle: {} includes itself (directly or indirectly)", path.display())));
+        let message = format!("include cycle: {} includes itself (directly or indirectly)", path.display());
+        return Err(match included_from {
+            Some(inc) => inc.err(message),
+            None => SceneError::new(path, None, message),
+        });
     }
     let options = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
     let doc = roxmltree::Document::parse_with_options(&text, options).map_err(|e| {

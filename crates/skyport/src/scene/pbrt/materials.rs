@@ -219,8 +219,8 @@ impl<'a> MaterialBuilder<'a> {
             let r = r.clamp(Rgb::ZERO, Rgb::splat(0.9999));
             (Rgb::ONE, Rgb::new(k_of(r.x), k_of(r.y), k_of(r.z)))
         } else {
-            let eta = self.metal_spectrum(p, &format!("{prefix}eta"), "metal-Cu-eta")?;
-            let k = self.metal_spectrum(p, &format!("{prefix}k"), "metal-Cu-k")?;
+            let eta = self.metal_spectrum(p, at, &format!("{prefix}eta"), "metal-Cu-eta")?;
+            let k = self.metal_spectrum(p, at, &format!("{prefix}k"), "metal-Cu-k")?;
             (eta, k)
         };
         let (au, av) = self.alpha_prefixed(p, prefix)?;
@@ -235,9 +235,9 @@ impl<'a> MaterialBuilder<'a> {
         })
     }
 
-    fn metal_spectrum(&self, p: &ParamList, name: &str, default: &str) -> Result<Rgb, SceneError> {
+    fn metal_spectrum(&self, p: &ParamList, at: &Loc, name: &str, default: &str) -> Result<Rgb, SceneError> {
         match p.spectrum(name, true)? {
-            None => Ok(spectra::named_metal(default).expect("copper is in the table")),
+            None => spectra::named_metal(default).ok_or_else(|| at.err(format!("conductor: no spectrum named \"{default}\" for \"{name}\""))),
             Some((SpectrumValue::Rgb(c), _)) => Ok(c),
             Some((SpectrumValue::Named(n), l)) => spectra::named_metal(&n)
                 .ok_or_else(|| l.err(format!("unknown conductor spectrum \"{n}\" (known: metal-<element>-eta / -k for Ag, Al, Au, Cu, Cr, ...)"))),
@@ -322,7 +322,7 @@ impl<'a> MaterialBuilder<'a> {
                 },
             }),
             "imagemap" => {
-                let image = self.images.get(&(kind, name.to_string())).expect("every imagemap was read before building");
+                let image = self.images.get(&(kind, name.to_string())).ok_or_else(|| rec.loc.err(format!("{what}: its image was not read")))?;
                 for (param, default) in [("uscale", 1.0), ("vscale", 1.0), ("udelta", 0.0), ("vdelta", 0.0)] {
                     if p.float_or(param, default)? != default {
                         return Err(p.loc_of(param).unwrap_or(&rec.loc).err(format!("{what}: texture-coordinate \"{param}\" is not supported")));

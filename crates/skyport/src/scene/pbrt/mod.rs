@@ -118,7 +118,7 @@ fn build(mut scene: ParsedScene, path: &Path, options: &LoadOptions) -> Result<S
     }
     let dome_plan = dome_plan(&scene, &base_dir, options)?;
     let env_image = match &dome_plan {
-        Some(DomePlan { light, file: Some(f) }) => Some(requests.request(f.clone(), ColorEncoding::Auto, light.light.loc.diag(""))),
+        Some(DomePlan { light, file: Some(f) }) => Some((f.clone(), requests.request(f.clone(), ColorEncoding::Auto, light.light.loc.diag("")))),
         _ => None,
     };
     let mut ply_files: Vec<(PathBuf, Loc)> = Vec::new();
@@ -170,7 +170,7 @@ fn build(mut scene: ParsedScene, path: &Path, options: &LoadOptions) -> Result<S
     warnings.append(&mut out.warnings);
     let Shapes { meshes, spheres, .. } = out;
 
-    let (dome, portals) = lights(&scene, dome_plan, env_image.map(|i| &images[i]), options, imaging_ratio, &mut warnings)?;
+    let (dome, portals) = lights(&scene, dome_plan, env_image.map(|(file, i)| (file, &images[i])), options, imaging_ratio, &mut warnings)?;
     warnings.append(&mut mb.warnings);
     for rec in [&scene.film, &scene.filter, &scene.sampler, &scene.integrator].into_iter().flatten() {
         warnings.extend(rec.params.unused(&format!("\"{}\"", rec.ty)));
@@ -458,7 +458,7 @@ fn same_environment(a: &LightRecord, b: &LightRecord) -> bool {
 fn lights(
     scene: &ParsedScene,
     plan: Option<DomePlan>,
-    image: Option<&Arc<Bitmap>>,
+    image: Option<(PathBuf, &Arc<Bitmap>)>,
     options: &LoadOptions,
     imaging_ratio: f32,
     warnings: &mut Vec<Diagnostic>,
@@ -517,8 +517,7 @@ fn lights(
             }
             DomeDesc::Constant { radiance: radiance * s }
         }
-        (None, Some(img)) => {
-            let file = plan.file.clone().expect("an image comes from a file");
+        (None, Some((file, img))) => {
             if img.width != img.height {
                 return Err(rec.loc.err(format!(
                     "{}: {} x {} is not square; pbrt-v4 infinite lights take equal-area octahedral (square) images; \
@@ -593,13 +592,14 @@ impl Shapes<'_> {
             }
             "disk" => shapes::disk(p, &rec.loc)?,
             "plymesh" => {
-                let (file, at) = p.string("filename")?.expect("checked when the PLY files were collected");
+                let (file, at) = p.string("filename")?.ok_or_else(|| rec.loc.err("plymesh needs \"string filename\""))?;
                 let path = resolve_existing(self.base_dir, at, file, "PLY mesh")?;
                 if p.has("displacement") {
                     self.warnings.push(rec.loc.diag("plymesh: displacement is not supported, ignored"));
                 }
                 p.ignore(&["displacement", "edgelength"]);
-                (*self.plys[&path]).clone()
+                let mesh = self.plys.get(&path).ok_or_else(|| at.err(format!("PLY mesh {} was not loaded", path.display())))?;
+                (**mesh).clone()
             }
             "sphere" => {
                 self.sphere(s, &to_world, material, emission)?;

@@ -565,9 +565,8 @@ impl Parser {
             }
             "AttributeEnd" | "TransformEnd" => {
                 let want = if name == "AttributeEnd" { Block::Attribute } else { Block::Transform };
-                match self.stack.last() {
-                    Some((_, _, b)) if *b == want => {
-                        let (saved, _, _) = self.stack.pop().expect("checked");
+                match self.stack.pop() {
+                    Some((saved, _, b)) if b == want => {
                         if want == Block::Transform {
                             self.gs.ctm = saved.ctm;
                         } else {
@@ -716,11 +715,11 @@ impl Parser {
                 self.depth -= 1;
                 result?;
                 if name == "Import" {
-                    if self.stack.len() != open {
-                        return Err(loc.err(format!("Import \"{file}\": an AttributeBegin in the file is not closed")));
+                    // The state pushed above is on top again unless a block in the file is open.
+                    match (self.stack.len() == open).then(|| self.stack.pop()).flatten() {
+                        Some((saved, _, _)) => self.gs = saved,
+                        None => return Err(loc.err(format!("Import \"{file}\": an AttributeBegin in the file is not closed"))),
                     }
-                    let (saved, _, _) = self.stack.pop().expect("pushed above");
-                    self.gs = saved;
                 }
             }
             other => return Err(loc.err(format!("unknown directive '{other}'"))),

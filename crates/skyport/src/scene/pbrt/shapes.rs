@@ -104,24 +104,23 @@ pub fn disk(p: &ParamList, at: &Loc) -> Result<TriangleMesh, SceneError> {
     let segments = ((phi_max / (2.0 * PI) * 256.0).ceil() as u32).clamp(8, 256);
     let dphi = phi_max / segments as f32;
     let k = (dphi / dphi.sin()).sqrt();
-    let mut m = TriangleMesh { uvs: Some(Vec::new()), ..Default::default() };
-    let uvs = m.uvs.as_mut().expect("set");
+    let (mut positions, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..=segments {
         let phi = i as f32 * dphi;
         let (s, c) = phi.sin_cos();
         for (r, v) in [(radius, 0.0), (inner, 1.0)] {
-            m.positions.push(Vec3::new(r * k * c, r * k * s, height));
+            positions.push(Vec3::new(r * k * c, r * k * s, height));
             uvs.push(Vec2::new(phi / phi_max, v));
         }
     }
     for i in 0..segments {
         let (o0, i0, o1, i1) = (2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3);
-        m.indices.push([o0, o1, i1]);
+        indices.push([o0, o1, i1]);
         if inner > 0.0 {
-            m.indices.push([o0, i1, i0]);
+            indices.push([o0, i1, i0]);
         }
     }
-    Ok(m)
+    Ok(TriangleMesh { positions, normals: None, uvs: Some(uvs), indices })
 }
 
 #[cfg(test)]
