@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use skyport::image_io::{self, ColorEncoding};
+use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::load::{load_scene, SceneLoadOptions};
@@ -85,7 +86,8 @@ fn scene_file(name: &str, data: &[u8]) {
 }
 
 /// Builds the scene (shrunk to at most 8 x 8 pixels) and renders 1 sample per pixel with the
-/// strategy `skyport render` picks (the mixture when there are portals).
+/// mixture of portal and dome sampling when there are portals (`skyport render` defaults to
+/// `auto`, whose pilot and 256^2 tables would cost more per input than all the rest).
 fn render_small(mut desc: SceneDescription) {
     let film = &mut desc.film;
     if film.width > MAX_SIDE || film.height > MAX_SIDE || film.crop.is_some() {
@@ -98,7 +100,7 @@ fn render_small(mut desc: SceneDescription) {
     }
     let Ok(scene) = Scene::build(desc, &BuildOptions::default()) else { return };
     let strategy = if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix };
-    let weight = scene.settings.portal_weight.filter(|w| (0.0..=1.0).contains(w)).unwrap_or(0.75);
+    let weight = scene.settings.portal_weight.filter(|w| (0.0..=1.0).contains(w)).unwrap_or(DEFAULT_PORTAL_WEIGHT);
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
     let Ok(sampling) = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, weight) else { return };
     integrator.dome_sampling = sampling;
