@@ -176,7 +176,8 @@ pub const PILOT_TABLE_RESOLUTION: [usize; 2] = [256, 256];
 pub struct DomeSampling {
     strategy: DomeStrategy,
     portals: PortalSet,
-    /// Per portal: mean dome luminance over the directions leaving the room through it.
+    /// Per portal: mean dome luminance over the directions leaving the room through it (empty
+    /// unless portal sampling picks portals by it).
     radiance_weights: Vec<f32>,
     pick: PortalPick,
     /// The portals with their rectified tables; empty unless a technique needs them.
@@ -216,8 +217,6 @@ impl DomeSampling {
         if portals.is_empty() || strategy == DomeStrategy::Dome {
             return Ok(Self::dome());
         }
-        let normals: Vec<Vec3> = portals.portals().iter().map(|p| p.normal()).collect();
-        let radiance_weights = mean_luminance_outside(dome, &normals);
         let portal_weight = if portal_weight.is_nan() { DEFAULT_PORTAL_WEIGHT } else { portal_weight.clamp(0.0, 1.0) };
         let weights = match strategy {
             DomeStrategy::Dome => MixtureWeights::DOME,
@@ -225,6 +224,13 @@ impl DomeSampling {
             DomeStrategy::PortalMasked => MixtureWeights { portal: 0.0, masked: 1.0, dome: 0.0 },
             DomeStrategy::Mix => MixtureWeights { portal: portal_weight, masked: 0.0, dome: 1.0 - portal_weight },
             DomeStrategy::Auto => Self::pilot_weights(dome),
+        };
+        // Only portal sampling picks portals by radiance (portal-masked picks by windowed energy).
+        let radiance_weights = if weights.portal > 0.0 && pick == PortalPick::SolidAngleRadiance {
+            let normals: Vec<Vec3> = portals.portals().iter().map(|p| p.normal()).collect();
+            mean_luminance_outside(dome, &normals)
+        } else {
+            Vec::new()
         };
         let masked = if weights.masked > 0.0 {
             let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
