@@ -294,14 +294,10 @@ fn primitive(prim: &::gltf::Primitive, buffers: &[Vec<u8>], at: &str, path: &Pat
     }
     if let Some(a) = prim.indices() {
         check_accessor(&a).map_err(|m| err(&m))?;
-        // The gltf crate's index reader panics on other types (unreachable!).
-        use ::gltf::accessor::{DataType, Dimensions};
-        if !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32) || a.dimensions() != Dimensions::Scalar {
-            return Err(err(&format!("index accessor {} is {:?} {:?}, not unsigned integer scalars", a.index(), a.data_type(), a.dimensions())));
-        }
     }
-    // The gltf crate reads attributes as the types the spec requires, asserting (debug) or
-    // misreading (release) others: check them first (found by fuzzing).
+    // The gltf crate reads indices and attributes as the types the spec requires, panicking
+    // (indices: unreachable!), asserting (debug) or misreading (release) on others: check
+    // the layouts first (found by fuzzing).
     use ::gltf::accessor::{DataType, Dimensions};
     use ::gltf::Semantic;
     let required: [(Semantic, Dimensions, &[DataType]); 3] = [
@@ -309,11 +305,11 @@ fn primitive(prim: &::gltf::Primitive, buffers: &[Vec<u8>], at: &str, path: &Pat
         (Semantic::Normals, Dimensions::Vec3, &[DataType::F32]),
         (Semantic::TexCoords(0), Dimensions::Vec2, &[DataType::F32, DataType::U8, DataType::U16]),
     ];
-    for (semantic, dimensions, types) in required {
-        if let Some(a) = prim.get(&semantic) {
-            if a.dimensions() != dimensions || !types.contains(&a.data_type()) {
-                return Err(err(&format!("{semantic:?} accessor {} is {:?} {:?}, not {dimensions:?} of {types:?}", a.index(), a.data_type(), a.dimensions())));
-            }
+    let index_layout = prim.indices().map(|a| ("index".to_string(), a, Dimensions::Scalar, &[DataType::U8, DataType::U16, DataType::U32][..]));
+    let attribute_layouts = required.into_iter().filter_map(|(semantic, dimensions, types)| Some((format!("{semantic:?}"), prim.get(&semantic)?, dimensions, types)));
+    for (what, a, dimensions, types) in index_layout.into_iter().chain(attribute_layouts) {
+        if a.dimensions() != dimensions || !types.contains(&a.data_type()) {
+            return Err(err(&format!("{what} accessor {} is {:?} {:?}, not {dimensions:?} of {types:?}", a.index(), a.data_type(), a.dimensions())));
         }
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
