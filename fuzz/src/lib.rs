@@ -19,7 +19,7 @@ use std::sync::{Arc, OnceLock};
 
 use skyport::image_io::{self, ColorEncoding};
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
-use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::load::{load_scene, SceneLoadOptions};
 use skyport::scene::pbrt::tokenizer::Tokenizer;
@@ -99,11 +99,10 @@ fn render_small(mut desc: SceneDescription) {
         desc.integrator.max_depth = MAX_DEPTH;
     }
     let Ok(scene) = Scene::build(desc, &BuildOptions::default()) else { return };
-    let strategy = if scene.portals.is_empty() { DomeStrategy::Dome } else { DomeStrategy::Mix };
+    let strategy = if scene.portals.is_empty() { DomeStrategy::DOME } else { DomeStrategy::Mix };
     let weight = scene.settings.portal_weight.filter(|w| (0.0..=1.0).contains(w)).unwrap_or(DEFAULT_PORTAL_WEIGHT);
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    let Ok(sampling) = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, weight) else { return };
-    integrator.dome_sampling = sampling;
+    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: weight, threads: 1 };
+    let Ok(integrator) = setup(&scene, &options) else { return };
     let settings = RenderSettings { spp: 1, seed: 0, threads: 1, integrator };
     if let Ok((image, _)) = render(&scene, &settings, &NoProgress) {
         assert!(image.pixels.iter().all(|p| p.is_finite()), "a NaN or infinity reached the film");

@@ -9,6 +9,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use skyport::compare::{compare, error_map};
+use skyport::cpu_time::process_cpu_time;
 use skyport::experiment::{markdown_table, render_settings, render_strategy, run_strategy, side_by_side, RunSettings};
 use skyport::demo::demo_scene;
 use skyport::geometry::AccelKind;
@@ -327,19 +328,17 @@ fn run_render(args: RenderArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let run = RunSettings { spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight };
-    let (setup_start, setup_cpu) = (Instant::now(), skyport::render::process_cpu_time());
+    let (setup_start, setup_cpu) = (Instant::now(), process_cpu_time());
     let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
     let ds = &settings.integrator.dome_sampling;
-    if ds.masked_table_count() > 0 || ds.tuning().is_some() {
-        let cpu = setup_cpu.zip(skyport::render::process_cpu_time()).map_or(String::new(), |(a, b)| format!(", {:.2} CPU s", (b - a).as_secs_f64()));
+    if ds.table_count() > 0 || ds.tuning().is_some() {
+        let cpu = setup_cpu.zip(process_cpu_time()).map_or(String::new(), |(a, b)| format!(", {:.2} CPU s", (b - a).as_secs_f64()));
         eprintln!(
-            "dome sampling {} set up in {:.2} s{cpu}: {} rectified tables, weights portal {:.2}, masked {:.2}, dome {:.2}",
+            "dome sampling {} set up in {:.2} s{cpu}: {} rectified tables, weights {}",
             strategy.name(),
             setup_start.elapsed().as_secs_f64(),
-            ds.masked_table_count(),
-            ds.weights().portal,
-            ds.weights().masked,
-            ds.weights().dome
+            ds.table_count(),
+            ds.weights()
         );
     }
     if let Some(tuning) = ds.tuning() {
@@ -575,13 +574,13 @@ fn run_demo(args: DemoArgs) -> Result<()> {
     let mut run = RunSettings { spp: args.reference_spp, seed: 1_000_003, threads: args.threads, pick: PortalPick::SolidAngleRadiance, portal_weight: DEFAULT_PORTAL_WEIGHT };
     eprintln!("demo: a room lit by a uniform dome through a skylight, {}x{}; reference at {} spp", args.width, args.height, args.reference_spp);
     let bar = BarProgress::new(args.quiet, args.width as u64 * args.reference_spp as u64);
-    let (reference, ref_stats) = render_strategy(&scene, DomeStrategy::PortalSolidAngle, &run, &bar).map_err(anyhow::Error::msg)?;
+    let (reference, ref_stats) = render_strategy(&scene, DomeStrategy::PORTAL_SOLID_ANGLE, &run, &bar).map_err(anyhow::Error::msg)?;
     bar.finish();
     eprintln!("reference rendered in {:.1} s", ref_stats.time.as_secs_f64());
     run.spp = args.spp;
     run.seed = 0;
     let mut runs = Vec::new();
-    for strategy in [DomeStrategy::Dome, DomeStrategy::PortalArea, DomeStrategy::PortalSolidAngle] {
+    for strategy in [DomeStrategy::DOME, DomeStrategy::PORTAL_AREA, DomeStrategy::PORTAL_SOLID_ANGLE] {
         let bar = BarProgress::new(args.quiet, samples_per_row);
         runs.push(run_strategy(&scene, strategy, &run, &reference, &bar).map_err(anyhow::Error::msg)?);
         bar.finish();

@@ -14,16 +14,23 @@ use crate::font::{self, FAMILY};
 /// Default size of the plot in pixels (two panels side by side).
 pub const DEFAULT_SIZE: (u32, u32) = (1400, 560);
 
+/// Colours of the strategies in [`DomeStrategy::ALL`]'s order, the same in every plot
+/// (a strategy past the palette's end reuses it from the start).
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(90, 90, 90),
+    RGBColor(230, 120, 20),
+    RGBColor(30, 120, 200),
+    RGBColor(40, 160, 70),
+    RGBColor(170, 40, 150),
+    RGBColor(200, 30, 40),
+    RGBColor(140, 100, 40),
+    RGBColor(20, 160, 160),
+];
+
 /// A fixed colour per strategy, the same in every plot.
 fn strategy_color(s: DomeStrategy) -> RGBColor {
-    match s {
-        DomeStrategy::Dome => RGBColor(90, 90, 90),
-        DomeStrategy::PortalArea => RGBColor(230, 120, 20),
-        DomeStrategy::PortalSolidAngle => RGBColor(30, 120, 200),
-        DomeStrategy::PortalMasked => RGBColor(40, 160, 70),
-        DomeStrategy::Mix => RGBColor(170, 40, 150),
-        DomeStrategy::Auto => RGBColor(200, 30, 40),
-    }
+    let index = DomeStrategy::ALL.iter().position(|&t| t == s).unwrap_or(0);
+    PALETTE[index % PALETTE.len()]
 }
 
 /// Writes the convergence plot of `runs` to `path` (PNG of `size` pixels) under `title`.

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use crate::compare::{compare, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
-use crate::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use crate::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use crate::render::{image_size, render, render_for, Progress, RenderSettings, RenderStats};
 use crate::scene::Scene;
 use crate::Rgb;
@@ -55,15 +55,8 @@ pub struct RunSettings {
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
 /// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, String> {
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    let dome_sampling = || scene.dome_sampling(strategy, run.pick, run.portal_weight);
-    integrator.dome_sampling = if strategy == DomeStrategy::Auto {
-        // Only the pilot pass needs threads here.
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(run.threads).build().map_err(|e| format!("cannot start worker threads: {e}"))?;
-        pool.install(dome_sampling)?
-    } else {
-        dome_sampling()?
-    };
+    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
+    let integrator = setup(scene, &options).map_err(|e| e.to_string())?;
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator })
 }
 
@@ -360,10 +353,10 @@ mod tests {
 
     #[test]
     fn plan_runs_every_strategy_at_every_budget_baseline_first() {
-        let plan = BenchPlan { strategies: vec![DomeStrategy::Dome, DomeStrategy::Mix], spps: vec![4, 8], times: vec![Duration::from_millis(1500)] };
+        let plan = BenchPlan { strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix], spps: vec![4, 8], times: vec![Duration::from_millis(1500)] };
         let runs = plan.runs();
         assert_eq!(runs.len(), 6);
-        assert_eq!(runs[0], (Budget::Spp(4), DomeStrategy::Dome));
+        assert_eq!(runs[0], (Budget::Spp(4), DomeStrategy::DOME));
         assert_eq!(runs[1], (Budget::Spp(4), DomeStrategy::Mix));
         assert_eq!(runs[5], (Budget::Time(Duration::from_millis(1500)), DomeStrategy::Mix));
         assert_eq!((runs[5].0.label(), runs[5].0.file_label(), Budget::Spp(8).file_label()), ("1.5 s".into(), "1.5s".into(), "8spp".into()));

@@ -10,6 +10,7 @@
 
 pub mod camera;
 pub mod compare;
+pub mod cpu_time;
 pub mod demo;
 pub mod diagnostics;
 pub mod experiment;

@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 use glam::Vec2;
 use rayon::prelude::*;
 
+use crate::cpu_time::process_cpu_time;
 use crate::film::{AccumulationImage, Image, PixelFilter};
 use crate::integrator::{PathCounters, PathIntegrator};
 use crate::sampler::Sampler;
@@ -95,7 +96,7 @@ pub fn render(scene: &Scene, settings: &RenderSettings, progress: &dyn Progress)
 
 /// Width and height of the rendered image: the crop window's if the film has one.
 pub fn image_size(scene: &Scene) -> (u32, u32) {
-    let (_, _, width, height) = region(scene);
+    let (_, _, width, height) = scene.settings.film.region();
     (width, height)
 }
 
@@ -203,15 +204,6 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start worker threads: {e}"))
 }
 
-/// The rendered region of the film: `(x0, y0, width, height)`.
-pub(crate) fn region(scene: &Scene) -> (u32, u32, u32, u32) {
-    let film = &scene.settings.film;
-    match film.crop {
-        Some(c) => (c.offset_x, c.offset_y, c.width, c.height),
-        None => (0, 0, film.width, film.height),
-    }
-}
-
 /// Which samples one sweep over the image adds.
 struct Sweep<'a> {
     /// Sample indices.
@@ -233,7 +225,7 @@ fn sweep(
     progress: &dyn Progress,
 ) -> RenderStats {
     let Sweep { samples, fill, cancel } = plan;
-    let (x0, y0, width, height) = region(scene);
+    let (x0, y0, width, height) = scene.settings.film.region();
     let filter = PixelFilter::new(scene.settings.film.filter);
     let rows_done = AtomicU64::new(0);
     let rays_done = AtomicU64::new(0);
@@ -289,24 +281,6 @@ fn sweep(
         stats.samples += n;
     }
     stats
-}
-
-/// User plus system CPU time of this process so far (`getrusage`, POSIX); `None` elsewhere.
-#[cfg(unix)]
-pub fn process_cpu_time() -> Option<Duration> {
-    // SAFETY: getrusage only writes the struct it is given.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
-        return None;
-    }
-    let tv = |t: libc::timeval| Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64);
-    Some(tv(usage.ru_utime) + tv(usage.ru_stime))
-}
-
-/// User plus system CPU time of this process so far; unknown on this platform.
-#[cfg(not(unix))]
-pub fn process_cpu_time() -> Option<Duration> {
-    None
 }
 
 #[cfg(test)]

@@ -83,8 +83,9 @@ fn decode_base64(s: &str) -> Vec<u8> {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn box_room_gltf_and_glb_render_as_the_mitsuba_version() {
-    let Some(shared) = common::shared_scenes() else { return };
+    let shared = common::shared_scenes();
     let mitsuba = mitsuba::load(&shared.join("box-room/scene.xml"), &mitsuba::LoadOptions::default()).unwrap();
     let gltf = load_scene(&fixture("box-room.gltf"), &constant_env()).unwrap();
     assert!(gltf.warnings.is_empty(), "{:?}", gltf.warnings);
@@ -115,8 +116,9 @@ fn box_room_gltf_and_glb_render_as_the_mitsuba_version() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn obj_with_env_and_camera() {
-    let Some(shared) = common::shared_scenes() else { return };
+    let shared = common::shared_scenes();
     let obj = shared.join("box-room/box-room.obj");
     // No camera: one framing the bounding box from outside, looking at its centre.
     let d = load_scene(&obj, &constant_env()).unwrap();

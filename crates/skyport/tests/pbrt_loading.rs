@@ -41,8 +41,9 @@ fn assert_same_image(name: &str, a: &Image, b: &Image) -> f64 {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn box_room_in_pbrt_renders_as_its_mitsuba_version() {
-    let Some(shared) = common::shared_scenes() else { return };
+    let shared = common::shared_scenes();
     let mitsuba = mitsuba::load(&shared.join("box-room/scene.xml"), &mitsuba::LoadOptions::default()).unwrap();
     let pbrt = pbrt::load(&fixture("box-room.pbrt"), &LoadOptions::default()).unwrap();
     assert!(pbrt.warnings.is_empty(), "{:?}", pbrt.warnings);

@@ -1,5 +1,6 @@
 //! Portals are a sampling strategy only: every dome strategy converges to the same image,
 //! including when an opening has no portal, and each matches the exact direct lighting.
+//! (On box-room, built in code: these tests run on a fresh clone.)
 
 mod common;
 
@@ -8,21 +9,10 @@ use std::f32::consts::PI;
 use glam::Vec3;
 use skyport::diagnostics::Diagnostic;
 use skyport::film::Image;
-use skyport::integrator::{DomeStrategy, PathIntegrator, PortalPick};
+use common::box_room::{box_room, FLOOR_ALBEDO, FLOOR_IRRADIANCE, WINDOW};
+use skyport::integrator::DomeStrategy;
 use skyport::scene::description::PortalDesc;
-use skyport::scene::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
-
-fn load(file: &str, width: u32, height: u32, max_depth: Option<i32>) -> Option<skyport::scene::SceneDescription> {
-    let shared = common::shared_scenes()?;
-    let mut desc = mitsuba::load(&shared.join(file), &LoadOptions::default()).expect("scene loads");
-    desc.film.width = width;
-    desc.film.height = height;
-    if let Some(d) = max_depth {
-        desc.integrator.max_depth = d;
-    }
-    Some(desc)
-}
 
 /// Every block of `a` agrees with the same block of `b` within 4.5 combined standard errors.
 fn assert_images_agree(name: &str, a: &Image, b: &Image) {
@@ -38,11 +28,10 @@ fn assert_images_agree(name: &str, a: &Image, b: &Image) {
 
 #[test]
 fn every_strategy_converges_to_the_dome_image_on_box_room() {
-    let Some(desc) = load("box-room/scene-with-portals.xml", 48, 36, None) else { return };
-    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let scene = Scene::build(box_room(48, 36), &BuildOptions::default()).unwrap();
     assert_eq!(scene.portals.len(), 2);
-    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 1024, 1);
-    for (strategy, spp) in [(DomeStrategy::PortalArea, 256), (DomeStrategy::PortalSolidAngle, 256), (DomeStrategy::Mix, 256)] {
+    let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 1024, 1);
+    for (strategy, spp) in [(DomeStrategy::PORTAL_AREA, 256), (DomeStrategy::PORTAL_SOLID_ANGLE, 256), (DomeStrategy::Mix, 256)] {
         let img = common::render_with_strategy(&scene, strategy, spp, 2);
         assert_images_agree(strategy.name(), &img, &reference);
     }
@@ -52,12 +41,11 @@ fn every_strategy_converges_to_the_dome_image_on_box_room() {
 /// sampling, and through the dome half of the mixture).
 #[test]
 fn an_opening_without_portal_still_receives_light() {
-    let Some(mut desc) = load("box-room/scene.xml", 48, 36, None) else { return };
-    let window = [Vec3::new(4.0, 0.9, 1.0), Vec3::new(4.0, 0.9, 3.0), Vec3::new(4.0, 2.1, 3.0), Vec3::new(4.0, 2.1, 1.0)];
-    desc.portals = vec![PortalDesc { corners: window, origin: Diagnostic::new("test", None, "window") }];
+    let mut desc = box_room(48, 36);
+    desc.portals = vec![PortalDesc { corners: WINDOW, origin: Diagnostic::new("test", None, "window") }];
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
-    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 1024, 3);
-    for strategy in [DomeStrategy::PortalSolidAngle, DomeStrategy::Mix] {
+    let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 1024, 3);
+    for strategy in [DomeStrategy::PORTAL_SOLID_ANGLE, DomeStrategy::Mix] {
         let img = common::render_with_strategy(&scene, strategy, 512, 4);
         assert_images_agree(&format!("{} with the window portal only", strategy.name()), &img, &reference);
     }
@@ -66,14 +54,14 @@ fn an_opening_without_portal_still_receives_light() {
 /// box-room/SOURCE.md's exact floor irradiance, for each strategy (direct light only).
 #[test]
 fn each_strategy_matches_the_exact_floor_irradiance() {
-    let Some(desc) = load("box-room/scene-with-portals.xml", 8, 6, Some(2)) else { return };
+    let mut desc = box_room(8, 6);
+    desc.integrator.max_depth = 2;
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     for strategy in DomeStrategy::ALL {
-        let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-        integrator.dome_sampling = scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap();
-        let n = if strategy == DomeStrategy::Dome { 1_000_000 } else { 100_000 };
-        for (point, e_exact) in [(Vec3::new(1.5, 0.0, 2.0), 0.218254), (Vec3::new(2.0, 0.0, 2.0), 0.262926)] {
-            let expected = 0.5 / PI as f64 * e_exact;
+        let integrator = common::integrator_with_strategy(&scene, strategy);
+        let n = if strategy == DomeStrategy::DOME { 1_000_000 } else { 100_000 };
+        for (point, e_exact) in FLOOR_IRRADIANCE {
+            let expected = f64::from(FLOOR_ALBEDO) / PI as f64 * e_exact;
             let (mean, se) = common::estimate_radiance(&scene, &integrator, point + Vec3::Y, -Vec3::Y, n, 5);
             assert!((mean - expected).abs() < 4.0 * se, "{}: floor {point}: {mean} +- {se}, exact {expected}", strategy.name());
             assert!(se < 0.004 * expected, "{}: standard error {se} too large", strategy.name());
@@ -85,7 +73,7 @@ fn each_strategy_matches_the_exact_floor_irradiance() {
 /// reported and ignored; neither changes the image's expectation.
 #[test]
 fn bad_portals_are_reported() {
-    let Some(mut desc) = load("box-room/scene.xml", 32, 24, None) else { return };
+    let mut desc = box_room(32, 24);
     // The skylight with its corners in the wrong order: the normal points up, out of the room.
     let outward = [Vec3::new(1.0, 3.0, 1.5), Vec3::new(1.0, 3.0, 2.5), Vec3::new(2.0, 3.0, 2.5), Vec3::new(2.0, 3.0, 1.5)];
     let degenerate = [Vec3::new(1.0, 3.0, 1.5); 4];

@@ -97,8 +97,9 @@ fn white_furnace_thin_dielectric() {
 /// box-room/SOURCE.md: exact irradiance on the floor under a uniform dome of radiance 1,
 /// direct light only. With a floor albedo of 0.5 the reflected radiance is 0.5 / pi * E.
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn box_room_direct_lighting_matches_exact_irradiance() {
-    let Some(shared) = common::shared_scenes() else { return };
+    let shared = common::shared_scenes();
     let desc = mitsuba::load(&shared.join("box-room/scene.xml"), &LoadOptions::default()).expect("box-room loads");
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
@@ -163,8 +164,9 @@ fn env_map_and_camera_orientation_match_mitsuba() {
 
 /// The shared sun map: SOURCE.md gives the sun direction in Mitsuba's convention.
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn sun_direction_of_shared_sky_matches_its_source() {
-    let Some(shared) = common::shared_scenes() else { return };
+    let shared = common::shared_scenes();
     let img = skyport::image_io::read_image(&shared.join("env/rustig_koppie_puresky_1k.hdr"), skyport::image_io::ColorEncoding::Linear).unwrap();
     let (i, _) = img.texels.iter().enumerate().max_by(|a, b| skyport::spectrum::luminance(*a.1).total_cmp(&skyport::spectrum::luminance(*b.1))).unwrap();
     let (x, y) = ((i as u32 % img.width) as f32, (i as u32 / img.width) as f32);

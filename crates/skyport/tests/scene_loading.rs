@@ -15,14 +15,12 @@ use skyport::{Rgb, SceneError};
 // ---------------------------------------------------------------------------------------------
 // helpers
 
-fn shared() -> Option<PathBuf> {
+/// `../shared/scenes` beside the repository; the tests that need it are ignored by default
+/// and fail without it (CI runs them with `--include-ignored`).
+fn shared() -> PathBuf {
     let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/scenes"));
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("note: {} not found, shared-scene test skipped", p.display());
-        None
-    }
+    assert!(p.is_dir(), "{} not found: this test needs ../shared/scenes beside the repository", p.display());
+    p
 }
 
 fn fixture(name: &str) -> PathBuf {
@@ -145,8 +143,9 @@ fn assert_corners(got: &[Rgb; 4], want: [[f32; 3]; 4]) {
 // shared scenes
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn box_room_loads() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let scene = load_ok(&s.join("box-room/scene.xml"));
     assert_eq!(triangles(&scene), 24);
     assert_eq!(scene.meshes.len(), 3);
@@ -165,8 +164,9 @@ fn box_room_loads() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn box_room_with_portals() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let scene = load_ok(&s.join("box-room/scene-with-portals.xml"));
     assert_eq!(triangles(&scene), 24);
     assert_eq!(scene.portals.len(), 2);
@@ -178,8 +178,9 @@ fn box_room_with_portals() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn sponza_loads_fast() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let t = std::time::Instant::now();
     let scene = load_ok(&s.join("sponza/scene.xml"));
     let elapsed = t.elapsed();
@@ -198,8 +199,9 @@ fn sponza_loads_fast() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn sponza_with_portals() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let scene = load_ok(&s.join("sponza/scene-with-portals.xml"));
     assert_eq!(triangles(&scene), 262_267);
     assert_eq!(scene.portals.len(), 1);
@@ -215,8 +217,9 @@ fn sponza_with_portals() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn sponza_textures_are_cached() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let scene = load_ok(&s.join("sponza/scene.xml"));
     let mut bitmaps = Vec::new();
     for m in &scene.materials {
@@ -235,8 +238,9 @@ fn sponza_textures_are_cached() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn living_room_0_6_dialect() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let path = s.join("living-room/scene.xml");
     let scene = load_ok(&path);
     assert_eq!(triangles(&scene), 143_163);
@@ -276,8 +280,9 @@ fn living_room_0_6_dialect() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn living_room_with_portals() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let scene = load_ok(&s.join("living-room/scene-with-portals.xml"));
     assert_eq!(triangles(&scene), 143_163);
     assert_eq!((scene.film.width, scene.film.height), (320, 180));
@@ -298,8 +303,9 @@ fn living_room_with_portals() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn classroom_needs_env_override() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let path = s.join("classroom/scene.xml");
     let src = std::fs::read_to_string(&path).unwrap();
     let sunsky_line = line_of(&src, "<emitter type=\"sunsky\"");
@@ -334,8 +340,9 @@ fn classroom_needs_env_override() {
 }
 
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn env_override_replaces_constant_and_envmap() {
-    let Some(s) = shared() else { return };
+    let s = shared();
     let env = s.join("env/blender_city_1k.exr");
     let options = LoadOptions { env_override: Some(env.clone()), ..Default::default() };
     let scene = load(&s.join("box-room/scene.xml"), &options).unwrap();

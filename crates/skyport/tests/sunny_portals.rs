@@ -10,25 +10,17 @@ use std::sync::Arc;
 use glam::{Mat4, Vec2, Vec3};
 use portal_sampling::chi2::{check_pdf_consistency, sidak_significance, ChiSquareTest};
 use skyport::integrator::dome_sampling::DomeSampling;
-use skyport::integrator::{DomeStrategy, PortalPick};
+use common::box_room::box_room;
+use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::lights::dome::EnvMap;
 use skyport::materials::Bitmap;
 use skyport::scene::description::DomeDesc;
-use skyport::scene::load::{load_scene, EnvSpec, SceneLoadOptions};
+use skyport::scene::load::{dome_from_env, EnvSpec};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 
 const SIGNIFICANCE: f64 = 0.01;
 
-/// box-room with its two portals at `width` x `height`, under `env`.
-fn box_room(env: Option<EnvSpec>, width: u32, height: u32) -> Option<skyport::scene::SceneDescription> {
-    let shared = common::shared_scenes()?;
-    let options = SceneLoadOptions { env, ..Default::default() };
-    let mut desc = load_scene(&shared.join("box-room/scene-with-portals.xml"), &options).expect("scene loads");
-    desc.film.width = width;
-    desc.film.height = height;
-    Some(desc)
-}
 
 /// A smooth but strongly non-uniform sky: a broad lobe 60 times brighter than the rest,
 /// towards the window and up, so that every technique has something to find.
@@ -46,14 +38,14 @@ fn lobe_sky() -> DomeDesc {
 }
 
 /// box-room at `width` x `height` under [`lobe_sky`], built.
-fn box_room_under_lobe_sky(width: u32, height: u32) -> Option<Scene> {
-    let mut desc = box_room(None, width, height)?;
+fn box_room_under_lobe_sky(width: u32, height: u32) -> Scene {
+    let mut desc = box_room(width, height);
     desc.dome = Some(lobe_sky());
-    Some(Scene::build(desc, &BuildOptions::default()).unwrap())
+    Scene::build(desc, &BuildOptions::default()).unwrap()
 }
 
 fn sampling(scene: &Scene, strategy: DomeStrategy) -> DomeSampling {
-    scene.dome_sampling(strategy, PortalPick::SolidAngleRadiance, 0.5).unwrap()
+    common::integrator_with_strategy(scene, strategy).dome_sampling
 }
 
 /// Shading points: beside the window, mid-room, on the floor under the skylight, and
@@ -69,11 +61,13 @@ const POINTS: [Vec3; 4] = [Vec3::new(3.5, 1.5, 2.0), Vec3::new(2.0, 1.0, 2.0), V
 /// the env map's density, only to a few parts in a thousand.)
 #[test]
 fn every_mixture_samples_its_own_pdf() {
-    let Some(scene) = box_room_under_lobe_sky(16, 12) else { return };
+    let scene = box_room_under_lobe_sky(16, 12);
     let dome = scene.lights.dome.as_ref().unwrap();
     let untuned = DomeSampling::new(DomeStrategy::Auto, scene.portals.clone(), dome, PortalPick::SolidAngleRadiance, 0.5).unwrap();
-    assert!(untuned.weights().to_array().iter().all(|&w| (w - 1.0 / 3.0).abs() < 1e-6));
-    let cases = [("three techniques", untuned), ("portal-masked", sampling(&scene, DomeStrategy::PortalMasked))];
+    let members: Vec<_> = untuned.weights().members().collect();
+    assert_eq!(members.len(), 3, "{members:?}");
+    assert!(members.iter().all(|&(_, w)| (w - 1.0 / 3.0).abs() < 1e-6), "{members:?}");
+    let cases = [("three techniques", untuned), ("portal-masked", sampling(&scene, DomeStrategy::PORTAL_MASKED))];
     let tests = cases.len() * POINTS.len();
     for (name, s) in &cases {
         for (k, &p) in POINTS.iter().enumerate() {
@@ -102,9 +96,9 @@ fn every_mixture_samples_its_own_pdf() {
 /// others, and where no portal faces the point only the dome's sampling is left.
 #[test]
 fn unavailable_techniques_hand_their_probability_to_the_others() {
-    let Some(scene) = box_room_under_lobe_sky(16, 12) else { return };
+    let scene = box_room_under_lobe_sky(16, 12);
     let dome = scene.lights.dome.as_ref().unwrap();
-    let masked = sampling(&scene, DomeStrategy::PortalMasked);
+    let masked = sampling(&scene, DomeStrategy::PORTAL_MASKED);
     let outside = POINTS[3];
     // Outside the room portal-masked sampling is the dome's own sampling, pdf for pdf.
     for d in [Vec3::Y, Vec3::new(1.0, 0.6, 0.2).normalize(), -Vec3::Z] {
@@ -117,10 +111,10 @@ fn unavailable_techniques_hand_their_probability_to_the_others() {
 /// The pilot's choice is the same for any thread count and any render seed.
 #[test]
 fn auto_weights_do_not_depend_on_the_thread_count() {
-    let Some(scene) = box_room_under_lobe_sky(32, 24) else { return };
+    let scene = box_room_under_lobe_sky(32, 24);
     let tuned = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        let s = pool.install(|| sampling(&scene, DomeStrategy::Auto));
+        let options = IntegratorOptions { dome_sampling: DomeStrategy::Auto, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, threads };
+        let s = setup(&scene, &options).unwrap().dome_sampling;
         let t = s.tuning().unwrap().clone();
         (t.weights, t.vertices, t.contributing, t.predictions)
     };
@@ -137,16 +131,17 @@ fn auto_weights_do_not_depend_on_the_thread_count() {
 /// Direct light only: that is where the strategies differ; deeper vertices repeat the same
 /// estimator, and light bounced off the small sunlit patches would swamp the test's noise.
 #[test]
+#[ignore = "needs ../shared/scenes"]
 fn every_strategy_converges_to_the_dome_image_under_a_sun() {
-    let Some(shared) = common::shared_scenes() else { return };
-    let sky = shared.join("env/rustig_koppie_puresky_1k.hdr");
-    let Some(mut desc) = box_room(Some(EnvSpec::File(sky)), 36, 27) else { return };
+    let sky = common::shared_scenes().join("env/rustig_koppie_puresky_1k.hdr");
+    let mut desc = box_room(36, 27);
+    desc.dome = Some(dome_from_env(&EnvSpec::File(sky)).expect("the sky loads"));
     desc.integrator.max_depth = 2;
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
-    let reference = common::render_with_strategy(&scene, DomeStrategy::Dome, 4096, 11);
+    let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 4096, 11);
     // auto may choose mostly dome sampling here (the cheapest, on this small image): it
     // gets more samples, as noisy as the reference.
-    for (strategy, spp) in [(DomeStrategy::PortalMasked, 1024), (DomeStrategy::Auto, 2048), (DomeStrategy::Mix, 1024)] {
+    for (strategy, spp) in [(DomeStrategy::PORTAL_MASKED, 1024), (DomeStrategy::Auto, 2048), (DomeStrategy::Mix, 1024)] {
         let img = common::render_with_strategy(&scene, strategy, spp, 12);
         for (blocks, max_se) in [(1, 0.008), (3, 0.05)] {
             for (k, ((xa, sa), (xb, sb))) in common::block_means(&img, blocks, 1).iter().zip(&common::block_means(&reference, blocks, 1)).enumerate() {

@@ -11,8 +11,9 @@
 //! (Veach 1997, eq. 9.12: unbiased for `∫ g` over the union of the techniques' supports),
 //! so that one pilot scores every candidate. The `α` with the least second moment summed
 //! over the pilot's vertices (weighted by path throughput, and per pixel as relMSE weighs
-//! it, [`WEIGHT_BLOCK`]) times its cost per sample ([`TECHNIQUE_FIXED_COST`],
-//! [`TECHNIQUE_SAMPLE_COST`]) wins: a proxy for the image's time to unit variance.
+//! it, [`WEIGHT_BLOCK`]) times its cost per sample (each technique's [`TechniqueCost`])
+//! wins: a proxy for the image's time to unit variance. The grid spans the candidates of
+//! the strategy, whatever the technique list holds.
 //! Deterministic: a fixed seed, fixed costs, results gathered in path order.
 
 use std::time::{Duration, Instant};
@@ -21,8 +22,9 @@ use glam::Vec2;
 use portal_sampling::hash_u64s;
 use rayon::prelude::*;
 
-use super::dome_sampling::{DomeSampling, MixtureWeights, Technique};
+use super::dome_sampling::{DomeSampling, DomeStrategy, TechniqueCost, TechniqueKind, TechniqueWeights, AUTO_CANDIDATES, TECHNIQUE_COUNT};
 use super::path::{same_side_consistent, NeeVertex, PathCounters, PathIntegrator, VertexObserver};
+use crate::cpu_time::process_cpu_time;
 use crate::film::PixelFilter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
@@ -37,30 +39,14 @@ pub const PILOT_PATHS: u32 = 8192;
 /// Steps of the weight grid per unit: every weight is a multiple of `1 / GRID_STEPS`.
 pub const GRID_STEPS: u32 = 20;
 
-/// Extra cost, relative to a path sample that uses the dome's own sampling, of having each
-/// technique (in [`Technique`] order) in the mixture at all, per portal: every sample then
-/// evaluates its pdf, which needs each portal's view of the shading point.
-pub const TECHNIQUE_FIXED_COST: [f64; 3] = [0.047, 0.12, 0.0];
-
-/// Extra cost of a sample drawn from each technique (in [`Technique`] order), relative to
-/// one of the dome's own sampling: its own work and its shadow ray's (through the opening to
-/// the sky, rather than into a nearby wall).
-///
-/// Both least-squares fits to 4-spp 320x180 renders on one thread (least CPU s of three;
-/// dome / portal solid angle / mix 50/50 / portal-masked): the living room (5 portals) under
-/// its own sky 2.07 / 2.47 / 2.53 / 3.64 and under the sun 1.46 / 2.43 / 2.22 / 3.46, Sponza
-/// (1 portal) under a constant dome 2.36 / 2.95 / 2.69 / 3.68 and under the sun 2.39 / 3.09 /
-/// 2.98 / 3.87. The model is rough (the dome's own cost varies with the sky: 1.46 vs 2.07 s
-/// in the same room; residuals up to 20%), but fixed numbers keep the choice deterministic
-/// (timing the pilot would make it depend on the machine's load).
-pub const TECHNIQUE_SAMPLE_COST: [f64; 3] = [0.22, 0.47, 0.0];
-
-/// Relative cost per sample of a mixture with `weights` over `portals` portals.
-fn relative_cost(weights: [f32; 3], portals: usize) -> f64 {
-    1.0 + (0..3)
-        .filter(|&t| weights[t] > 0.0)
-        .map(|t| TECHNIQUE_FIXED_COST[t] * portals as f64 + f64::from(weights[t]) * TECHNIQUE_SAMPLE_COST[t])
-        .sum::<f64>()
+/// Relative cost per sample of a mixture with `weights` over `portals` portals: 1 for the
+/// dome's own sampling, plus each member's [`TechniqueCost`].
+fn relative_cost(weights: &TechniqueWeights, portals: usize) -> f64 {
+    let cost = |kind: TechniqueKind, w: f32| {
+        let TechniqueCost { per_portal, per_sample } = kind.cost();
+        per_portal * portals as f64 + f64::from(w) * per_sample
+    };
+    1.0 + weights.members().map(|(kind, w)| cost(kind, w)).sum::<f64>()
 }
 
 /// Edge in pixels of the image blocks over which the pilot averages its paths' luminance
@@ -75,7 +61,9 @@ const PILOT_SEED: u64 = 0x7069_6c6f_7420_7061;
 #[derive(Clone, Debug, PartialEq)]
 pub struct MixtureTuning {
     /// The chosen technique probabilities.
-    pub weights: MixtureWeights,
+    pub weights: TechniqueWeights,
+    /// The techniques the pilot chose among, in mixture order.
+    pub candidates: Vec<TechniqueKind>,
     /// Camera paths traced.
     pub paths: u32,
     /// Vertices at which the techniques were scored.
@@ -94,13 +82,11 @@ pub struct MixtureTuning {
 
 impl std::fmt::Display for MixtureTuning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let w = self.weights;
+        let weights: Vec<String> = self.candidates.iter().map(|&k| format!("{} {:.2}", k.name(), self.weights.get(k))).collect();
         write!(
             f,
-            "auto mixture: portal {:.2}, masked {:.2}, dome {:.2} (pilot: {} paths, {} vertices, {:.2} s",
-            w.portal,
-            w.masked,
-            w.dome,
+            "auto mixture: {} (pilot: {} paths, {} vertices, {:.2} s",
+            weights.join(", "),
             self.paths,
             self.vertices,
             self.time.as_secs_f64()
@@ -122,10 +108,11 @@ impl std::fmt::Display for MixtureTuning {
 struct PilotRecord {
     /// `f² / Σ_j p_j`: the integrand squared over the pilot's balance density.
     weight: f64,
-    /// Each technique's own pdf of the direction (0 where it is unavailable or not a candidate).
-    pdfs: [f32; 3],
+    /// Each technique's own pdf of the direction, by [`TechniqueKind`] (0 where it is
+    /// unavailable or not a candidate).
+    pdfs: [f32; TECHNIQUE_COUNT],
     /// Which techniques can sample at the vertex.
-    available: [bool; 3],
+    available: [bool; TECHNIQUE_COUNT],
     /// The BSDF's pdf of the direction.
     bsdf_pdf: f32,
 }
@@ -133,9 +120,9 @@ struct PilotRecord {
 impl PilotRecord {
     /// The record's share of `M(α)`, next-event estimation picking the dome with
     /// probability `selection`.
-    fn second_moment(&self, weights: [f32; 3], selection: f64) -> f64 {
+    fn second_moment(&self, weights: &[f32; TECHNIQUE_COUNT], selection: f64) -> f64 {
         let (mut total, mut mixed) = (0.0f64, 0.0f64);
-        for t in 0..3 {
+        for t in 0..TECHNIQUE_COUNT {
             if self.available[t] {
                 total += f64::from(weights[t]);
                 mixed += f64::from(weights[t]) * f64::from(self.pdfs[t]);
@@ -143,7 +130,7 @@ impl PilotRecord {
         }
         // As at the render's shading points: with no candidate available, the dome's own
         // sampling takes over.
-        let q = selection * if total > 0.0 { mixed / total } else { f64::from(self.pdfs[Technique::Dome as usize]) };
+        let q = selection * if total > 0.0 { mixed / total } else { f64::from(self.pdfs[TechniqueKind::Dome.index()]) };
         let b = f64::from(self.bsdf_pdf);
         let denominator = (q * q + b * b).powi(2);
         if denominator > 0.0 {
@@ -163,21 +150,31 @@ struct Pilot<'a> {
 }
 
 impl VertexObserver for Pilot<'_> {
-    fn observe(&mut self, scene: &Scene, v: &NeeVertex<'_>) {
+    fn observe(&mut self, scene: &Scene, v: &NeeVertex<'_, '_>) {
         let (Some(dome), Some(point)) = (&scene.lights.dome, v.mixture) else { return };
         self.vertices += 1;
         let p = v.si.p;
-        let candidate = point.probabilities.map(|w| w > 0.0);
-        let mut directions = [None; 4];
-        for t in Technique::ALL {
+        // Per technique: its slot in the mixture, where it can sample at the vertex.
+        let mut slot = [None; TECHNIQUE_COUNT];
+        for (i, kind) in self.sampling.member_kinds().enumerate() {
+            if point.probability(i) > 0.0 {
+                slot[kind.index()] = Some(i);
+            }
+        }
+        let candidate = slot.map(|s| s.is_some());
+        // One direction per candidate of auto and one from the BSDF; the random numbers are
+        // drawn for every candidate whether or not it applies, so the streams do not depend on
+        // the dome.
+        let mut directions = [None; AUTO_CANDIDATES.len() + 1];
+        for (k, kind) in AUTO_CANDIDATES.into_iter().enumerate() {
             let (u_select, u) = (self.sampler.next_1d(), self.sampler.next_2d());
-            if candidate[t as usize] {
-                directions[t as usize] = self.sampling.sample_technique(dome, point, t, u_select, u).map(|(d, _)| d);
+            if let Some(i) = slot[kind.index()] {
+                directions[k] = self.sampling.sample_member(dome, point, i, u_select, u).map(|(d, _)| d);
             }
         }
         let (u_lobe, u) = (self.sampler.next_1d(), self.sampler.next_2d());
         if let Some(bs) = v.material.sample(v.si.uv, v.wo, u_lobe, u).filter(|bs| !bs.delta) {
-            directions[3] = Some(v.frame.to_world(bs.wi));
+            directions[AUTO_CANDIDATES.len()] = Some(v.frame.to_world(bs.wi));
         }
         for d in directions.into_iter().flatten() {
             let mask_seed = self.sampler.next_u64();
@@ -189,7 +186,7 @@ impl VertexObserver for Pilot<'_> {
             if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
                 continue;
             }
-            let pdfs = Technique::ALL.map(|t| if candidate[t as usize] { self.sampling.technique_pdf(dome, point, t, d) } else { 0.0 });
+            let pdfs = slot.map(|s| s.map_or(0.0, |i| self.sampling.member_pdf(dome, point, i, d)));
             let bsdf_pdf = v.material.pdf(v.si.uv, v.wo, wi);
             let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
             if balance > 0.0 {
@@ -204,15 +201,14 @@ impl VertexObserver for Pilot<'_> {
     }
 }
 
-/// Runs the pilot pass for `sampling` (a [`DomeStrategy::Auto`](super::DomeStrategy::Auto)
-/// strategy with its pilot weights) with the scene's path settings, on the current rayon
-/// pool, and chooses the weights. Thread count does not change the result.
-pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
+/// Runs the pilot pass of `integrator`, whose dome sampling is a
+/// [`DomeStrategy::Auto`] strategy with its pilot weights, on the current rayon pool, and
+/// chooses the weights. Thread count does not change the result.
+pub fn tune(scene: &Scene, integrator: &PathIntegrator) -> MixtureTuning {
     let start = Instant::now();
-    let cpu_start = crate::render::process_cpu_time();
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = sampling.clone();
-    let (x0, y0, width, height) = crate::render::region(scene);
+    let cpu_start = process_cpu_time();
+    let sampling = &integrator.dome_sampling;
+    let (x0, y0, width, height) = scene.settings.film.region();
     let pixels = u64::from(width) * u64::from(height);
     let pilot_paths = u32::try_from(pixels).unwrap_or(u32::MAX).clamp(1, PILOT_PATHS);
     let filter = PixelFilter::new(scene.settings.film.filter);
@@ -264,93 +260,131 @@ pub fn tune(scene: &Scene, sampling: &DomeSampling) -> MixtureTuning {
     // Time to unit variance, up to a constant: second moment times cost per sample.
     let portals = sampling.portals().len();
     let selection = f64::from(scene.lights.selection_probability());
-    let score = |w: [f32; 3]| records.iter().map(|r| r.second_moment(w, selection)).sum::<f64>() * relative_cost(w, portals);
-    let candidates = sampling.weights().to_array().map(|w| w > 0.0);
-    let scored: Vec<(MixtureWeights, f64)> = grid(candidates).into_iter().map(|w| (w, score(w.to_array()))).collect();
+    let score = |w: &TechniqueWeights| records.iter().map(|r| r.second_moment(&w.0, selection)).sum::<f64>() * relative_cost(w, portals);
+    let candidates: Vec<TechniqueKind> = sampling.weights().members().map(|(k, _)| k).collect();
+    let scored: Vec<(TechniqueWeights, f64)> = grid(&candidates).into_iter().map(|w| (w, score(&w))).collect();
     let least = scored.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
     // Within 2% of the least (the pilot's own noise), the cheapest mixture wins: it saves
     // the portal-masked tables, and time the cost model does not see.
     let mut best = (sampling.weights(), f64::INFINITY);
     let mut best_cost = f64::INFINITY;
     for &(weights, m) in &scored {
-        let cost = relative_cost(weights.to_array(), portals);
+        let cost = relative_cost(&weights, portals);
         if m <= least * 1.02 && (cost < best_cost || (cost == best_cost && m < best.1)) {
             best = (weights, m);
             best_cost = cost;
         }
     }
+    // The techniques alone (in the CLI's order), and the 50/50 mixture of portal and dome.
+    let mut fixed: Vec<(&'static str, TechniqueWeights)> = DomeStrategy::ALL
+        .into_iter()
+        .filter_map(|s| match s {
+            DomeStrategy::Technique(kind) => Some((kind.name(), TechniqueWeights::only(kind))),
+            _ => None,
+        })
+        .collect();
+    fixed.push(("mix 50/50", TechniqueWeights::from_pairs(&[(TechniqueKind::PortalSolidAngle, 0.5), (TechniqueKind::Dome, 0.5)])));
     let mut predictions = Vec::new();
-    for (name, w) in [
-        ("dome", MixtureWeights::DOME),
-        ("portal-solid-angle", MixtureWeights { portal: 1.0, masked: 0.0, dome: 0.0 }),
-        ("portal-masked", MixtureWeights { portal: 0.0, masked: 1.0, dome: 0.0 }),
-        ("mix 50/50", MixtureWeights { portal: 0.5, masked: 0.0, dome: 0.5 }),
-    ] {
-        let admissible = w.to_array().iter().zip(candidates).all(|(&x, c)| c || x == 0.0);
+    for (name, w) in fixed {
+        let admissible = w.members().all(|(k, _)| candidates.contains(&k));
         if admissible && best.1 > 0.0 && best.1.is_finite() {
-            predictions.push((name, score(w.to_array()) / best.1));
+            predictions.push((name, score(&w) / best.1));
         }
     }
     MixtureTuning {
         weights: if best.1.is_finite() { best.0 } else { sampling.weights() },
+        candidates,
         paths: pilot_paths,
         vertices,
         contributing: records.len() as u64,
         time: start.elapsed(),
-        cpu_time: cpu_start.zip(crate::render::process_cpu_time()).map(|(a, b)| b.saturating_sub(a)),
+        cpu_time: cpu_start.zip(process_cpu_time()).map(|(a, b)| b.saturating_sub(a)),
         predictions,
     }
 }
 
-/// Every weight vector on the grid of step `1 / GRID_STEPS` over the candidate techniques.
-fn grid(candidates: [bool; 3]) -> Vec<MixtureWeights> {
-    let n = GRID_STEPS;
+/// Every weight vector on the grid of step `1 / GRID_STEPS` over the simplex of the
+/// `candidates` (in mixture order), in lexicographic order of their steps; the last
+/// candidate takes what the others leave.
+fn grid(candidates: &[TechniqueKind]) -> Vec<TechniqueWeights> {
     let mut out = Vec::new();
-    for portal in 0..=n {
-        for masked in 0..=n - portal {
-            let dome = n - portal - masked;
-            let w = [portal, masked, dome];
-            if w.iter().zip(candidates).all(|(&x, c)| c || x == 0) {
-                out.push(MixtureWeights::from_array(w.map(|x| x as f32 / n as f32)));
+    let mut steps = vec![0u32; candidates.len()];
+    simplex(&mut steps, 0, GRID_STEPS, &mut |steps| {
+        let pairs: Vec<(TechniqueKind, f32)> = candidates.iter().zip(steps).map(|(&k, &x)| (k, x as f32 / GRID_STEPS as f32)).collect();
+        out.push(TechniqueWeights::from_pairs(&pairs));
+    });
+    out
+}
+
+/// Calls `visit` with every `steps` whose entries from `from` on sum to `left`, in
+/// lexicographic order, the last entry taking the rest.
+fn simplex(steps: &mut [u32], from: usize, left: u32, visit: &mut impl FnMut(&[u32])) {
+    match steps.len() - from {
+        0 => {}
+        1 => {
+            steps[from] = left;
+            visit(steps);
+        }
+        _ => {
+            for x in 0..=left {
+                steps[from] = x;
+                simplex(steps, from + 1, left - x, visit);
             }
         }
     }
-    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use TechniqueKind::{Dome, PortalMasked, PortalSolidAngle};
+
+    fn weights(pairs: &[(TechniqueKind, f32)]) -> TechniqueWeights {
+        TechniqueWeights::from_pairs(pairs)
+    }
 
     #[test]
     fn the_grid_covers_the_simplex_of_the_candidates() {
-        assert_eq!(grid([true, false, true]).len(), GRID_STEPS as usize + 1);
-        assert_eq!(grid([true, true, true]).len(), ((GRID_STEPS + 1) * (GRID_STEPS + 2) / 2) as usize);
-        for w in grid([true, true, true]) {
-            assert!((w.portal + w.masked + w.dome - 1.0).abs() < 1e-6);
+        assert_eq!(grid(&[PortalSolidAngle, Dome]).len(), GRID_STEPS as usize + 1);
+        let three = grid(&[PortalSolidAngle, PortalMasked, Dome]);
+        assert_eq!(three.len(), ((GRID_STEPS + 1) * (GRID_STEPS + 2) / 2) as usize);
+        for w in &three {
+            assert!((w.0.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            assert_eq!(w.get(TechniqueKind::PortalArea), 0.0, "only candidates get weight");
         }
+        // Lexicographic: the first candidate's weight never decreases along the grid.
+        assert!(three.windows(2).all(|p| p[0].get(PortalSolidAngle) <= p[1].get(PortalSolidAngle)));
+        assert_eq!(three[0], weights(&[(Dome, 1.0)]));
+        assert_eq!(*three.last().unwrap(), weights(&[(PortalSolidAngle, 1.0)]));
     }
 
     #[test]
     fn a_technique_costs_per_portal_once_it_is_in_the_mixture() {
-        assert_eq!(relative_cost([0.0, 0.0, 1.0], 5), 1.0);
-        let a_little_masked = relative_cost([0.0, 0.1, 0.9], 5);
+        assert_eq!(relative_cost(&weights(&[(Dome, 1.0)]), 5), 1.0);
+        let a_little_masked = relative_cost(&weights(&[(PortalMasked, 0.1), (Dome, 0.9)]), 5);
+        let c = PortalMasked.cost();
         // (0.1 as f32 is 0.1 to 1.5e-9.)
-        assert!((a_little_masked - (1.0 + 5.0 * TECHNIQUE_FIXED_COST[1] + 0.1 * TECHNIQUE_SAMPLE_COST[1])).abs() < 1e-8);
-        assert!(relative_cost([0.0, 0.1, 0.9], 1) < a_little_masked);
+        assert!((a_little_masked - (1.0 + 5.0 * c.per_portal + 0.1 * c.per_sample)).abs() < 1e-8);
+        assert!(relative_cost(&weights(&[(PortalMasked, 0.1), (Dome, 0.9)]), 1) < a_little_masked);
     }
 
     #[test]
     fn a_record_scores_the_power_heuristic_second_moment() {
-        let r = PilotRecord { weight: 2.0, pdfs: [1.0, 0.0, 3.0], available: [true, false, true], bsdf_pdf: 0.5 };
+        let mut pdfs = [0.0; TECHNIQUE_COUNT];
+        let mut available = [false; TECHNIQUE_COUNT];
+        (pdfs[PortalSolidAngle.index()], pdfs[Dome.index()]) = (1.0, 3.0);
+        (available[PortalSolidAngle.index()], available[Dome.index()]) = (true, true);
+        let r = PilotRecord { weight: 2.0, pdfs, available, bsdf_pdf: 0.5 };
+        let half = weights(&[(PortalSolidAngle, 0.5), (Dome, 0.5)]);
         // α = (1/2, 0, 1/2): q = 2.
         let (q, b) = (2.0f64, 0.5f64);
         let expected = 2.0 * (q.powi(3) + b.powi(3)) / (q * q + b * b).powi(2);
-        assert!((r.second_moment([0.5, 0.0, 0.5], 1.0) - expected).abs() < 1e-12);
+        assert!((r.second_moment(&half.0, 1.0) - expected).abs() < 1e-12);
         // Without BSDF sampling it is f²/q.
         let r = PilotRecord { bsdf_pdf: 0.0, ..r };
-        assert!((r.second_moment([0.5, 0.0, 0.5], 1.0) - 1.0).abs() < 1e-12);
+        assert!((r.second_moment(&half.0, 1.0) - 1.0).abs() < 1e-12);
         // The masked technique is unavailable: its weight goes to the others.
-        assert_eq!(r.second_moment([0.25, 0.5, 0.25], 1.0), r.second_moment([0.5, 0.0, 0.5], 1.0));
+        let with_masked = weights(&[(PortalSolidAngle, 0.25), (PortalMasked, 0.5), (Dome, 0.25)]);
+        assert_eq!(r.second_moment(&with_masked.0, 1.0), r.second_moment(&half.0, 1.0));
     }
 }

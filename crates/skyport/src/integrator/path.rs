@@ -10,11 +10,11 @@ use portal_sampling::frame::Frame;
 use portal_sampling::mis::power_heuristic;
 
 use super::dome_sampling::PointMixture;
+use super::light_sampler::{emitter_pdf, escaped_pdf, sample_light};
 use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::lights::LightRef;
 use crate::materials::Material;
 use crate::sampler::Sampler;
 use crate::scene::description::IntegratorDesc;
@@ -54,19 +54,9 @@ struct PrevVertex<'a> {
     mixture: Option<PointMixture<'a>>,
 }
 
-/// A light sample as seen from a shading point, before its shadow ray is traced.
-struct LightSample {
-    wi: Vec3,
-    radiance: Rgb,
-    /// Solid-angle pdf including the light selection probability.
-    pdf: f32,
-    /// The shadow ray and how far it must be free.
-    shadow: Ray,
-    t_max: f32,
-}
-
-/// A shading point where next-event estimation runs, as a [`VertexObserver`] sees it.
-pub struct NeeVertex<'a> {
+/// A shading point where next-event estimation runs, as a [`VertexObserver`] sees it
+/// (`'m`: the lifetime of the integrator's dome techniques).
+pub struct NeeVertex<'a, 'm> {
     /// The surface point.
     pub si: &'a SurfaceInteraction,
     /// Its shading frame.
@@ -80,19 +70,19 @@ pub struct NeeVertex<'a> {
     /// Path throughput up to this vertex.
     pub beta: Rgb,
     /// The dome techniques at the point (`None` without a dome).
-    pub(crate) mixture: Option<&'a PointMixture<'a>>,
+    pub(crate) mixture: Option<&'a PointMixture<'m>>,
 }
 
 /// Sees every vertex where a path does next-event estimation (the pilot pass of
 /// [`super::mixture_tuning`]); `()` sees nothing and costs nothing.
 pub trait VertexObserver {
     /// Called before next-event estimation at `vertex`.
-    fn observe(&mut self, scene: &Scene, vertex: &NeeVertex<'_>);
+    fn observe(&mut self, scene: &Scene, vertex: &NeeVertex<'_, '_>);
 }
 
 impl VertexObserver for () {
     #[inline(always)]
-    fn observe(&mut self, _scene: &Scene, _vertex: &NeeVertex<'_>) {}
+    fn observe(&mut self, _scene: &Scene, _vertex: &NeeVertex<'_, '_>) {}
 }
 
 impl PathIntegrator {
@@ -133,12 +123,14 @@ impl PathIntegrator {
             counters.rays += 1;
             let show_emitters = depth > 0 || !self.hide_emitters;
             let Some(si) = scene.intersect(&ray, f32::INFINITY, sampler.next_u64()) else {
-                if let (Some(dome), true) = (&scene.lights.dome, show_emitters) {
+                if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
-                        Some(pv) if !pv.delta => power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.dome_pdf(scene, pv, ray.d)),
+                        Some(pv) if !pv.delta => {
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.as_ref(), ray.d))
+                        }
                         _ => 1.0,
                     };
-                    l += beta * dome.radiance(ray.d) * weight;
+                    l += beta * radiance * weight;
                 }
                 break;
             };
@@ -148,7 +140,7 @@ impl PathIntegrator {
                 if le != Rgb::ZERO {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, self.area_pdf(scene, &si, pv.p, ray.d))
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, emitter_pdf(scene, &si, pv.p, ray.d))
                         }
                         _ => 1.0,
                     };
@@ -170,7 +162,7 @@ impl PathIntegrator {
             if material.has_smooth_component() {
                 mixture = scene.lights.dome.as_ref().map(|_| self.dome_sampling.at(si.p));
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta, mixture: mixture.as_ref() });
-                if let Some(ls) = self.sample_light(scene, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
+                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval(si.uv, wo, wi) } else { Rgb::ZERO };
@@ -212,85 +204,6 @@ impl PathIntegrator {
             }
         }
         l
-    }
-
-    /// Solid-angle pdf with which next-event estimation would pick dome direction `d` at
-    /// vertex `pv`.
-    fn dome_pdf(&self, scene: &Scene, pv: &PrevVertex, d: Vec3) -> f32 {
-        let Some(dome) = &scene.lights.dome else { return 0.0 };
-        let pdf = match &pv.mixture {
-            Some(point) => self.dome_sampling.pdf_at(dome, point, d),
-            None => self.dome_sampling.pdf(dome, pv.p, d),
-        };
-        scene.lights.selection_probability() * pdf
-    }
-
-    /// Solid-angle pdf with which next-event estimation would pick the area-light point `si`
-    /// from `p` along `d`.
-    fn area_pdf(&self, scene: &Scene, si: &SurfaceInteraction, p: Vec3, d: Vec3) -> f32 {
-        let light = &scene.lights.areas[si.emitter as usize];
-        let cos = si.ng.dot(d).abs();
-        if cos <= 0.0 {
-            return 0.0;
-        }
-        let dist2 = (si.p - p).length_squared();
-        scene.lights.selection_probability() * dist2 / (cos * light.area())
-    }
-
-    /// Samples a light and a point or direction on it, with the shadow ray that must be free.
-    fn sample_light(
-        &self,
-        scene: &Scene,
-        si: &SurfaceInteraction,
-        mixture: Option<&PointMixture>,
-        u_select: f32,
-        u_extra: f32,
-        u: glam::Vec2,
-    ) -> Option<LightSample> {
-        let lights = &scene.lights;
-        let selection = lights.selection_probability();
-        match lights.choose(u_select)? {
-            LightRef::Dome => {
-                let dome = lights.dome.as_ref()?;
-                let s = match mixture {
-                    Some(point) => self.dome_sampling.sample_at(dome, point, u_extra, u)?,
-                    None => self.dome_sampling.sample(dome, si.p, u_extra, u)?,
-                };
-                if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
-                    return None;
-                }
-                let shadow = Ray::new(offset_ray_origin(si.p, si.ng, s.direction), s.direction);
-                Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection, shadow, t_max: f32::INFINITY })
-            }
-            LightRef::Area(i) => {
-                let light = &lights.areas[i as usize];
-                let s = light.sample(&scene.triangles, &scene.spheres, u_extra, u)?;
-                let to_light = s.p - si.p;
-                let dist2 = to_light.length_squared();
-                if !(dist2 > 0.0) {
-                    return None;
-                }
-                let wi = to_light / dist2.sqrt();
-                let cos_light = -s.n.dot(wi);
-                if cos_light <= 0.0 {
-                    return None;
-                }
-                let origin = offset_ray_origin(si.p, si.ng, wi);
-                let target = offset_ray_origin(s.p, s.n, -wi);
-                let span = target - origin;
-                let len = span.length();
-                if !(len > 0.0) || span.dot(wi) <= 0.0 {
-                    return None;
-                }
-                Some(LightSample {
-                    wi,
-                    radiance: light.radiance,
-                    pdf: s.pdf_area * dist2 / cos_light * selection,
-                    shadow: Ray::new(origin, span / len),
-                    t_max: len * (1.0 - 1e-4),
-                })
-            }
-        }
     }
 }
 

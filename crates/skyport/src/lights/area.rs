@@ -7,7 +7,9 @@ use glam::{Vec2, Vec3};
 use portal_sampling::distribution::Distribution1D;
 use portal_sampling::warp;
 
-use crate::geometry::{Sphere, TriangleSoup};
+use super::LightSample;
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::{Ray, Sphere, SurfaceInteraction, TriangleSoup};
 use crate::Rgb;
 
 /// A point sampled on an area light.
@@ -69,6 +71,44 @@ impl AreaLight {
     /// Total emitting area.
     pub fn area(&self) -> f32 {
         self.area
+    }
+
+    /// Samples a point uniformly by area and returns it as seen from shading point `p`
+    /// (geometric normal `ng`): the direction, the solid-angle pdf `p_A r^2 / cos θ_light`,
+    /// and the shadow ray between the two surfaces' offset points. `None` where the point is
+    /// behind the light or coincides with `p`.
+    pub fn sample_li(&self, soup: &TriangleSoup, spheres: &[Sphere], p: Vec3, ng: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
+        let s = self.sample(soup, spheres, u_select, u)?;
+        let to_light = s.p - p;
+        let dist2 = to_light.length_squared();
+        if !(dist2 > 0.0) {
+            return None;
+        }
+        let wi = to_light / dist2.sqrt();
+        let cos_light = -s.n.dot(wi);
+        if cos_light <= 0.0 {
+            return None;
+        }
+        let origin = offset_ray_origin(p, ng, wi);
+        let target = offset_ray_origin(s.p, s.n, -wi);
+        let span = target - origin;
+        let len = span.length();
+        if !(len > 0.0) || span.dot(wi) <= 0.0 {
+            return None;
+        }
+        Some(LightSample { wi, radiance: self.radiance, pdf: s.pdf_area * dist2 / cos_light, shadow: Ray::new(origin, span / len), t_max: len * (1.0 - 1e-4) })
+    }
+
+    /// Solid-angle pdf with which [`sample_li`](Self::sample_li) from `p` picks the point
+    /// `hit` on this light along `d`, times `selection`, the probability that next-event
+    /// estimation picks this light.
+    pub fn pdf_li(&self, hit: &SurfaceInteraction, p: Vec3, d: Vec3, selection: f32) -> f32 {
+        let cos = hit.ng.dot(d).abs();
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        let dist2 = (hit.p - p).length_squared();
+        selection * dist2 / (cos * self.area())
     }
 
     /// Samples a point uniformly by area.

@@ -6,8 +6,28 @@
 pub mod area;
 pub mod dome;
 
+use glam::Vec3;
+
 pub use area::AreaLight;
 pub use dome::Dome;
+
+use crate::geometry::Ray;
+use crate::Rgb;
+
+/// A light sample as seen from a shading point, before its shadow ray is traced.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction from the shading point towards the light.
+    pub wi: Vec3,
+    /// Radiance arriving along `wi` if nothing blocks it.
+    pub radiance: Rgb,
+    /// Solid-angle pdf (the light's own; the caller includes the light's selection).
+    pub pdf: f32,
+    /// The shadow ray.
+    pub shadow: Ray,
+    /// How far the shadow ray must be free.
+    pub t_max: f32,
+}
 
 /// One light, as chosen for next-event estimation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,6 +55,13 @@ impl Lights {
     /// Number of lights.
     pub fn count(&self) -> usize {
         self.areas.len() + usize::from(self.dome.is_some())
+    }
+
+    /// Radiance arriving along a ray that escapes the scene in direction `d` (the dome's);
+    /// `None` without a dome.
+    #[inline]
+    pub fn escaped(&self, d: Vec3) -> Option<Rgb> {
+        self.dome.as_ref().map(|dome| dome.radiance(d))
     }
 
     /// Probability that [`Lights::choose`] picks any given light.

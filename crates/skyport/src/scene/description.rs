@@ -74,6 +74,17 @@ pub struct FilmDesc {
     pub filter: FilterDesc,
 }
 
+impl FilmDesc {
+    /// The rendered region of the film, `(x0, y0, width, height)`: the crop window if there
+    /// is one, else the whole image.
+    pub fn region(&self) -> (u32, u32, u32, u32) {
+        match self.crop {
+            Some(c) => (c.offset_x, c.offset_y, c.width, c.height),
+            None => (0, 0, self.width, self.height),
+        }
+    }
+}
+
 /// Path tracer settings (Mitsuba's `path` integrator).
 #[derive(Clone, Copy, Debug)]
 pub struct IntegratorDesc {

@@ -15,7 +15,6 @@ use portal_sampling::{Portal, PortalSet};
 use crate::camera::Camera;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::{accel, Accel, AccelKind, Ray, Sphere, SurfaceInteraction, TriangleHit, TriangleSoup};
-use crate::integrator::{DomeSampling, DomeStrategy, PortalPick};
 use crate::lights::{AreaLight, Dome, Lights};
 use crate::materials::Material;
 use crate::{Diagnostic, Rgb, SceneError};
@@ -183,24 +182,6 @@ impl Scene {
                     ..desc.origin.clone()
                 });
             }
-        }
-    }
-
-    /// The dome sampling strategy `strategy` over this scene's portals; for
-    /// [`DomeStrategy::Auto`] this runs its pilot pass (on the current rayon pool). Errors if
-    /// portal-masked sampling's tables cannot be built.
-    pub fn dome_sampling(&self, strategy: DomeStrategy, pick: PortalPick, portal_weight: f32) -> Result<DomeSampling, String> {
-        match &self.lights.dome {
-            Some(dome) if strategy.uses_portals() && !self.portals.is_empty() => {
-                let sampling = DomeSampling::new(strategy, self.portals.clone(), dome, pick, portal_weight)?;
-                if strategy == DomeStrategy::Auto {
-                    let tuning = crate::integrator::mixture_tuning::tune(self, &sampling);
-                    sampling.with_tuning(tuning, dome)
-                } else {
-                    Ok(sampling)
-                }
-            }
-            _ => Ok(DomeSampling::dome()),
         }
     }
 

@@ -7,20 +7,20 @@ use glam::Vec3;
 use skyport::compare::{compare, REL_MSE_EPSILON};
 use skyport::film::Image;
 use skyport::geometry::Ray;
-use skyport::integrator::{PathCounters, PathIntegrator};
+use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PathCounters, PathIntegrator, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::sampler::Sampler;
 use skyport::scene::{BuildOptions, Scene, SceneDescription};
 
-/// `../shared/scenes` beside the repository, if present.
-pub fn shared_scenes() -> Option<PathBuf> {
+pub mod box_room;
+
+/// `../shared/scenes` beside the repository. The tests that need it are
+/// `#[ignore = "needs ../shared/scenes"]` (CI runs them with `--include-ignored`): without
+/// it they fail, they never pass by not running.
+pub fn shared_scenes() -> PathBuf {
     let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/scenes"));
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("note: ../shared/scenes not found; skipping this test");
-        None
-    }
+    assert!(p.is_dir(), "{} not found: this test needs ../shared/scenes beside the repository", p.display());
+    p
 }
 
 /// Mean and standard error of `n` independent one-path estimates of the radiance along a ray
@@ -64,11 +64,17 @@ pub fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
     (rel, noise / (3 * a.pixels.len()) as f64)
 }
 
-/// Renders `scene` with dome strategy `strategy` (portals picked by solid angle times
-/// radiance, `mix` at 0.5), checking that the strategy is in effect.
-pub fn render_with_strategy(scene: &Scene, strategy: skyport::integrator::DomeStrategy, spp: u32, seed: u64) -> Image {
-    let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    integrator.dome_sampling = scene.dome_sampling(strategy, skyport::integrator::PortalPick::SolidAngleRadiance, 0.5).unwrap();
+/// The integrator of `scene` with dome strategy `strategy` (portals picked by solid angle
+/// times radiance, `mix` at 0.5).
+pub fn integrator_with_strategy(scene: &Scene, strategy: DomeStrategy) -> PathIntegrator {
+    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, threads: 0 };
+    setup(scene, &options).expect("the integrator sets up")
+}
+
+/// Renders `scene` with dome strategy `strategy` (as [`integrator_with_strategy`]), checking
+/// that the strategy is in effect.
+pub fn render_with_strategy(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
+    let integrator = integrator_with_strategy(scene, strategy);
     assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
     render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
 }

@@ -1,0 +1,431 @@
+//! How next-event estimation samples the dome. Every strategy returns a direction and its
+//! solid-angle pdf, and evaluates that pdf for any direction, so that a BSDF-sampled ray that
+//! escapes to the sky gets its MIS weight from the same strategy.
+//!
+//! A strategy is a named weight preset ([`DomeStrategy`]) over the dome techniques
+//! ([`TechniqueKind`]: one file each, behind [`DomeTechnique`]), sampled as a one-sample
+//! mixture (Veach 1997, sec. 9.2.4). Portals are sampling techniques only: the dome's
+//! radiance is never masked, so light that enters where no portal is still arrives (through
+//! BSDF sampling, or through the dome technique of a mixture).
+
+mod dome_own;
+mod portal;
+mod portal_masked;
+mod technique;
+
+use std::fmt;
+
+use glam::{Vec2, Vec3};
+use portal_sampling::{MaskedEnvError, PortalSet};
+
+use super::mixture_tuning::MixtureTuning;
+use crate::lights::dome::DomeSample;
+use crate::lights::Dome;
+pub use portal::PortalPick;
+pub use technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
+use technique::{Technique, TechniqueView};
+
+/// Why a dome sampling strategy cannot be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum DomeSamplingError {
+    /// Portal-masked sampling's rectified tables could not be built.
+    #[error("cannot build the portal-masked sampling tables: {0}")]
+    MaskedTables(#[source] MaskedEnvError),
+    /// A mixture names more techniques than a shading point keeps views of.
+    #[error("a mixture of {0} techniques is more than the {MAX_MIXTURE} a shading point keeps")]
+    TooManyTechniques(usize),
+    /// The auto pilot's worker threads could not be started.
+    #[error("cannot start worker threads: {0}")]
+    Threads(String),
+}
+
+/// The most techniques one mixture may have (each costs a slot of per-point views on the
+/// stack at every shading point).
+pub const MAX_MIXTURE: usize = 3;
+
+/// The strategies by name (the CLI's `--dome-sampling`): named weight presets over the
+/// techniques.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DomeStrategy {
+    /// One technique alone.
+    Technique(TechniqueKind),
+    /// One-sample mixture: portal solid-angle sampling with probability `portal_weight`,
+    /// the dome's own sampling otherwise; the pdf is the mixture's.
+    Mix,
+    /// A mixture of [`AUTO_CANDIDATES`] with probabilities chosen for the scene by a short
+    /// pilot pass ([`super::mixture_tuning`]).
+    Auto,
+}
+
+impl Default for DomeStrategy {
+    fn default() -> Self {
+        DomeStrategy::DOME
+    }
+}
+
+/// The techniques [`DomeStrategy::Auto`] chooses among, in mixture order. Under a constant
+/// dome portal-masked sampling is left out: under uniform radiance it is solid-angle
+/// sampling, only dearer.
+pub const AUTO_CANDIDATES: [TechniqueKind; 3] = [TechniqueKind::PortalSolidAngle, TechniqueKind::PortalMasked, TechniqueKind::Dome];
+
+impl DomeStrategy {
+    /// The dome's own sampling.
+    pub const DOME: DomeStrategy = DomeStrategy::Technique(TechniqueKind::Dome);
+    /// Portal sampling by area.
+    pub const PORTAL_AREA: DomeStrategy = DomeStrategy::Technique(TechniqueKind::PortalArea);
+    /// Portal sampling by solid angle.
+    pub const PORTAL_SOLID_ANGLE: DomeStrategy = DomeStrategy::Technique(TechniqueKind::PortalSolidAngle);
+    /// Portal-masked environment sampling.
+    pub const PORTAL_MASKED: DomeStrategy = DomeStrategy::Technique(TechniqueKind::PortalMasked);
+
+    /// All strategies, in the CLI's order: the dome's own sampling (the baseline), the other
+    /// techniques alone in mixture order, then the mixtures.
+    pub const ALL: [DomeStrategy; TECHNIQUE_COUNT + 2] = {
+        let mut all = [DomeStrategy::DOME; TECHNIQUE_COUNT + 2];
+        let (mut i, mut k) = (0, 1);
+        while i < TECHNIQUE_COUNT {
+            if !matches!(TechniqueKind::ALL[i], TechniqueKind::Dome) {
+                all[k] = DomeStrategy::Technique(TechniqueKind::ALL[i]);
+                k += 1;
+            }
+            i += 1;
+        }
+        all[TECHNIQUE_COUNT] = DomeStrategy::Mix;
+        all[TECHNIQUE_COUNT + 1] = DomeStrategy::Auto;
+        all
+    };
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DomeStrategy::Technique(kind) => kind.name(),
+            DomeStrategy::Mix => "mix",
+            DomeStrategy::Auto => "auto",
+        }
+    }
+
+    /// Parses a CLI name.
+    pub fn from_name(name: &str) -> Option<DomeStrategy> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// The strategy used where none is asked for: the dome's own sampling without
+    /// portals, [`DomeStrategy::Auto`] with them (see the README's measurements).
+    pub fn default_for(has_portals: bool) -> DomeStrategy {
+        if has_portals {
+            DomeStrategy::Auto
+        } else {
+            DomeStrategy::DOME
+        }
+    }
+
+    /// True when the strategy samples portals.
+    pub fn uses_portals(self) -> bool {
+        self != DomeStrategy::DOME
+    }
+
+    /// The preset's weights for `dome`; `portal_weight` is the portal probability of
+    /// [`DomeStrategy::Mix`]; [`DomeStrategy::Auto`] gives its pilot pass's mixture (every
+    /// candidate equally likely).
+    pub fn preset(self, dome: &Dome, portal_weight: f32) -> TechniqueWeights {
+        match self {
+            DomeStrategy::Technique(kind) => TechniqueWeights::only(kind),
+            DomeStrategy::Mix => {
+                let w = if portal_weight.is_nan() { DEFAULT_PORTAL_WEIGHT } else { portal_weight.clamp(0.0, 1.0) };
+                TechniqueWeights::from_pairs(&[(TechniqueKind::PortalSolidAngle, w), (TechniqueKind::Dome, 1.0 - w)])
+            }
+            DomeStrategy::Auto => {
+                let candidates: Vec<TechniqueKind> =
+                    AUTO_CANDIDATES.into_iter().filter(|&k| k != TechniqueKind::PortalMasked || matches!(dome, Dome::EnvMap(_))).collect();
+                let w = 1.0 / candidates.len() as f32;
+                TechniqueWeights::from_pairs(&candidates.iter().map(|&k| (k, w)).collect::<Vec<_>>())
+            }
+        }
+    }
+}
+
+/// Probabilities of the techniques of a one-sample mixture, indexed by [`TechniqueKind`].
+/// At a shading point where a technique cannot sample (no portal faces it, or no energy shows
+/// through the facing ones) the others share its probability; where none can, the dome's own
+/// sampling takes over. Both depend on the point only, so sample and pdf agree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TechniqueWeights(pub [f32; TECHNIQUE_COUNT]);
+
+impl Default for TechniqueWeights {
+    fn default() -> Self {
+        Self::only(TechniqueKind::Dome)
+    }
+}
+
+impl TechniqueWeights {
+    /// One technique alone.
+    pub fn only(kind: TechniqueKind) -> Self {
+        Self::from_pairs(&[(kind, 1.0)])
+    }
+
+    /// Weights from `(technique, weight)` pairs; the others 0.
+    pub fn from_pairs(pairs: &[(TechniqueKind, f32)]) -> Self {
+        let mut w = [0.0; TECHNIQUE_COUNT];
+        for &(kind, weight) in pairs {
+            w[kind.index()] = weight;
+        }
+        Self(w)
+    }
+
+    /// The weight of `kind`.
+    pub fn get(&self, kind: TechniqueKind) -> f32 {
+        self.0[kind.index()]
+    }
+
+    /// Weights normalised to sum to one (negative or NaN entries count as 0); the dome's
+    /// own sampling alone if all are 0.
+    pub fn normalized(self) -> TechniqueWeights {
+        let clean = self.0.map(|w| if w > 0.0 && w.is_finite() { w } else { 0.0 });
+        let total: f32 = clean.iter().fold(0.0, |a, &w| a + w);
+        if total > 0.0 {
+            TechniqueWeights(clean.map(|w| w / total))
+        } else {
+            Self::default()
+        }
+    }
+
+    /// The techniques with a non-zero weight, in mixture order.
+    pub fn members(&self) -> impl Iterator<Item = (TechniqueKind, f32)> + '_ {
+        TechniqueKind::ALL.into_iter().map(|k| (k, self.get(k))).filter(|&(_, w)| w > 0.0)
+    }
+}
+
+impl fmt::Display for TechniqueWeights {
+    /// `portal-solid-angle 0.25, dome 0.75`: the techniques with a weight, in mixture order.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self.members().map(|(k, w)| format!("{} {w:.2}", k.name())).collect();
+        if parts.is_empty() {
+            write!(f, "none")
+        } else {
+            write!(f, "{}", parts.join(", "))
+        }
+    }
+}
+
+/// Portal probability of [`DomeStrategy::Mix`] when the scene sets none (see the README's
+/// measurements).
+pub const DEFAULT_PORTAL_WEIGHT: f32 = 0.75;
+
+/// Resolution of the rectified tables of portal-masked sampling (per portal orientation):
+/// 0.35 degrees a texel, the angular resolution of a 1k lat-long sky.
+pub const MASKED_TABLE_RESOLUTION: [usize; 2] = [512, 512];
+
+/// Resolution of the rectified tables [`DomeStrategy::Auto`]'s pilot pass samples with
+/// (a quarter of the cost to build); the full ones are built only if the pilot chooses
+/// portal-masked sampling.
+pub const PILOT_TABLE_RESOLUTION: [usize; 2] = [256, 256];
+
+/// A dome sampling strategy with the techniques it mixes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DomeSampling {
+    strategy: DomeStrategy,
+    portals: PortalSet,
+    pick: PortalPick,
+    /// The built techniques with their normalised probabilities (> 0), in mixture order;
+    /// empty for the dome's own sampling alone.
+    members: Vec<(Technique, f32)>,
+    /// How [`DomeStrategy::Auto`] chose its weights.
+    tuning: Option<MixtureTuning>,
+}
+
+/// A strategy's techniques as seen from one shading point.
+pub(crate) struct PointMixture<'a> {
+    /// Effective probabilities at the point, one per member of the strategy.
+    probabilities: [f32; MAX_MIXTURE],
+    /// The members' views, where they can sample at the point.
+    views: [Option<TechniqueView<'a>>; MAX_MIXTURE],
+    /// Only the dome's own sampling is in effect at the point.
+    dome_only: bool,
+}
+
+impl DomeSampling {
+    /// The dome's own sampling.
+    pub fn dome() -> Self {
+        Self::default()
+    }
+
+    /// A strategy over `portals` for `dome`. With no portals every strategy is the dome's
+    /// own sampling. `portal_weight` (clamped to [0, 1]) is the portal probability of
+    /// [`DomeStrategy::Mix`]. [`DomeStrategy::Auto`] starts with the pilot pass's mixture
+    /// until [`with_tuning`](Self::with_tuning) sets the chosen one.
+    pub fn new(strategy: DomeStrategy, portals: PortalSet, dome: &Dome, pick: PortalPick, portal_weight: f32) -> Result<Self, DomeSamplingError> {
+        if portals.is_empty() || strategy == DomeStrategy::DOME {
+            return Ok(Self::dome());
+        }
+        let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
+        let weights = strategy.preset(dome, portal_weight).normalized();
+        let members = build_members(weights, &TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution })?;
+        Ok(Self { strategy, portals, pick, members, tuning: None })
+    }
+
+    /// This strategy with the weights a pilot pass chose (only techniques this strategy
+    /// has; see [`super::mixture_tuning::tune`]), its techniques built again at full
+    /// resolution.
+    pub fn with_tuning(mut self, tuning: MixtureTuning, dome: &Dome) -> Result<Self, DomeSamplingError> {
+        let mut weights = tuning.weights.normalized();
+        for kind in TechniqueKind::ALL {
+            if !self.members.iter().any(|(t, _)| t.kind() == kind) {
+                weights.0[kind.index()] = 0.0;
+            }
+        }
+        let context = TechniqueContext { portals: &self.portals, dome, pick: self.pick, table_resolution: MASKED_TABLE_RESOLUTION };
+        self.members = build_members(weights.normalized(), &context)?;
+        self.tuning = Some(tuning);
+        Ok(self)
+    }
+
+    /// The strategy in use.
+    pub fn strategy(&self) -> DomeStrategy {
+        self.strategy
+    }
+
+    /// The portals.
+    pub fn portals(&self) -> &PortalSet {
+        &self.portals
+    }
+
+    /// The technique probabilities (before a shading point's unavailable ones are left out).
+    pub fn weights(&self) -> TechniqueWeights {
+        if self.members.is_empty() {
+            return TechniqueWeights::default();
+        }
+        TechniqueWeights::from_pairs(&self.members.iter().map(|(t, w)| (t.kind(), *w)).collect::<Vec<_>>())
+    }
+
+    /// How [`DomeStrategy::Auto`] chose its weights, once it has.
+    pub fn tuning(&self) -> Option<&MixtureTuning> {
+        self.tuning.as_ref()
+    }
+
+    /// Number of tables the techniques tabulated (portal-masked sampling's rectified maps,
+    /// one per portal orientation).
+    pub fn table_count(&self) -> usize {
+        self.members.iter().map(|(t, _)| t.table_count()).sum()
+    }
+
+    /// The kind of each member, in the order of a [`PointMixture`]'s slots.
+    pub(crate) fn member_kinds(&self) -> impl Iterator<Item = TechniqueKind> + '_ {
+        self.members.iter().map(|(t, _)| t.kind())
+    }
+
+    /// The techniques at `p`: which can sample there, and their probabilities.
+    pub(crate) fn at(&self, p: Vec3) -> PointMixture<'_> {
+        let mut views: [Option<TechniqueView>; MAX_MIXTURE] = std::array::from_fn(|_| None);
+        let mut probabilities = [0.0; MAX_MIXTURE];
+        for (i, (technique, weight)) in self.members.iter().enumerate() {
+            views[i] = technique.view(p);
+            if views[i].is_some() {
+                probabilities[i] = *weight;
+            }
+        }
+        let total: f32 = probabilities.iter().sum();
+        let dome_only = if total > 0.0 {
+            probabilities.iter_mut().for_each(|w| *w /= total);
+            self.members.iter().zip(&probabilities).any(|((t, _), &w)| t.kind() == TechniqueKind::Dome && w == 1.0)
+        } else {
+            // Where no technique can sample, the dome's own sampling takes over.
+            if let Some(i) = self.members.iter().position(|(t, _)| t.kind() == TechniqueKind::Dome) {
+                probabilities[i] = 1.0;
+            }
+            true
+        };
+        PointMixture { probabilities, views, dome_only }
+    }
+
+    /// Samples member `i` alone at `point` (if it can sample there): the direction and
+    /// that technique's own pdf.
+    pub(crate) fn sample_member(&self, dome: &Dome, point: &PointMixture, i: usize, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
+        self.members[i].0.sample(point.views[i].as_ref()?, dome, u_select, u)
+    }
+
+    /// The pdf of member `i` alone producing `d` at `point` (0 where it cannot sample).
+    pub(crate) fn member_pdf(&self, dome: &Dome, point: &PointMixture, i: usize, d: Vec3) -> f32 {
+        point.views[i].as_ref().map_or(0.0, |view| self.members[i].0.pdf(view, dome, d))
+    }
+
+    /// The mixture's pdf of `d` at `point`, with member `skip` (if any) contributing
+    /// `skip_pdf` instead of being evaluated.
+    fn mixture_pdf(&self, dome: &Dome, point: &PointMixture, d: Vec3, skip: Option<(usize, f32)>) -> f32 {
+        (0..self.members.len())
+            .map(|i| {
+                let w = point.probabilities[i];
+                if w == 0.0 {
+                    0.0
+                } else if let Some((_, pdf)) = skip.filter(|(s, _)| *s == i) {
+                    w * pdf
+                } else {
+                    w * self.member_pdf(dome, point, i, d)
+                }
+            })
+            .sum()
+    }
+
+    /// Samples a direction towards the dome from shading point `p`.
+    pub fn sample(&self, dome: &Dome, p: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
+        self.sample_at(dome, &self.at(p), u_select, u)
+    }
+
+    /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
+    pub(crate) fn sample_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
+        if point.dome_only {
+            return dome.sample(u);
+        }
+        // Pick a member by inverting the cumulative probabilities; the rest of `u_select`
+        // picks the portal within the technique.
+        // (The last member with a probability also catches what rounding leaves over.)
+        let (mut start, mut chosen) = (0.0, (0, 0.0));
+        for (i, &w) in point.probabilities.iter().enumerate().take(self.members.len()) {
+            if w > 0.0 {
+                chosen = (i, start);
+                if u_select < start + w {
+                    break;
+                }
+                start += w;
+            }
+        }
+        let (chosen, start) = chosen;
+        let w = point.probabilities[chosen];
+        let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
+        let (direction, pdf) = self.sample_member(dome, point, chosen, u_rest, u)?;
+        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, point, direction, Some((chosen, pdf))) };
+        Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
+    }
+
+    /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p`.
+    pub fn pdf(&self, dome: &Dome, p: Vec3, d: Vec3) -> f32 {
+        self.pdf_at(dome, &self.at(p), d)
+    }
+
+    /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).
+    pub(crate) fn pdf_at(&self, dome: &Dome, point: &PointMixture, d: Vec3) -> f32 {
+        if point.dome_only {
+            return dome.pdf(d);
+        }
+        self.mixture_pdf(dome, point, d, None)
+    }
+}
+
+impl PointMixture<'_> {
+    /// The effective probability of member `i` at the point.
+    pub(crate) fn probability(&self, i: usize) -> f32 {
+        self.probabilities[i]
+    }
+}
+
+/// The techniques of `weights` (normalised) built for `context`, in mixture order; none for
+/// the dome's own sampling alone.
+fn build_members(weights: TechniqueWeights, context: &TechniqueContext<'_>) -> Result<Vec<(Technique, f32)>, DomeSamplingError> {
+    let members: Vec<(TechniqueKind, f32)> = weights.members().collect();
+    if members.len() > MAX_MIXTURE {
+        return Err(DomeSamplingError::TooManyTechniques(members.len()));
+    }
+    if members == [(TechniqueKind::Dome, 1.0)] {
+        return Ok(Vec::new());
+    }
+    members.into_iter().map(|(kind, w)| Ok((Technique::build(kind, context)?, w))).collect()
+}

@@ -1,0 +1,158 @@
+//! The interface every dome technique implements, and the list of techniques.
+//!
+//! A technique samples directions towards the dome from a shading point and evaluates the
+//! solid-angle density of any direction. It is built once per render
+//! ([`DomeTechnique::build`]), and seen once per shading point ([`DomeTechnique::view`]):
+//! whatever the point's samples and pdfs share (each portal's spherical rectangle, a window
+//! in a rectified table) is computed there, once. Adding a technique is one file
+//! implementing [`DomeTechnique`] and one line in the list at the end of this module.
+
+use glam::{Vec2, Vec3};
+use portal_sampling::PortalSet;
+
+use super::{dome_own, portal, portal_masked, DomeSamplingError, PortalPick};
+use crate::lights::Dome;
+
+/// What a technique may use when it is built.
+#[derive(Clone, Copy)]
+pub struct TechniqueContext<'a> {
+    /// The scene's valid portals (not empty: without portals only the dome's own sampling
+    /// is built).
+    pub portals: &'a PortalSet,
+    /// The dome.
+    pub dome: &'a Dome,
+    /// How portal techniques pick among several portals.
+    pub pick: PortalPick,
+    /// Resolution of tabulated techniques' tables (portal-masked sampling's rectified maps).
+    pub table_resolution: [usize; 2],
+}
+
+/// The cost model of [`DomeStrategy::Auto`](super::DomeStrategy::Auto)'s pilot, relative to
+/// a path sample that uses the dome's own sampling (see `mixture_tuning`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TechniqueCost {
+    /// Paid at every sample once the technique is in the mixture, per portal: every sample
+    /// evaluates its pdf, which needs each portal's view of the shading point.
+    pub per_portal: f64,
+    /// Paid by each sample the technique draws: its own work and its shadow ray's.
+    pub per_sample: f64,
+}
+
+/// One way of sampling the dome for next-event estimation.
+pub trait DomeTechnique: Sized {
+    /// What the technique computes once per shading point.
+    type View<'a>
+    where
+        Self: 'a;
+
+    /// Builds the technique as `kind` for a scene. Errors if a table cannot be built.
+    fn build(kind: TechniqueKind, context: &TechniqueContext<'_>) -> Result<Self, DomeSamplingError>;
+
+    /// The technique at shading point `p`, or `None` where it cannot sample there (no
+    /// portal faces the point, no energy shows through them).
+    fn view<'a>(&'a self, p: Vec3) -> Option<Self::View<'a>>;
+
+    /// A direction and this technique's own solid-angle pdf of it; `u_select` chooses among
+    /// parts (portals), `u` warps within one.
+    fn sample(&self, view: &Self::View<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)>;
+
+    /// This technique's solid-angle pdf of producing unit direction `d` at the view's point.
+    fn pdf(&self, view: &Self::View<'_>, dome: &Dome, d: Vec3) -> f32;
+
+    /// Number of tables the technique tabulated (for messages; 0 for analytic techniques).
+    fn table_count(&self) -> usize {
+        0
+    }
+}
+
+/// Declares the technique list: the kinds, their names and costs, and enum dispatch over the
+/// techniques and their per-point views.
+macro_rules! dome_techniques {
+    ($( $(#[$doc:meta])* $kind:ident: $ty:ty, $name:literal, $cost:expr; )*) => {
+        /// The dome techniques, in mixture order: the order in which a mixture's random
+        /// number picks them and sums their pdfs.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum TechniqueKind {
+            $( $(#[$doc])* $kind, )*
+        }
+
+        /// Number of dome techniques.
+        pub const TECHNIQUE_COUNT: usize = [$(TechniqueKind::$kind),*].len();
+
+        impl TechniqueKind {
+            /// Every technique, in mixture order.
+            pub const ALL: [TechniqueKind; TECHNIQUE_COUNT] = [$(TechniqueKind::$kind),*];
+
+            /// The name (the CLI's `--dome-sampling` for the technique alone).
+            pub fn name(self) -> &'static str {
+                match self { $( TechniqueKind::$kind => $name, )* }
+            }
+
+            /// The technique's cost in [`DomeStrategy::Auto`](super::DomeStrategy::Auto)'s model.
+            pub fn cost(self) -> TechniqueCost {
+                match self { $( TechniqueKind::$kind => $cost, )* }
+            }
+
+            /// Position in [`TechniqueKind::ALL`].
+            pub fn index(self) -> usize {
+                self as usize
+            }
+        }
+
+        /// A built technique.
+        #[derive(Clone, Debug, PartialEq)]
+        pub(crate) enum Technique {
+            $( $kind($ty), )*
+        }
+
+        /// A technique seen from one shading point.
+        pub(crate) enum TechniqueView<'a> {
+            $( $kind(<$ty as DomeTechnique>::View<'a>), )*
+        }
+
+        impl Technique {
+            pub(crate) fn build(kind: TechniqueKind, context: &TechniqueContext<'_>) -> Result<Technique, DomeSamplingError> {
+                Ok(match kind { $( TechniqueKind::$kind => Technique::$kind(<$ty as DomeTechnique>::build(kind, context)?), )* })
+            }
+
+            pub(crate) fn kind(&self) -> TechniqueKind {
+                match self { $( Technique::$kind(_) => TechniqueKind::$kind, )* }
+            }
+
+            pub(crate) fn table_count(&self) -> usize {
+                match self { $( Technique::$kind(t) => t.table_count(), )* }
+            }
+
+            pub(crate) fn view(&self, p: Vec3) -> Option<TechniqueView<'_>> {
+                match self { $( Technique::$kind(t) => t.view(p).map(TechniqueView::$kind), )* }
+            }
+
+            pub(crate) fn sample(&self, view: &TechniqueView<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
+                match (self, view) {
+                    $( (Technique::$kind(t), TechniqueView::$kind(v)) => t.sample(v, dome, u_select, u), )*
+                    _ => None,
+                }
+            }
+
+            pub(crate) fn pdf(&self, view: &TechniqueView<'_>, dome: &Dome, d: Vec3) -> f32 {
+                match (self, view) {
+                    $( (Technique::$kind(t), TechniqueView::$kind(v)) => t.pdf(v, dome, d), )*
+                    _ => 0.0,
+                }
+            }
+        }
+    };
+}
+
+dome_techniques! {
+    /// A point uniform on a portal's area, pdf `p_A |v|^3 / (v . n)`.
+    PortalArea: portal::PortalTechnique, "portal-area", portal::AREA_COST;
+    /// Uniform in the solid angle of a portal (Urena et al. 2013).
+    PortalSolidAngle: portal::PortalTechnique, "portal-solid-angle", portal::SOLID_ANGLE_COST;
+    /// Directions through a portal with density proportional to the dome's luminance inside
+    /// the portal's window of the rectified map (Bitterli et al. 2015).
+    PortalMasked: portal_masked::PortalMasked, "portal-masked", portal_masked::COST;
+    /// The dome's own sampling: uniform sphere for a constant dome, the image distribution
+    /// for an env map.
+    Dome: dome_own::DomeOwn, "dome", dome_own::COST;
+}
