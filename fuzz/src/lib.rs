@@ -21,9 +21,10 @@ use skyport::image_io::{self, ColorEncoding};
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
-use skyport::scene::load::{load_scene, SceneLoadOptions};
-use skyport::scene::pbrt::tokenizer::Tokenizer;
-use skyport::scene::{BuildOptions, Scene, SceneDescription};
+use skyport_loaders::load::{load_scene, SceneLoadOptions};
+use skyport_loaders::pbrt::tokenizer::Tokenizer;
+use skyport::scene::{BuildOptions, Scene};
+use skyport::description::SceneDescription;
 use skyport::Rgb;
 
 /// Largest film side the bodies render (larger films are shrunk: the loaders are under test,

@@ -19,8 +19,8 @@ use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::Diagnostic;
 use skyport::glam::Vec3;
 use skyport::render::{Progress, RenderSettings};
-use skyport::scene::description::{PortalDesc, SceneDescription};
-use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
+use skyport::description::{PortalDesc, SceneDescription};
+use skyport_loaders::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 mod bench;

@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use skyport::demo::demo_scene;
 use skyport::geometry::AccelKind;
-use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport_loaders::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 /// Size of the demo scene when `--width`/`--height` are not given.

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use skyport::geometry::accel::{Accel, ObvhsAccel, ObvhsPreset, TriangleHit};
 use skyport::geometry::ray::offset_ray_origin;
 use skyport::geometry::Ray;
-use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport_loaders::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 const RAYS: usize = 1_000_000;

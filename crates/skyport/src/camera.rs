@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec2, Vec3};
 
 use crate::geometry::Ray;
-use crate::scene::description::{CameraDesc, FilmDesc, FovAxis};
+use crate::description::{CameraDesc, FilmDesc, FovAxis};
 
 /// A pinhole camera generating primary rays for continuous positions on the full image.
 #[derive(Clone, Debug)]

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use glam::{Mat4, Vec3};
 
 use crate::materials::Material;
-use crate::scene::description::*;
+use crate::description::*;
 use crate::{Diagnostic, Rgb};
 
 /// Room interior: x [0, 5], y [0, 3], z [0, 5]; the skylight spans x [1.5, 3], z [2, 3.5].

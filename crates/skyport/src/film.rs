@@ -4,7 +4,7 @@
 use glam::Vec2;
 
 use crate::sampler::Sampler;
-use crate::scene::description::FilterDesc;
+use crate::description::FilterDesc;
 use crate::Rgb;
 
 /// Filter importance sampling (pbrt-v4, section 8.8): the sample position inside the pixel's

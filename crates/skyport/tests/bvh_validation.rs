@@ -12,7 +12,7 @@ use portal_sampling::warp::sample_uniform_sphere;
 use skyport::geometry::accel::{self, AccelKind};
 use skyport::geometry::triangle::WatertightRay;
 use skyport::geometry::Ray;
-use skyport::scene::load::{load_scene, SceneLoadOptions};
+use skyport_loaders::load::{load_scene, SceneLoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 
 #[test]

@@ -8,7 +8,8 @@ use skyport::film::AccumulationImage;
 use skyport::integrator::PathIntegrator;
 use skyport::materials::Material;
 use skyport::render::{render, render_passes, NoProgress, RenderSettings};
-use skyport::scene::{BuildOptions, Scene, SceneDescription};
+use skyport::scene::{BuildOptions, Scene};
+use skyport::description::SceneDescription;
 use skyport::Rgb;
 
 fn with_materials(material: Material) -> SceneDescription {
@@ -70,7 +71,7 @@ fn a_clean_scene_drops_nothing() {
 fn an_all_occluded_scene_renders_black_and_finite() {
     // The demo room inside a closed sphere: no light from the dome reaches the camera.
     let mut desc = demo_scene(16, 12);
-    desc.spheres.push(skyport::scene::description::SphereDesc {
+    desc.spheres.push(skyport::description::SphereDesc {
         center: skyport::glam::Vec3::ZERO,
         radius: 1e4,
         flip_normals: true,

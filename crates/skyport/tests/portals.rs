@@ -11,7 +11,7 @@ use skyport::diagnostics::Diagnostic;
 use skyport::film::Image;
 use common::box_room::{box_room, FLOOR_ALBEDO, FLOOR_IRRADIANCE, WINDOW};
 use skyport::integrator::DomeStrategy;
-use skyport::scene::description::PortalDesc;
+use skyport::description::PortalDesc;
 use skyport::scene::{BuildOptions, Scene};
 
 /// Every block of `a` agrees with the same block of `b` within 4.5 combined standard errors.

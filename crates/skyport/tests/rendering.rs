@@ -12,8 +12,8 @@ use skyport::integrator::PathIntegrator;
 use skyport::lights::dome::EnvMap;
 use skyport::materials::{Bitmap, Bsdf, Material, Texture};
 use skyport::render::{render, NoProgress, RenderSettings};
-use skyport::scene::description::*;
-use skyport::scene::mitsuba::{self, LoadOptions};
+use skyport::description::*;
+use skyport_loaders::mitsuba::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 

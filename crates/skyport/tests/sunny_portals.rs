@@ -14,8 +14,8 @@ use common::box_room::box_room;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::lights::dome::EnvMap;
 use skyport::materials::Bitmap;
-use skyport::scene::description::DomeDesc;
-use skyport::scene::load::{dome_from_env, EnvSpec};
+use skyport::description::DomeDesc;
+use skyport_loaders::load::{dome_from_env, EnvSpec};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 

@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3};
 
 use crate::materials::MaterialId;
-use crate::scene::description::MeshDesc;
+use crate::description::MeshDesc;
 
 /// Marks a triangle that belongs to no area light.
 pub const NO_EMITTER: u32 = u32::MAX;

@@ -17,7 +17,7 @@ use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::materials::Material;
 use crate::sampler::Sampler;
-use crate::scene::description::IntegratorDesc;
+use crate::description::IntegratorDesc;
 use crate::scene::Scene;
 use crate::Rgb;
 

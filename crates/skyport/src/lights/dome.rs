@@ -9,7 +9,7 @@ use portal_sampling::distribution::Distribution2D;
 use portal_sampling::warp;
 
 use crate::materials::Bitmap;
-use crate::scene::description::DomeDesc;
+use crate::description::DomeDesc;
 use crate::spectrum::luminance;
 use crate::{Rgb, SceneError};
 

@@ -8,7 +8,7 @@ use glam::Vec3;
 use skyport::demo::look_at;
 use skyport::diagnostics::Diagnostic;
 use skyport::materials::Material;
-use skyport::scene::description::*;
+use skyport::description::*;
 use skyport::Rgb;
 
 /// The window's corners, counter-clockwise seen from inside (normal -X, into the room).

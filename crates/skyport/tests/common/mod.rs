@@ -10,7 +10,8 @@ use skyport::geometry::Ray;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PathCounters, PathIntegrator, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::sampler::Sampler;
-use skyport::scene::{BuildOptions, Scene, SceneDescription};
+use skyport::scene::{BuildOptions, Scene};
+use skyport::description::SceneDescription;
 
 pub mod box_room;
 

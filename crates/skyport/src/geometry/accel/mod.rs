@@ -407,7 +407,7 @@ mod tests {
     #[test]
     fn coincident_triangles_never_make_an_untraversable_bvh() {
         use crate::geometry::mesh::TriangleSoup;
-        use crate::scene::description::MeshDesc;
+        use crate::description::MeshDesc;
         let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
         let mesh = MeshDesc {
             name: "repeats".into(),

@@ -7,10 +7,10 @@ use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use glam::{Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::lights::dome::EnvMap;
-use crate::materials::Bitmap;
-use crate::spectrum::luminance;
-use crate::Rgb;
+use skyport::lights::dome::EnvMap;
+use skyport::materials::Bitmap;
+use skyport::spectrum::luminance;
+use skyport::Rgb;
 
 /// pbrt-v4 `EqualAreaSquareToSphere`: a point of [0,1]^2 to a unit direction (+z at the centre
 /// of the square, -z at its corners).

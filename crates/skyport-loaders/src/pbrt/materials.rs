@@ -22,8 +22,8 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use crate::materials::{Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::materials::{Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
 /// (`TrowbridgeReitzDistribution::EffectivelySmooth`).

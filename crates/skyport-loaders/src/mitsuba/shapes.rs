@@ -8,11 +8,11 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use super::values::Props;
 use super::xml::Elem;
 use super::Builder;
-use crate::materials::MaterialId;
-use crate::scene::description::{MeshDesc, SphereDesc};
-use crate::scene::obj::{load_obj, TriangleMesh};
-use crate::scene::ply::load_ply;
-use crate::{Rgb, SceneError};
+use skyport::materials::MaterialId;
+use skyport::description::{MeshDesc, SphereDesc};
+use crate::mesh::obj::{load_obj, TriangleMesh};
+use crate::mesh::ply::load_ply;
+use skyport::{Rgb, SceneError};
 
 /// Where a mesh's triangles come from.
 pub(super) enum MeshSource {

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use glam::{Vec2, Vec3};
 
-use crate::SceneError;
+use skyport::SceneError;
 
 /// A triangle mesh as read from a file, in the file's own coordinates.
 #[derive(Clone, Debug, Default)]

@@ -25,14 +25,14 @@ use std::sync::Arc;
 use glam::{Mat4, Vec2, Vec3};
 use ::gltf::mesh::Mode;
 
-use crate::image_io::ColorEncoding;
-use crate::materials::{Bitmap, Bsdf, Material, Microfacet, MicrofacetKind, Texture};
-use crate::scene::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
-use crate::scene::load::common::{mesh_to_world, ImageRequests};
-use crate::scene::load::{frame_bounds, mesh_scene};
-use crate::scene::obj::TriangleMesh;
-use crate::spectrum::srgb_to_linear;
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::image_io::ColorEncoding;
+use skyport::materials::{Bitmap, Bsdf, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
+use crate::load::common::{mesh_to_world, ImageRequests};
+use crate::load::{frame_bounds, mesh_scene};
+use crate::mesh::obj::TriangleMesh;
+use skyport::spectrum::srgb_to_linear;
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Extensions whose absence would not make the image wrong, or that are handled.
 const KNOWN_EXTENSIONS: &[&str] = &[

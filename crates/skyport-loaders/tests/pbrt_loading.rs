@@ -2,6 +2,8 @@
 //! orientation, portal lights, the directives and their errors, and fuzzing of the tokenizer
 //! and parser (random bytes, token soup, every truncation of a valid file never panic).
 
+// The renderer crate's test helpers (rendering, shared scenes), one copy for both crates.
+#[path = "../../skyport/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -13,11 +15,11 @@ use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
 use skyport::materials::{Bsdf, Texture};
-use skyport::scene::description::{DomeDesc, SceneDescription};
-use skyport::scene::mitsuba;
-use skyport::scene::pbrt::envmap::equal_area_square_to_sphere;
-use skyport::scene::pbrt::tokenizer::Tokenizer;
-use skyport::scene::pbrt::{self, LoadOptions};
+use skyport::description::{DomeDesc, SceneDescription};
+use skyport_loaders::mitsuba;
+use skyport_loaders::pbrt::envmap::equal_area_square_to_sphere;
+use skyport_loaders::pbrt::tokenizer::Tokenizer;
+use skyport_loaders::pbrt::{self, LoadOptions};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::{Rgb, SceneError};
 
@@ -210,7 +212,7 @@ Shape "disk" "float radius" 1
     assert_eq!((crop.offset_x, crop.offset_y, crop.width, crop.height), (10, 0, 20, 10));
     // World shapes come first (the patch, the disk), then the two flattened instances:
     // translated, then translated and mirrored (kept front-facing +z by the handedness rule).
-    let normal = |m: &skyport::scene::description::MeshDesc, t: usize| {
+    let normal = |m: &skyport::description::MeshDesc, t: usize| {
         let [a, b, c] = m.indices[t].map(|i| m.positions[i as usize]);
         (b - a).cross(c - a).normalize()
     };

@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::SceneError;
+use skyport::SceneError;
 
 /// What a token is.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,6 +2,8 @@
 //! does the same file as .glb), OBJ with `--env` / `--camera`, the glTF material mapping and
 //! errors that name the file and line or node.
 
+// The renderer crate's test helpers (rendering, shared scenes), one copy for both crates.
+#[path = "../../skyport/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -9,9 +11,9 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use skyport::image_io::write_png;
 use skyport::materials::{Bsdf, Texture};
-use skyport::scene::description::{DomeDesc, SceneDescription};
-use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
-use skyport::scene::mitsuba;
+use skyport::description::{DomeDesc, SceneDescription};
+use skyport_loaders::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
+use skyport_loaders::mitsuba;
 use skyport::Rgb;
 
 fn fixture(name: &str) -> PathBuf {

@@ -7,10 +7,10 @@ use std::sync::Arc;
 use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
-use crate::image_io::ColorEncoding;
-use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
-use crate::spectrum::luminance;
-use crate::{Rgb, SceneError};
+use skyport::image_io::ColorEncoding;
+use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use skyport::spectrum::luminance;
+use skyport::{Rgb, SceneError};
 
 /// Every texture slot of a material, for replacing image placeholders after loading.
 pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture)) {

@@ -48,17 +48,17 @@ use rayon::prelude::*;
 use self::materials::{Alpha, MaterialBuilder};
 use self::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use self::parser::{LightRecord, ParsedScene, Record, ShapeRecord, TextureKind, Transform};
-use crate::image_io::ColorEncoding;
-use crate::materials::Bitmap;
-use crate::scene::description::{
+use skyport::image_io::ColorEncoding;
+use skyport::materials::Bitmap;
+use skyport::description::{
     CameraDesc, CropWindow, DomeDesc, FilmDesc, FilterDesc, FovAxis, IntegratorDesc, MeshDesc, PortalDesc, SceneDescription,
     SphereDesc,
 };
-use crate::scene::load::common::{mesh_to_world, ImageRequests};
-use crate::scene::load::{dome_from_env, EnvSpec};
-use crate::scene::obj::TriangleMesh;
-use crate::scene::ply::load_ply;
-use crate::{Diagnostic, Rgb, SceneError};
+use crate::load::common::{mesh_to_world, ImageRequests};
+use crate::load::{dome_from_env, EnvSpec};
+use crate::mesh::obj::TriangleMesh;
+use crate::mesh::ply::load_ply;
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Options of [`load`].
 #[derive(Clone, Debug, Default)]

@@ -3,7 +3,7 @@
 //! and applies the command line's `--env` and `--camera`.
 //!
 //! A plain mesh is a scene of its own: its triangles (OBJ and PLY with a grey two-sided
-//! diffuse material of albedo 0.5; glTF with its materials, see [`crate::scene::gltf`]), the
+//! diffuse material of albedo 0.5; glTF with its materials, see [`crate::mesh::gltf`]), the
 //! dome from `--env` (a uniform dome of radiance 1 if none is given), the glTF's own camera or
 //! `--camera`, else a camera framing the bounding box; 640 x 480 pixels, 16 samples per pixel.
 
@@ -14,13 +14,14 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
-use crate::image_io::{read_image, ColorEncoding};
-use crate::materials::Material;
-use crate::scene::description::{CameraDesc, DomeDesc, FilmDesc, FilterDesc, FovAxis, IntegratorDesc, MeshDesc, SceneDescription, SphereDesc};
-use crate::scene::obj::load_obj;
-use crate::scene::ply::load_ply;
-use crate::scene::{gltf, mitsuba, pbrt};
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::image_io::{read_image, ColorEncoding};
+use skyport::materials::Material;
+use skyport::description::{CameraDesc, DomeDesc, FilmDesc, FilterDesc, FovAxis, IntegratorDesc, MeshDesc, SceneDescription, SphereDesc};
+use crate::mesh::obj::load_obj;
+use crate::mesh::ply::load_ply;
+use crate::mesh::gltf;
+use crate::{mitsuba, pbrt};
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// The environment given on the command line: `FILE` (a lat-long image) or `constant:R`
 /// (`constant:R,G,B`), uniform radiance.

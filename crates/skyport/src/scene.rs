@@ -1,12 +1,5 @@
-//! The renderable scene (geometry, materials, lights, camera) and the loaders that build it.
-
-pub mod description;
-pub mod gltf;
-pub mod load;
-pub mod mitsuba;
-pub mod obj;
-pub mod pbrt;
-pub mod ply;
+//! The renderable scene (geometry, materials, lights, camera), built from a
+//! [`SceneDescription`] (which the loaders of the `skyport-loaders` crate produce).
 
 use glam::{Vec2, Vec3};
 use portal_sampling::rng::hash_u64s;
@@ -18,7 +11,7 @@ use crate::geometry::{accel, Accel, AccelKind, Ray, Sphere, SurfaceInteraction, 
 use crate::lights::{AreaLight, Dome, Lights};
 use crate::materials::Material;
 use crate::{Diagnostic, Rgb, SceneError};
-pub use description::SceneDescription;
+use crate::description::{self, SceneDescription};
 
 /// Options that change how a description becomes a scene.
 #[derive(Clone, Debug, Default)]

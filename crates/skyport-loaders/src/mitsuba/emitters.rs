@@ -8,8 +8,8 @@ use glam::{Mat3, Mat4, Vec3};
 use super::values::Props;
 use super::xml::Elem;
 use super::Builder;
-use crate::scene::description::PortalDesc;
-use crate::{Rgb, SceneError};
+use skyport::description::PortalDesc;
+use skyport::{Rgb, SceneError};
 
 /// The environment as written in the scene, before `--env` is applied.
 pub(super) enum DomePlan<'a> {

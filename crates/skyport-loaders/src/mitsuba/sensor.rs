@@ -5,8 +5,8 @@ use glam::Mat4;
 use super::values::Props;
 use super::xml::Elem;
 use super::Builder;
-use crate::scene::description::{CameraDesc, CropWindow, FilmDesc, FilterDesc, FovAxis, IntegratorDesc};
-use crate::SceneError;
+use skyport::description::{CameraDesc, CropWindow, FilmDesc, FilterDesc, FovAxis, IntegratorDesc};
+use skyport::SceneError;
 
 /// Largest accepted film side, and pixel count.
 const MAX_SIDE: i64 = 32768;

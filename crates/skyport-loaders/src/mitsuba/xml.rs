@@ -7,7 +7,7 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::{Diagnostic, SceneError};
+use skyport::{Diagnostic, SceneError};
 
 /// One XML element, after includes and substitution.
 #[derive(Debug)]

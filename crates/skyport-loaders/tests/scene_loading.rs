@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use skyport::image_io::{self, ColorEncoding, ImageError};
 use skyport::materials::{Bsdf, MicrofacetKind, Texture};
-use skyport::scene::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
-use skyport::scene::mitsuba::{load, LoadOptions};
-use skyport::scene::{obj, ply};
+use skyport::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
+use skyport_loaders::mitsuba::{load, LoadOptions};
+use skyport_loaders::mesh::{obj, ply};
 use skyport::{Rgb, SceneError};
 
 // ---------------------------------------------------------------------------------------------

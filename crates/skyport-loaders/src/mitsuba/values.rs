@@ -8,8 +8,8 @@ use std::collections::HashMap;
 use glam::{Mat3, Mat4, Vec3};
 
 use super::xml::Elem;
-use crate::spectrum::srgb_to_linear;
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::spectrum::srgb_to_linear;
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Elements that are objects (plugins) rather than values.
 pub(super) const OBJECT_TAGS: &[&str] = &[

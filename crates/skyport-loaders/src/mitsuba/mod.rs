@@ -31,11 +31,11 @@ use self::emitters::DomePlan;
 use self::shapes::Shape;
 use self::values::{Ids, Props};
 use self::xml::Elem;
-use crate::image_io::{read_image_channels, ColorEncoding, DecodedImage};
-use crate::materials::{Bitmap, Material, MaterialId, Texture};
-use crate::scene::description::{DomeDesc, IntegratorDesc, MeshDesc, PortalDesc, SceneDescription, SphereDesc};
-use crate::spectrum::luminance;
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::image_io::{read_image_channels, ColorEncoding, DecodedImage};
+use skyport::materials::{Bitmap, Material, MaterialId, Texture};
+use skyport::description::{DomeDesc, IntegratorDesc, MeshDesc, PortalDesc, SceneDescription, SphereDesc};
+use skyport::spectrum::luminance;
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Options of [`load`].
 #[derive(Clone, Debug, Default)]

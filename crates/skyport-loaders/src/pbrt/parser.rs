@@ -12,7 +12,7 @@ use glam::{Mat4, Vec3};
 
 use super::params::{Loc, Param, ParamList, ParamType, Values};
 use super::tokenizer::{Token, TokenKind, Tokenizer};
-use crate::{Diagnostic, SceneError};
+use skyport::{Diagnostic, SceneError};
 
 /// Deepest `Include` / `Import` nesting accepted (a cycle would otherwise recurse forever).
 const MAX_INCLUDE_DEPTH: usize = 32;

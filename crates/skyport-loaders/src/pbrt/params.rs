@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use crate::{Diagnostic, Rgb, SceneError};
+use skyport::{Diagnostic, Rgb, SceneError};
 
 /// A place in a scene file.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -8,10 +8,10 @@ use std::sync::Arc;
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::image_io::{read_image, ColorEncoding};
-use crate::materials::Bitmap;
-use crate::scene::obj::TriangleMesh;
-use crate::{Diagnostic, SceneError};
+use skyport::image_io::{read_image, ColorEncoding};
+use skyport::materials::Bitmap;
+use crate::mesh::obj::TriangleMesh;
+use skyport::{Diagnostic, SceneError};
 
 /// Index of a requested image in [`ImageRequests::load`]'s result.
 pub(crate) type ImageId = usize;

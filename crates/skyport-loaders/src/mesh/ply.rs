@@ -12,7 +12,7 @@ use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{DefaultElement, Encoding, Header, Property, PropertyType, ScalarType};
 
 use super::obj::TriangleMesh;
-use crate::SceneError;
+use skyport::SceneError;
 
 /// Loads a PLY file into a triangle mesh.
 pub fn load_ply(path: &Path) -> Result<TriangleMesh, SceneError> {

@@ -1,8 +1,8 @@
 //! pbrt-v4 spectra as linear sRGB: named spectra (`metal-*-eta/k`, `glass-*`, `stdillum-D65`),
 //! blackbody emitters and sampled emission spectra.
 
-use crate::materials::conductor_ior;
-use crate::Rgb;
+use skyport::materials::conductor_ior;
+use skyport::Rgb;
 
 /// The element of a pbrt-v4 named metal spectrum (`metal-Cu-eta` -> `Cu`) and whether it is
 /// the `eta` (true) or `k` (false) half.
@@ -121,7 +121,7 @@ mod tests {
         assert!((w - Rgb::ONE).abs().max_element() < 0.08, "{w}");
         let r = blackbody(2000.0).unwrap();
         assert!(r.x > r.y && r.y > r.z, "{r}");
-        assert!((crate::spectrum::luminance(r) - 1.0).abs() < 0.02);
+        assert!((skyport::spectrum::luminance(r) - 1.0).abs() < 0.02);
     }
 
     #[test]
@@ -130,6 +130,6 @@ mod tests {
         assert!(named_metal("metal-Xx-eta").is_none() && named_metal("glass-BK7").is_none());
         assert_eq!(named_glass("glass-BK7"), Some(1.5168));
         let flat = sampled_emission(&[(300.0, 1.0), (900.0, 1.0)]).unwrap();
-        assert!((crate::spectrum::luminance(flat) - 1.0).abs() < 0.03, "{flat}");
+        assert!((skyport::spectrum::luminance(flat) - 1.0).abs() < 0.03, "{flat}");
     }
 }

@@ -1,14 +1,14 @@
 //! pbrt-v4 shapes as triangle meshes in object space: `trianglemesh`, `bilinearmesh` (each
 //! patch split in two triangles) and `disk` (tessellated); `plymesh` goes through
-//! [`crate::scene::ply::load_ply`] and `sphere` stays analytic (see the builder).
+//! [`crate::mesh::ply::load_ply`] and `sphere` stays analytic (see the builder).
 
 use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
 use super::params::{Loc, ParamList, ParamType};
-use crate::scene::obj::TriangleMesh;
-use crate::SceneError;
+use crate::mesh::obj::TriangleMesh;
+use skyport::SceneError;
 
 const POINT3: &[ParamType] = &[ParamType::Point3];
 const NORMAL3: &[ParamType] = &[ParamType::Normal3];
@@ -126,7 +126,7 @@ pub fn disk(p: &ParamList, at: &Loc) -> Result<TriangleMesh, SceneError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::pbrt::params::{Param, Values};
+    use crate::pbrt::params::{Param, Values};
     use std::path::Path;
     use std::sync::Arc;
 
