@@ -3,46 +3,19 @@
 //! compare`'s on the written images, the pictures are PNGs of the expected size, a resumed
 //! reference equals one uninterrupted render bit for bit, and bad arguments fail clearly.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use common::{ok, ok_stdout, pixels, refused, s, scratch, size, skyport};
 
 const W: &str = "32";
 const H: &str = "24";
 
-fn skyport(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).output().expect("the skyport binary runs")
-}
-
-fn ok(out: Output) -> Output {
-    assert!(out.status.success(), "failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    out
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skyport-bench-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// Exit code 1, no panic, and stderr mentions every `needle`.
-fn assert_fails_with(out: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "expected exit code 1, stderr:\n{stderr}");
-    assert!(!stderr.contains("panicked"), "panicked:\n{stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks '{n}':\n{stderr}");
-    }
-}
-
 /// A demo reference of `spp` samples in `dir`.
 fn reference(dir: &Path, spp: u32) -> PathBuf {
     let path = dir.join("ref.exr");
-    ok(skyport(&["reference", "--demo", "--width", W, "--height", H, "--spp", &spp.to_string(), "--quiet", "-o", s(&path)]));
+    ok(&skyport(&["reference", "--demo", "--width", W, "--height", H, "--spp", &spp.to_string(), "--quiet", "-o", s(&path)]));
     path
 }
 
@@ -50,13 +23,8 @@ fn bench(dir: &Path, reference: &Path, extra: &[&str]) -> PathBuf {
     let out = dir.join("bench");
     let mut args = vec!["bench", "--demo", "--width", W, "--height", H, "--reference", s(reference), "--quiet", "-o", s(&out)];
     args.extend_from_slice(extra);
-    ok(skyport(&args));
+    ok(&skyport(&args));
     out
-}
-
-fn pixels(path: &Path) -> (u32, u32, Vec<[u32; 3]>) {
-    let (w, h, p) = skyport::image_io::read_rgb(path).unwrap();
-    (w, h, p.iter().map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()]).collect())
 }
 
 /// `skyport compare`'s value of `name` (e.g. "relMSE") in its output.
@@ -80,7 +48,7 @@ fn table_numbers_equal_compare_on_the_written_images() {
     assert_eq!(rows.len(), 3 * 6, "three budgets times the demo's six strategies:\n{csv}");
     for row in &rows {
         let image = out.join("images").join(format!("{}-{}.exr", row[1], row[0]));
-        let stdout = String::from_utf8(ok(skyport(&["compare", s(&image), s(&reference)])).stdout).unwrap();
+        let stdout = ok_stdout(&skyport(&["compare", s(&image), s(&reference)]));
         let num = |i: usize| row[i].parse::<f64>().unwrap();
         assert_eq!(format!("{:.6e}", num(5)), compare_value(&stdout, "MSE"), "{row:?}");
         assert_eq!(format!("{:.6e}", num(6)), compare_value(&stdout, "relMSE"), "{row:?}");
@@ -97,7 +65,7 @@ fn table_numbers_equal_compare_on_the_written_images() {
     // The equal-time image is a plain render of the samples it reached: the order is fixed.
     let timed = rows.iter().find(|r| r[0] == "0.2s" && r[1] == "portal-solid-angle").unwrap();
     let plain = dir.join("plain.exr");
-    ok(skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", timed[2], "--dome-sampling", "portal-solid-angle", "--quiet", "-o", s(&plain)]));
+    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", timed[2], "--dome-sampling", "portal-solid-angle", "--quiet", "-o", s(&plain)]));
     assert_eq!(pixels(&plain), pixels(&out.join("images/portal-solid-angle-0.2s.exr")));
 }
 
@@ -106,12 +74,10 @@ fn plot_and_strip_are_pngs_of_the_expected_size() {
     let dir = scratch("pictures");
     let reference = reference(&dir, 8);
     let out = bench(&dir, &reference, &["--strategies", "dome,portal-solid-angle", "--spp", "1,2,4"]);
-    let (w, h, _) = pixels(&out.join("convergence.png"));
-    assert_eq!((w, h), (1400, 560));
+    assert_eq!(size(&out.join("convergence.png")), (1400, 560));
     // Three columns (two strategies and the reference) of 32 px with 6 px gaps; a 58 px label
     // band above the image and error-map rows of 24 px.
-    let (w, h, _) = pixels(&out.join("strip.png"));
-    assert_eq!((w, h), (3 * 32 + 4 * 6, 58 + 2 * 24 + 3 * 6));
+    assert_eq!(size(&out.join("strip.png")), (3 * 32 + 4 * 6, 58 + 2 * 24 + 3 * 6));
     let md = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert!(md.contains("equal-time ratio (dome / this)") && !md.contains("| mix |"), "{md}");
 }
@@ -121,23 +87,23 @@ fn resumed_reference_equals_one_uninterrupted_render() {
     let dir = scratch("resume");
     let path = dir.join("ref.exr");
     let reference = |spp: &str, pass: &str| skyport(&["reference", "--demo", "--width", W, "--height", H, "--spp", spp, "--pass-spp", pass, "--quiet", "-o", s(&path)]);
-    ok(reference("3", "2"));
+    ok(&reference("3", "2"));
     assert!(dir.join("ref.exr.state").exists());
-    let out = ok(reference("7", "3"));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("3 done"), "it resumed: {}", String::from_utf8_lossy(&out.stderr));
+    let stderr = ok(&reference("7", "3"));
+    assert!(stderr.contains("3 done"), "it resumed: {stderr}");
     let plain = dir.join("plain.exr");
-    ok(skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "7", "--seed", "1000003", "--dome-sampling", "auto", "--quiet", "-o", s(&plain)]));
+    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "7", "--seed", "1000003", "--dome-sampling", "auto", "--quiet", "-o", s(&plain)]));
     assert_eq!(pixels(&path), pixels(&plain), "passes 0..3 then 3..7 equal one 7-spp render bit for bit");
 
     // Done already: nothing to render, the image stays.
-    ok(reference("7", "3"));
+    ok(&reference("7", "3"));
     assert_eq!(pixels(&path), pixels(&plain));
     // Other settings, or fewer samples than saved: refused, with the way out.
     let other_seed = skyport(&["reference", "--demo", "--width", W, "--height", H, "--spp", "9", "--seed", "5", "--quiet", "-o", s(&path)]);
-    assert_fails_with(&other_seed, &["seed was '1000003', now '5'", "--restart"]);
-    assert_fails_with(&reference("4", "1"), &["already has 7 spp", "--restart"]);
+    refused(&other_seed, &["seed was '1000003', now '5'", "--restart"]);
+    refused(&reference("4", "1"), &["already has 7 spp", "--restart"]);
     std::fs::write(dir.join("ref.exr.state"), b"garbage").unwrap();
-    assert_fails_with(&reference("8", "1"), &["ref.exr.state", "not a skyport reference state", "--restart"]);
+    refused(&reference("8", "1"), &["ref.exr.state", "not a skyport reference state", "--restart"]);
 }
 
 #[test]
@@ -145,18 +111,16 @@ fn render_measures_against_a_reference_and_stops_at_the_time_limit() {
     let dir = scratch("render");
     let reference = reference(&dir, 16);
     let image = dir.join("img.exr");
-    let out = ok(skyport(&[
-        "render", "--demo", "--width", W, "--height", H, "--time-limit", "300ms", "--reference", s(&reference), "--quiet", "-o", s(&image),
-    ]));
+    let out = skyport(&["render", "--demo", "--width", W, "--height", H, "--time-limit", "300ms", "--reference", s(&reference), "--quiet", "-o", s(&image)]);
+    let stderr = ok(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("spp reached"), "{stderr}");
-    let compared = String::from_utf8(ok(skyport(&["compare", s(&image), s(&reference)])).stdout).unwrap();
+    let compared = ok_stdout(&skyport(&["compare", s(&image), s(&reference)]));
     assert_eq!(compare_value(&stdout, "relMSE"), compare_value(&compared, "relMSE"));
     assert_eq!(compare_value(&stdout, "mean ratio"), compare_value(&compared, "mean ratio"));
 
     let mismatch = skyport(&["render", "--demo", "--width", "16", "--height", "12", "--spp", "1", "--reference", s(&reference), "--quiet", "-o", s(&image)]);
-    assert_fails_with(&mismatch, &["ref.exr", "32x24", "16x12"]);
+    refused(&mismatch, &["ref.exr", "32x24", "16x12"]);
 }
 
 #[test]
@@ -170,14 +134,14 @@ fn bad_bench_arguments_fail_clearly() {
         skyport(&args)
     };
     let run = |extra: &[&str]| sized(W, H, extra);
-    assert_fails_with(&run(&[]), &["--reference", "skyport reference"]);
-    assert_fails_with(&run(&["--reference", "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr", "does not exist"]);
-    assert_fails_with(&sized("16", "12", &["--reference", s(&reference)]), &["32x24", "16x12"]);
-    assert_fails_with(&run(&["--reference", s(&reference), "--strategies", "dome,portals"]), &["unknown dome sampling 'portals'", "portal-solid-angle"]);
-    assert_fails_with(&run(&["--reference", s(&reference), "--time-budget", "10parsecs"]), &["--time-budget", "10parsecs", "unit"]);
-    assert_fails_with(&run(&["--reference", s(&reference), "--time-budget", "0s"]), &["positive"]);
-    assert_fails_with(&run(&["--reference", s(&reference), "--spp", "0"]), &["at least 1"]);
+    refused(&run(&[]), &["--reference", "skyport reference"]);
+    refused(&run(&["--reference", "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr", "does not exist"]);
+    refused(&sized("16", "12", &["--reference", s(&reference)]), &["32x24", "16x12"]);
+    refused(&run(&["--reference", s(&reference), "--strategies", "dome,portals"]), &["unknown dome sampling 'portals'", "portal-solid-angle"]);
+    refused(&run(&["--reference", s(&reference), "--time-budget", "10parsecs"]), &["--time-budget", "10parsecs", "unit"]);
+    refused(&run(&["--reference", s(&reference), "--time-budget", "0s"]), &["positive"]);
+    refused(&run(&["--reference", s(&reference), "--spp", "0"]), &["at least 1"]);
     let not_an_image = dir.join("ref.txt");
     std::fs::write(&not_an_image, "not an image").unwrap();
-    assert_fails_with(&run(&["--reference", s(&not_an_image)]), &["ref.txt"]);
+    refused(&run(&["--reference", s(&not_an_image)]), &["ref.txt"]);
 }

@@ -2,33 +2,11 @@
 //! checkpoint equals the uninterrupted render bit for bit; a checkpoint of other settings, or
 //! a corrupt one, is refused with a clear message.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn skyport(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).output().expect("the skyport binary runs")
-}
+use std::process::Output;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skyport-checkpoint-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn ok(out: &Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "failed ({:?}):\n{stderr}", out.status.code());
-    stderr
-}
-
-fn pixels(path: &Path) -> Vec<skyport::Rgb> {
-    skyport::image_io::read_exr_rgb(path).unwrap().2
-}
-
-fn attribute(path: &Path, name: &str) -> String {
-    let attributes = skyport::image_io::read_exr_attributes(path).unwrap();
-    attributes.into_iter().find(|(k, _)| k == name).unwrap_or_else(|| panic!("{} has no {name}", path.display())).1
-}
+use common::{attribute, ok, pixels, refused, scratch, skyport};
 
 const DEMO: [&str; 9] = ["render", "--demo", "--width", "24", "--height", "16", "--seed", "2", "--quiet"];
 
@@ -60,22 +38,17 @@ fn checkpoints_of_other_settings_or_corrupt_ones_are_refused() {
     let dir = scratch("refuse");
     let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
     ok(&render(&["--spp", "8", "--time-limit", "1ms", "--checkpoint", &p("ck.state"), "-o", &p("a.exr")]));
-    let refused = |out: Output, needle: &str| {
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{stderr}");
-        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "stderr lacks '{needle}':\n{stderr}");
-    };
     let other_seed = skyport(&["render", "--demo", "--width", "24", "--height", "16", "--seed", "3", "--quiet", "--spp", "8", "--resume", &p("ck.state"), "-o", &p("b.exr")]);
-    refused(other_seed, "seed was '2', now '3'");
-    refused(render(&["--spp", "9", "--resume", &p("ck.state"), "-o", &p("b.exr")]), "spp_total was '8', now '9'");
+    refused(&other_seed, &["seed was '2', now '3'"]);
+    refused(&render(&["--spp", "9", "--resume", &p("ck.state"), "-o", &p("b.exr")]), &["spp_total was '8', now '9'"]);
     let other_size = skyport(&["render", "--demo", "--width", "16", "--height", "16", "--seed", "2", "--quiet", "--spp", "8", "--resume", &p("ck.state"), "-o", &p("b.exr")]);
-    refused(other_size, "size was '24x16', now '16x16'");
+    refused(&other_size, &["size was '24x16', now '16x16'"]);
     let mut bytes = std::fs::read(dir.join("ck.state")).unwrap();
     bytes.truncate(bytes.len() - 10);
     std::fs::write(dir.join("cut.state"), &bytes).unwrap();
-    refused(render(&["--spp", "8", "--resume", &p("cut.state"), "-o", &p("b.exr")]), "is not a skyport state file");
+    refused(&render(&["--spp", "8", "--resume", &p("cut.state"), "-o", &p("b.exr")]), &["is not a skyport state file"]);
     std::fs::write(dir.join("junk.state"), b"hello").unwrap();
-    refused(render(&["--spp", "8", "--resume", &p("junk.state"), "-o", &p("b.exr")]), "is not a skyport state file");
+    refused(&render(&["--spp", "8", "--resume", &p("junk.state"), "-o", &p("b.exr")]), &["is not a skyport state file"]);
     // A checkpoint that does not exist yet: start from the first sample (and save it there).
     let stderr = ok(&render(&["--spp", "2", "--resume", &p("new.state"), "-o", &p("c.exr")]));
     assert!(stderr.contains("starting from the first sample"), "{stderr}");

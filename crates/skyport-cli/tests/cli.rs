@@ -2,28 +2,11 @@
 //! bad input ends with a clear message naming the file (and line) and exit code 1, never a
 //! panic.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn skyport(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).output().expect("the skyport binary runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skyport-cli-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Exit code 1, no panic, and stderr mentions every `needle`.
-fn assert_fails_with(out: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "expected exit code 1, stderr:\n{stderr}");
-    assert!(!stderr.contains("panicked"), "panicked:\n{stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks '{n}':\n{stderr}");
-    }
-}
+use common::{ok, ok_stdout, refused, scratch, skyport};
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -43,35 +26,32 @@ fn demo_renders_and_compare_measures() {
     let dir = scratch("demo");
     let exr = dir.join("demo.exr");
     let out = skyport(&["render", "--demo", "--width", "32", "--height", "24", "--spp", "2", "--quiet", "-o", exr.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = ok(&out);
     assert!(exr.exists() && dir.join("demo.png").exists());
-    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("samples/s") && stderr.contains("rays/s"), "no summary line:\n{stderr}");
     let map = dir.join("err.png");
-    let out = skyport(&["compare", exr.to_str().unwrap(), exr.to_str().unwrap(), "--error-map", map.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = ok_stdout(&skyport(&["compare", exr.to_str().unwrap(), exr.to_str().unwrap(), "--error-map", map.to_str().unwrap()]));
     assert!(stdout.contains("relMSE     0.000000e0"), "{stdout}");
     assert!(map.exists());
 }
 
 #[test]
 fn missing_scene_file() {
-    assert_fails_with(&skyport(&["render", "/nonexistent/scene.xml"]), &["/nonexistent/scene.xml"]);
+    refused(&skyport(&["render", "/nonexistent/scene.xml"]), &["/nonexistent/scene.xml"]);
 }
 
 #[test]
 fn malformed_xml() {
     let dir = scratch("malformed");
     let p = write(&dir, "bad.xml", "<scene version=\"3.0.0\">\n  <shape type=\"obj\">\n</scene>\n");
-    assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["bad.xml:"]);
+    refused(&skyport(&["render", p.to_str().unwrap()]), &["bad.xml:"]);
 }
 
 #[test]
 fn unknown_required_plugin() {
     let dir = scratch("plugin");
     let p = write(&dir, "plugin.xml", &scene_with("<shape type=\"sphere\"><bsdf type=\"glitter\"/></shape>"));
-    assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["plugin.xml:", "glitter"]);
+    refused(&skyport(&["render", p.to_str().unwrap()]), &["plugin.xml:", "glitter"]);
 }
 
 #[test]
@@ -79,7 +59,7 @@ fn mesh_that_is_not_an_obj() {
     let dir = scratch("notobj");
     std::fs::write(dir.join("mesh.obj"), [0u8, 159, 146, 150, 255, 0, 1, 2]).unwrap();
     let p = write(&dir, "scene.xml", &scene_with("<shape type=\"obj\"><string name=\"filename\" value=\"mesh.obj\"/></shape>"));
-    assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["mesh.obj"]);
+    refused(&skyport(&["render", p.to_str().unwrap()]), &["mesh.obj"]);
 }
 
 #[test]
@@ -91,7 +71,7 @@ fn nan_texel_in_environment_map() {
     skyport::image_io::write_exr(&hdr, 8, 4, &texels).unwrap();
     let body = "<shape type=\"sphere\"/><emitter type=\"envmap\"><string name=\"filename\" value=\"nan.exr\"/></emitter>";
     let p = write(&dir, "scene.xml", &scene_with(body));
-    assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["nan.exr", "NaN"]);
+    refused(&skyport(&["render", p.to_str().unwrap()]), &["nan.exr", "NaN"]);
 }
 
 #[test]
@@ -102,17 +82,17 @@ fn zero_and_absurd_resolution() {
             "<scene version=\"3.0.0\"><sensor type=\"perspective\"><film type=\"hdrfilm\"><integer name=\"width\" value=\"{w}\"/><integer name=\"height\" value=\"{h}\"/></film></sensor><shape type=\"sphere\"/></scene>"
         );
         let p = write(&dir, "scene.xml", &text);
-        assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["scene.xml:", "resolution"]);
+        refused(&skyport(&["render", p.to_str().unwrap()]), &["scene.xml:", "resolution"]);
     }
-    assert_fails_with(&skyport(&["render", "--demo", "--width", "0", "--height", "10"]), &["resolution"]);
-    assert_fails_with(&skyport(&["render", "--demo", "--width", "99999", "--height", "99999"]), &["resolution"]);
+    refused(&skyport(&["render", "--demo", "--width", "0", "--height", "10"]), &["resolution"]);
+    refused(&skyport(&["render", "--demo", "--width", "99999", "--height", "99999"]), &["resolution"]);
 }
 
 #[test]
 fn empty_scene() {
     let dir = scratch("empty");
     let p = write(&dir, "empty.xml", "<scene version=\"3.0.0\"/>\n");
-    assert_fails_with(&skyport(&["render", p.to_str().unwrap()]), &["empty.xml", "empty"]);
+    refused(&skyport(&["render", p.to_str().unwrap()]), &["empty.xml", "empty"]);
 }
 
 #[test]
@@ -122,6 +102,6 @@ fn compare_size_mismatch() {
     let b = dir.join("b.exr");
     skyport::image_io::write_exr(&a, 4, 4, &[skyport::Rgb::ONE; 16]).unwrap();
     skyport::image_io::write_exr(&b, 2, 4, &[skyport::Rgb::ONE; 8]).unwrap();
-    assert_fails_with(&skyport(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]), &["4x4", "2x4"]);
-    assert_fails_with(&skyport(&["compare", a.to_str().unwrap(), "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr"]);
+    refused(&skyport(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]), &["4x4", "2x4"]);
+    refused(&skyport(&["compare", a.to_str().unwrap(), "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr"]);
 }

@@ -4,15 +4,13 @@
 //! with 131.
 #![cfg(unix)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skyport-interrupt-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{ok, pixels, scratch};
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).stderr(Stdio::piped()).spawn().expect("the skyport binary runs")
@@ -49,9 +47,9 @@ fn finish(mut child: Child, limit: Duration) -> (Option<i32>, String) {
     }
 }
 
+/// The EXR header attribute `name` of `path`, a number.
 fn attribute(path: &Path, name: &str) -> u32 {
-    let attributes = skyport::image_io::read_exr_attributes(path).unwrap();
-    attributes.into_iter().find(|(k, _)| k == name).unwrap_or_else(|| panic!("{} has no {name}", path.display())).1.parse().unwrap()
+    common::attribute(path, name).parse().unwrap()
 }
 
 const SPP: &str = "2500";
@@ -83,13 +81,10 @@ fn sigint_writes_the_image_so_far_and_resuming_it_equals_the_uninterrupted_rende
 
     // Resume to the end; render the same without interruption; compare bit for bit.
     let args = demo(&dir, "resumed.exr", &["--resume", ck.to_str().unwrap()]);
-    let out = Command::new(env!("CARGO_BIN_EXE_skyport")).args(&args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    ok(&Command::new(env!("CARGO_BIN_EXE_skyport")).args(&args).output().unwrap());
     let args = demo(&dir, "full.exr", &[]);
-    let out = Command::new(env!("CARGO_BIN_EXE_skyport")).args(&args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let read = |n: &str| skyport::image_io::read_exr_rgb(&dir.join(n)).unwrap().2;
-    assert_eq!(read("resumed.exr"), read("full.exr"), "resumed after SIGINT != uninterrupted");
+    ok(&Command::new(env!("CARGO_BIN_EXE_skyport")).args(&args).output().unwrap());
+    assert_eq!(pixels(&dir.join("resumed.exr")), pixels(&dir.join("full.exr")), "resumed after SIGINT != uninterrupted");
     assert_eq!(attribute(&dir.join("resumed.exr"), "skyport.spp"), total);
 }
 

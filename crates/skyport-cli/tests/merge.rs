@@ -2,42 +2,11 @@
 //! union is `0..spp`, and merging them (in any order) equals the single render bit for bit;
 //! renders that do not belong together are refused with a clear message.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn skyport(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyport")).args(args).output().expect("the skyport binary runs")
-}
+use std::process::Output;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skyport-merge-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn ok(out: &Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "failed ({:?}):\n{stderr}", out.status.code());
-    stderr
-}
-
-fn refused(out: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks '{n}':\n{stderr}");
-    }
-}
-
-fn pixels(path: &Path) -> Vec<skyport::Rgb> {
-    skyport::image_io::read_exr_rgb(path).unwrap().2
-}
-
-fn attribute(path: &Path, name: &str) -> String {
-    let attributes = skyport::image_io::read_exr_attributes(path).unwrap();
-    attributes.into_iter().find(|(k, _)| k == name).unwrap_or_else(|| panic!("{} has no {name}", path.display())).1
-}
+use common::{attribute, ok, pixels, refused, scratch, skyport};
 
 fn render(size: (&str, &str), seed: &str, extra: &[&str]) -> Output {
     let base = ["render", "--demo", "--width", size.0, "--height", size.1, "--seed", seed, "--spp", "10", "--quiet"];
