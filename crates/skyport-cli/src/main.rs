@@ -1,40 +1,28 @@
-//! `skyport`: the command-line front end. A thin layer over the `skyport` library: parse
-//! arguments, load, render with a progress bar, write images, compare images.
+//! `skyport`: the command-line front end. A thin layer over the `skyport` library: this file
+//! parses the command line and hands it to the subcommand's module in [`commands`], which
+//! uses the shared argument groups of [`args`] and the helpers beside them (progress bars,
+//! image output, checkpoints, interruption, measuring, plots and strips).
 
-use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context, Result};
-use clap::{Args, Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
-use skyport::compare::{compare, error_map};
-use skyport::experiment::{markdown_table, render_settings, render_strategy, run_strategy, side_by_side, RunSettings};
-use skyport::demo::demo_scene;
-use skyport::geometry::AccelKind;
-use skyport::image_io;
-use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
-use skyport::integrator::{DomeStrategy, PortalPick};
-use skyport::Diagnostic;
-use skyport::glam::Vec3;
-use skyport::render::{Progress, RenderSettings};
-use skyport::scene::description::{PortalDesc, SceneDescription};
-use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
-use skyport::scene::{BuildOptions, Scene};
+use clap::{Parser, Subcommand};
 
-mod bench;
+mod args;
 mod checkpoint;
+mod commands;
 mod font;
 mod interrupt;
 mod measure;
-mod merge;
+mod output;
 mod plot;
 mod progress;
-mod reference;
 mod scene_args;
 mod strip;
 mod timed;
 
+use commands::{bench, compare, demo, merge, reference, render};
+
+/// The command line: one subcommand.
 #[derive(Parser)]
 #[command(name = "skyport", version, about = "A path tracer for interiors lit by a dome through portals")]
 struct Cli {
@@ -42,15 +30,16 @@ struct Cli {
     command: Command,
 }
 
+/// The subcommands.
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (Mitsuba XML, pbrt-v4, or a plain OBJ/PLY/glTF mesh) or the built-in demo to OpenEXR and PNG.
-    Render(RenderArgs),
+    Render(render::RenderArgs),
     /// Compare an image against a reference: MSE, RMSE, relMSE, mean ratio, non-finite pixels.
-    Compare(CompareArgs),
+    Compare(compare::CompareArgs),
     /// The built-in demo: dome versus portal sampling at equal samples, each measured
     /// against a converged reference, as a table and side-by-side pictures.
-    Demo(DemoArgs),
+    Demo(demo::DemoArgs),
     /// Compare strategies against a reference at equal samples and equal time: tables (MD,
     /// CSV), a convergence plot and a labelled strip of images and error maps.
     Bench(bench::BenchArgs),
@@ -61,165 +50,16 @@ enum Command {
     Merge(merge::MergeArgs),
 }
 
-#[derive(Args)]
-struct DemoArgs {
-    /// Folder for the images and the table.
-    #[arg(short, long, default_value = "demo-output")]
-    output: PathBuf,
-    /// Samples per pixel of each compared strategy.
-    #[arg(long, default_value_t = 32)]
-    spp: u32,
-    /// Samples per pixel of the reference (portal solid-angle sampling, another seed).
-    #[arg(long, default_value_t = 512)]
-    reference_spp: u32,
-    /// Image width.
-    #[arg(long, default_value_t = 240)]
-    width: u32,
-    /// Image height.
-    #[arg(long, default_value_t = 180)]
-    height: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Exposure of the PNGs in stops.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    exposure: f32,
-    /// Do not show progress bars.
-    #[arg(long)]
-    quiet: bool,
-}
-
-#[derive(Args)]
-struct RenderArgs {
-    /// The scene file: Mitsuba XML (0.6 or 3.x dialect), pbrt-v4 (.pbrt), or a mesh (.obj, .ply, .gltf, .glb; light it with --env).
-    #[arg(required_unless_present = "demo")]
-    scene: Option<PathBuf>,
-    /// Render the built-in demo scene (a room lit through a skylight) instead of a file.
-    #[arg(long, conflicts_with = "scene")]
-    demo: bool,
-    /// Output image (.exr, linear float; a .png preview is written beside it).
-    #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// Samples per pixel (default: the scene's sampler).
-    #[arg(long)]
-    spp: Option<u32>,
-    /// Seed of the random streams.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Image width in pixels (overrides the scene's film; give with --height).
-    #[arg(long, requires = "height")]
-    width: Option<u32>,
-    /// Image height in pixels.
-    #[arg(long, requires = "width")]
-    height: Option<u32>,
-    /// Longest path (Mitsuba's max_depth: 1 = emitters only, 2 = direct light, -1 = unbounded).
-    #[arg(long, allow_negative_numbers = true)]
-    max_depth: Option<i32>,
-    /// The dome: a lat-long image FILE or constant:R (constant:R,G,B); replaces the scene's
-    /// environment (or stands in for `sunsky`) and lights plain .obj/.ply/.gltf/.glb meshes.
-    #[arg(long, value_name = "FILE|constant:R")]
-    env: Option<PathBuf>,
-    /// Camera as eye,target,up,fov (ten numbers, vertical fov in degrees); replaces the scene's.
-    #[arg(long, value_name = "EYE,TARGET,UP,FOV", allow_negative_numbers = true)]
-    camera: Option<String>,
-    /// Set a scene <default> parameter, e.g. -D spp=16.
-    #[arg(short = 'D', value_name = "NAME=VALUE")]
-    define: Vec<String>,
-    /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle,
-    /// portal-masked, mix or auto (default: auto when the scene has portals, else dome).
-    #[arg(long, value_parser = parse_strategy)]
-    dome_sampling: Option<DomeStrategy>,
-    /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else
-    /// the measured default).
-    #[arg(long)]
-    portal_weight: Option<f32>,
-    /// How to pick among several portals: uniform, solid-angle or radiance (solid angle
-    /// times the dome radiance seen through the portal).
-    #[arg(long, default_value = "radiance", value_parser = parse_pick)]
-    portal_pick: PortalPick,
-    /// Add a portal: four corners x0,y0,z0,...,x3,y3,z3, counter-clockwise seen from inside
-    /// (normal into the room). May be repeated.
-    #[arg(long, value_name = "12 NUMBERS", allow_negative_numbers = true)]
-    portal: Vec<String>,
-    /// Acceleration structure: obvhs (default, pure Rust) or embree (a build with
-    /// `--features embree`, which needs libembree-dev).
-    #[arg(long, default_value = "obvhs")]
-    accel: AccelKind,
-    /// Exposure of the PNG preview in stops.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    exposure: f32,
-    /// Do not show a progress bar.
-    #[arg(long)]
-    quiet: bool,
-    /// Measure the render against this reference image and print MSE, relMSE, mean ratio.
-    #[arg(long)]
-    reference: Option<PathBuf>,
-    /// Render whole passes of 1 spp until this time is up (e.g. 30s; --spp caps the passes),
-    /// for equal-time comparisons; the sample order is fixed.
-    #[arg(long, value_parser = timed::parse_duration)]
-    time_limit: Option<Duration>,
-    /// Save the accumulated film to FILE (atomically) every --checkpoint-interval, at the end
-    /// and when interrupted; continue it later with --resume FILE.
-    #[arg(long, value_name = "FILE")]
-    checkpoint: Option<PathBuf>,
-    /// How often to save the checkpoint (e.g. 60s, 5m).
-    #[arg(long, value_name = "TIME", default_value = "60s", value_parser = timed::parse_duration)]
-    checkpoint_interval: Duration,
-    /// Continue the render saved in FILE (give the same options as the render that wrote it);
-    /// a missing FILE starts from the first sample. Keeps checkpointing to FILE unless
-    /// --checkpoint names another file. The result equals an uninterrupted render bit for bit.
-    #[arg(long, value_name = "FILE")]
-    resume: Option<PathBuf>,
-    /// Render only the I-th (1-based) of N disjoint sets of sample indices (for splitting a
-    /// render across machines; `skyport merge` combines the outputs). Its exact sums go to
-    /// <output>.state (or --checkpoint FILE) for a bit-exact merge.
-    #[arg(long, value_name = "I/N", value_parser = parse_pass)]
-    pass: Option<(u32, u32)>,
-}
-
-/// Parses `--pass I/N` (1 <= I <= N).
-fn parse_pass(text: &str) -> Result<(u32, u32), String> {
-    let parsed = text.split_once('/').and_then(|(i, n)| Some((i.trim().parse::<u32>().ok()?, n.trim().parse::<u32>().ok()?)));
-    match parsed {
-        Some((i, n)) if (1..=n).contains(&i) => Ok((i, n)),
-        _ => Err(format!("--pass '{text}': expected I/N with 1 <= I <= N, e.g. 3/8")),
-    }
-}
-
-/// The sample indices of pass `i` of `n` (1-based) of a render of `spp` samples per pixel:
-/// consecutive blocks, as equal as can be, whose union is `0..spp`.
-fn pass_range(spp: u32, (i, n): (u32, u32)) -> Result<std::ops::Range<u32>> {
-    let at = |k: u32| (spp as u64 * k as u64 / n as u64) as u32;
-    let range = at(i - 1)..at(i);
-    if range.is_empty() {
-        bail!("pass {i}/{n} of a {spp}-spp render has no samples: split it into at most {spp} passes");
-    }
-    Ok(range)
-}
-
-#[derive(Args)]
-struct CompareArgs {
-    /// The image to measure.
-    image: PathBuf,
-    /// The reference image.
-    reference: PathBuf,
-    /// Write a false-colour map of the per-pixel relative error (PNG).
-    #[arg(long)]
-    error_map: Option<PathBuf>,
-}
-
+/// Runs the subcommand; exit code 0, 1 on an error, 130 when interrupted (see [`interrupt`]).
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => run_render(args),
-        Command::Compare(args) => run_compare(args),
-        Command::Demo(args) => run_demo(args),
-        Command::Bench(args) => bench::run_bench(args),
-        Command::Reference(args) => reference::run_reference(args),
-        Command::Merge(args) => merge::run_merge(args),
+        Command::Render(args) => render::run(args),
+        Command::Compare(args) => compare::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Reference(args) => reference::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -230,426 +70,6 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
-        }
-    }
-}
-
-fn parse_strategy(s: &str) -> Result<DomeStrategy, String> {
-    DomeStrategy::from_name(s).ok_or_else(|| {
-        let names: Vec<_> = DomeStrategy::ALL.iter().map(|s| s.name()).collect();
-        format!("unknown dome sampling '{s}' (one of: {})", names.join(", "))
-    })
-}
-
-fn parse_pick(s: &str) -> Result<PortalPick, String> {
-    match s {
-        "uniform" => Ok(PortalPick::Uniform),
-        "solid-angle" => Ok(PortalPick::SolidAngle),
-        "radiance" => Ok(PortalPick::SolidAngleRadiance),
-        _ => Err(format!("unknown portal pick '{s}' (one of: uniform, solid-angle, radiance)")),
-    }
-}
-
-/// Parses `--portal`'s twelve comma-separated numbers.
-fn parse_portal(text: &str, index: usize) -> Result<PortalDesc> {
-    let values: Vec<f32> = text
-        .split(',')
-        .map(|v| v.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("--portal '{text}': not a list of numbers"))?;
-    if values.len() != 12 || values.iter().any(|v| !v.is_finite()) {
-        bail!("--portal '{text}': expected 12 finite numbers (four corners x,y,z), got {}", values.len());
-    }
-    let c = |i: usize| Vec3::new(values[3 * i], values[3 * i + 1], values[3 * i + 2]);
-    Ok(PortalDesc { corners: [c(0), c(1), c(2), c(3)], origin: Diagnostic::new("command line", None, format!("--portal #{}", index + 1)) })
-}
-
-/// The scene description with the command line's portals added.
-fn load_description(args: &RenderArgs) -> Result<SceneDescription> {
-    let mut desc = load_scene_file(args)?;
-    for (i, p) in args.portal.iter().enumerate() {
-        desc.portals.push(parse_portal(p, i)?);
-    }
-    Ok(desc)
-}
-
-fn load_scene_file(args: &RenderArgs) -> Result<SceneDescription> {
-    if args.demo {
-        let (w, h) = (args.width.unwrap_or(320), args.height.unwrap_or(240));
-        return Ok(demo_scene(w, h));
-    }
-    let path = args.scene.as_ref().context("no scene given")?;
-    let mut defaults = Vec::new();
-    for d in &args.define {
-        let Some((k, v)) = d.split_once('=') else { bail!("-D expects NAME=VALUE, got '{d}'") };
-        defaults.push((k.trim().to_string(), v.trim().to_string()));
-    }
-    let env = match &args.env {
-        Some(e) => Some(match e.to_str() {
-            Some(text) => EnvSpec::parse(text).map_err(anyhow::Error::msg)?,
-            None => EnvSpec::File(e.clone()),
-        }),
-        None => None,
-    };
-    let camera = args.camera.as_deref().map(CameraSpec::parse).transpose().map_err(anyhow::Error::msg)?;
-    Ok(load_scene(path, &SceneLoadOptions { defaults, env, camera })?)
-}
-
-/// Largest image side and pixel count we accept from the command line.
-const MAX_SIDE: u32 = 32768;
-const MAX_PIXELS: u64 = 1 << 28;
-
-fn run_render(args: RenderArgs) -> Result<()> {
-    let t_load = Instant::now();
-    let mut desc = load_description(&args)?;
-    let build_options = BuildOptions { accel: args.accel };
-    if let (Some(w), Some(h)) = (args.width, args.height) {
-        check_resolution(w, h)?;
-        desc.film.width = w;
-        desc.film.height = h;
-        desc.film.crop = None;
-    }
-    if let Some(d) = args.max_depth {
-        desc.integrator.max_depth = d;
-    }
-    let scene = Scene::build(desc, &build_options)?;
-    let load_time = t_load.elapsed();
-    let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
-    let strategy = args.dome_sampling.unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
-    if strategy.uses_portals() && scene.portals.is_empty() {
-        eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
-    }
-    let portal_weight = args.portal_weight.or(scene.settings.portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
-    if !(0.0..=1.0).contains(&portal_weight) {
-        bail!("portal weight {portal_weight} is outside [0, 1]");
-    }
-    for w in &scene.warnings {
-        eprintln!("warning: {w}");
-    }
-    let run = RunSettings { spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight };
-    let (setup_start, setup_cpu) = (Instant::now(), skyport::render::process_cpu_time());
-    let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
-    let ds = &settings.integrator.dome_sampling;
-    if ds.masked_table_count() > 0 || ds.tuning().is_some() {
-        let cpu = setup_cpu.zip(skyport::render::process_cpu_time()).map_or(String::new(), |(a, b)| format!(", {:.2} CPU s", (b - a).as_secs_f64()));
-        eprintln!(
-            "dome sampling {} set up in {:.2} s{cpu}: {} rectified tables, weights portal {:.2}, masked {:.2}, dome {:.2}",
-            strategy.name(),
-            setup_start.elapsed().as_secs_f64(),
-            ds.masked_table_count(),
-            ds.weights().portal,
-            ds.weights().masked,
-            ds.weights().dome
-        );
-    }
-    if let Some(tuning) = ds.tuning() {
-        eprintln!("{tuning}");
-    }
-    let film = &scene.settings.film;
-    eprintln!(
-        "scene {}: {} triangles, {} spheres, {} portals, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",
-        scene.settings.source.display(),
-        scene.triangles.len(),
-        scene.spheres.len(),
-        scene.portals.len(),
-        film.width,
-        film.height,
-        settings.integrator.dome_sampling.strategy().name(),
-        scene.accel_name(),
-        scene.accel_build_time().as_secs_f64(),
-        load_time.as_secs_f64()
-    );
-    let (width, height) = skyport::render::image_size(&scene);
-    let reference = args.reference.as_deref().map(|p| measure::read_reference(p, (width, height))).transpose()?;
-    let output = args.output.clone().unwrap_or_else(|| default_output(&args));
-    output_kind(&output)?;
-    // Without --spp a time limit alone bounds the render.
-    let total_spp = match (args.time_limit, args.spp) {
-        (Some(_), None) => u32::MAX,
-        _ => spp,
-    };
-    let samples = match args.pass {
-        Some(pass) => pass_range(total_spp, pass)?,
-        None => 0..total_spp,
-    };
-    let identity = render_identity(&args, &settings, total_spp);
-    let checkpoint = args.checkpoint.clone().or_else(|| args.resume.clone()).or_else(|| args.pass.map(|_| checkpoint::state_path(&output)));
-    let mut state = initial_state(args.resume.as_deref(), &identity, samples.start, (width, height))?;
-    if let Some((i, n)) = args.pass {
-        eprintln!("pass {i}/{n}: samples {}..{} of {total_spp}", samples.start, samples.end);
-    }
-    let (lo, hi) = state.acc.sample_counts();
-    if hi > 0 {
-        let done = if hi > lo { format!("{lo}..{hi}") } else { lo.to_string() };
-        eprintln!("resuming {}: {done} of {} spp done", args.resume.as_deref().unwrap_or(Path::new("")).display(), samples.len());
-    }
-    let cancel = interrupt::install()?;
-    let plan = checkpoint::Plan {
-        samples: samples.clone(),
-        time_limit: args.time_limit,
-        checkpoint: checkpoint.as_deref().map(|p| (p, args.checkpoint_interval)),
-        cancel,
-    };
-    let outcome = if let Some(limit) = args.time_limit {
-        let bar = progress::RunsBar::new(args.quiet, vec![(format!("1-spp passes for {} s", limit.as_secs_f64()), progress::Work::Time(limit))]);
-        bar.start(0);
-        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|_| Box::new(&bar));
-        bar.finish();
-        outcome?
-    } else {
-        let bar = BarProgress::new(args.quiet, width as u64);
-        let todo = samples.len() as u64 - state.acc.sample_counts().0 as u64;
-        let rows = std::cell::Cell::new(0u64);
-        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|chunk| {
-            let base = rows.get();
-            rows.set(base + chunk as u64 * height as u64);
-            Box::new(ChunkProgress { bar: &bar, base, per_row: chunk as u64, total: todo * height as u64 })
-        });
-        bar.finish();
-        outcome?
-    };
-    let stats = outcome.stats;
-    let (lo, hi) = state.acc.sample_counts();
-    if hi == 0 {
-        return Err(interrupt::Interrupted("stopped before the first sample: nothing written".into()).into());
-    }
-    if args.time_limit.is_some() {
-        eprintln!("time limit {} s: {lo} spp reached in whole 1-spp passes", args.time_limit.unwrap_or_default().as_secs_f64());
-    }
-    let image = state.acc.to_image();
-    let mut attributes: Vec<(String, String)> = identity.iter().map(|(k, v)| (format!("skyport.{k}"), v.clone())).collect();
-    attributes.push(("skyport.samples".into(), format!("{}..{}", samples.start, samples.start + hi)));
-    attributes.push(("skyport.spp".into(), lo.to_string()));
-    attributes.push(("skyport.spp_max".into(), hi.to_string()));
-    write_outputs(&output, &image, args.exposure, &attributes)?;
-    eprintln!(
-        "rendered in {:.2} s{}: {:.3} M samples/s, {:.3} M rays/s ({} rays, {} shadow rays){}",
-        stats.time.as_secs_f64(),
-        stats.cpu_time.map_or(String::new(), |c| format!(" ({:.2} CPU s)", c.as_secs_f64())),
-        stats.samples_per_second() / 1e6,
-        stats.rays_per_second() / 1e6,
-        stats.rays,
-        stats.shadow_rays,
-        if stats.dropped_samples > 0 { format!(", {} non-finite samples dropped", stats.dropped_samples) } else { String::new() }
-    );
-    let spp_text = if hi > lo { format!("{lo} to {hi} spp per pixel") } else { format!("{lo} spp") };
-    eprintln!("wrote {} ({spp_text})", output.display());
-    if let Some(path) = &checkpoint {
-        eprintln!("checkpoint {} ({} saved)", path.display(), outcome.checkpoints);
-    }
-    if let Some(reference) = &reference {
-        measure::print_metrics(&skyport::experiment::measure(&image, reference).map_err(anyhow::Error::msg)?);
-    }
-    if outcome.interrupted {
-        let resume = checkpoint.as_ref().map_or(String::new(), |p| format!("; continue with --resume {}", p.display()));
-        return Err(interrupt::Interrupted(format!("{spp_text} of {} written{resume}", samples.len())).into());
-    }
-    Ok(())
-}
-
-/// The state a render starts from: the checkpoint `resume` if given and present (checked
-/// against `identity`, the image size and the first sample index), else no samples.
-fn initial_state(resume: Option<&Path>, identity: &[(String, String)], first: u32, (width, height): (u32, u32)) -> Result<checkpoint::State> {
-    let fresh = || checkpoint::State::new(identity.to_vec(), first, width, height);
-    let Some(path) = resume else { return Ok(fresh()) };
-    let Some(saved) = checkpoint::State::load(path, "state file")? else {
-        eprintln!("note: no checkpoint {} yet: starting from the first sample", path.display());
-        return Ok(fresh());
-    };
-    saved.check_identity(path, identity)?;
-    if (saved.acc.width, saved.acc.height) != (width, height) || saved.first != first {
-        bail!("{} holds samples from {} of a {}x{} image, not from {first} of {width}x{height}", path.display(), saved.first, saved.acc.width, saved.acc.height);
-    }
-    Ok(checkpoint::State { identity: identity.to_vec(), ..saved })
-}
-
-/// What determines a render's image, as `(key, value)` pairs: saved in checkpoints (a resumed
-/// render must match) and, prefixed with `skyport.`, in the EXR header (merged passes must
-/// match, but for `pass`).
-fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32) -> Vec<(String, String)> {
-    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
-    let scene = match &args.scene {
-        Some(p) if !args.demo => canonical(p),
-        _ => "demo".into(),
-    };
-    let env = match &args.env {
-        Some(e) if e.to_str().is_some_and(|t| t.starts_with("constant:")) => e.display().to_string(),
-        Some(e) => canonical(e),
-        None => "scene".into(),
-    };
-    let size = match (args.width, args.height) {
-        (Some(w), Some(h)) => format!("{w}x{h}"),
-        _ => "scene".into(),
-    };
-    let ds = &settings.integrator.dome_sampling;
-    let pairs = [
-        ("scene", scene),
-        ("size", size),
-        ("defines", args.define.join(" ")),
-        ("env", env),
-        ("camera", args.camera.clone().unwrap_or_else(|| "scene".into())),
-        ("portals", args.portal.join(" ")),
-        ("max_depth", args.max_depth.map_or("scene".into(), |d| d.to_string())),
-        ("accel", args.accel.name().into()),
-        ("strategy", ds.strategy().name().into()),
-        ("portal_pick", reference::pick_name(args.portal_pick).into()),
-        ("portal_weight", args.portal_weight.map_or("scene".into(), |w| w.to_string())),
-        ("seed", settings.seed.to_string()),
-        ("spp_total", total_spp.to_string()),
-        ("pass", args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
-    ];
-    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
-}
-
-/// Maps the rows of one chunk of passes onto the render's bar.
-struct ChunkProgress<'a> {
-    bar: &'a BarProgress,
-    /// Row-passes finished before this chunk.
-    base: u64,
-    /// Passes in this chunk (row-passes per finished row).
-    per_row: u64,
-    /// Row-passes of the whole render.
-    total: u64,
-}
-
-impl Progress for ChunkProgress<'_> {
-    fn rows_done(&self, done: u64, _total: u64, rays: u64) {
-        self.bar.rows_done(self.base + done * self.per_row, self.total, rays);
-    }
-}
-
-/// Checks that `output` ends in .exr or .png.
-fn output_kind(output: &Path) -> Result<()> {
-    match output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("exr" | "png") => Ok(()),
-        _ => bail!("output {} must end in .exr or .png", output.display()),
-    }
-}
-
-fn default_output(args: &RenderArgs) -> PathBuf {
-    match &args.scene {
-        Some(s) if !args.demo => PathBuf::from(s.file_stem().unwrap_or_default()).with_extension("exr"),
-        _ => PathBuf::from("demo.exr"),
-    }
-}
-
-/// Writes the EXR (with `attributes` in its header) and its PNG preview, or only a PNG.
-fn write_outputs(output: &Path, image: &skyport::film::Image, exposure: f32, attributes: &[(String, String)]) -> Result<()> {
-    let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    match ext.as_str() {
-        "exr" => {
-            let attributes: Vec<(&str, String)> = attributes.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-            image_io::write_exr_with_attributes(output, image.width, image.height, &image.pixels, &attributes)?;
-            image_io::write_png(&output.with_extension("png"), image.width, image.height, &image.pixels, exposure)?;
-        }
-        "png" => image_io::write_png(output, image.width, image.height, &image.pixels, exposure)?,
-        _ => bail!("output {} must end in .exr or .png", output.display()),
-    }
-    Ok(())
-}
-
-fn run_compare(args: CompareArgs) -> Result<()> {
-    let (aw, ah, a) = image_io::read_rgb(&args.image)?;
-    let (bw, bh, b) = image_io::read_rgb(&args.reference)?;
-    if (aw, ah) != (bw, bh) {
-        bail!("{} is {aw}x{ah} but the reference {} is {bw}x{bh}", args.image.display(), args.reference.display());
-    }
-    let m = compare(&a, &b).map_err(anyhow::Error::msg)?;
-    println!("MSE        {:.6e}", m.mse);
-    println!("RMSE       {:.6e}", m.rmse);
-    println!("relMSE     {:.6e}", m.rel_mse);
-    println!("mean ratio {:.6}", m.mean_ratio);
-    println!("non-finite {}", m.non_finite);
-    if let Some(path) = &args.error_map {
-        image_io::write_png(path, aw, ah, &error_map(&a, &b), 0.0)?;
-        eprintln!("wrote {}", path.display());
-    }
-    Ok(())
-}
-
-fn run_demo(args: DemoArgs) -> Result<()> {
-    check_resolution(args.width, args.height)?;
-    std::fs::create_dir_all(&args.output).with_context(|| format!("cannot create {}", args.output.display()))?;
-    let scene = Scene::build(demo_scene(args.width, args.height), &BuildOptions::default())?;
-    let samples_per_row = args.width as u64 * args.spp as u64;
-    let mut run = RunSettings { spp: args.reference_spp, seed: 1_000_003, threads: args.threads, pick: PortalPick::SolidAngleRadiance, portal_weight: DEFAULT_PORTAL_WEIGHT };
-    eprintln!("demo: a room lit by a uniform dome through a skylight, {}x{}; reference at {} spp", args.width, args.height, args.reference_spp);
-    let bar = BarProgress::new(args.quiet, args.width as u64 * args.reference_spp as u64);
-    let (reference, ref_stats) = render_strategy(&scene, DomeStrategy::PortalSolidAngle, &run, &bar).map_err(anyhow::Error::msg)?;
-    bar.finish();
-    eprintln!("reference rendered in {:.1} s", ref_stats.time.as_secs_f64());
-    run.spp = args.spp;
-    run.seed = 0;
-    let mut runs = Vec::new();
-    for strategy in [DomeStrategy::Dome, DomeStrategy::PortalArea, DomeStrategy::PortalSolidAngle] {
-        let bar = BarProgress::new(args.quiet, samples_per_row);
-        runs.push(run_strategy(&scene, strategy, &run, &reference, &bar).map_err(anyhow::Error::msg)?);
-        bar.finish();
-    }
-    let table = markdown_table(&runs);
-    println!("{table}");
-    std::fs::write(args.output.join("table.md"), &table)?;
-    for r in &runs {
-        image_io::write_png(&args.output.join(format!("{}.png", r.strategy.name())), r.image.width, r.image.height, &r.image.pixels, args.exposure)?;
-    }
-    image_io::write_exr(&args.output.join("reference.exr"), reference.width, reference.height, &reference.pixels)?;
-    let mut strip: Vec<&skyport::film::Image> = runs.iter().map(|r| &r.image).collect();
-    strip.push(&reference);
-    let strip = side_by_side(&strip, 4);
-    let path = args.output.join("comparison.png");
-    image_io::write_png(&path, strip.width, strip.height, &strip.pixels, args.exposure)?;
-    eprintln!(
-        "wrote {}: left to right {} at {} spp each, then the {}-spp reference",
-        path.display(),
-        runs.iter().map(|r| r.strategy.name()).collect::<Vec<_>>().join(", "),
-        args.spp,
-        args.reference_spp
-    );
-    Ok(())
-}
-
-fn check_resolution(w: u32, h: u32) -> Result<()> {
-    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
-        bail!("resolution {w}x{h} is outside 1..={MAX_SIDE} per side or {MAX_PIXELS} pixels");
-    }
-    Ok(())
-}
-
-/// indicatif progress in samples (updated per finished row), with the ray throughput so far.
-struct BarProgress {
-    bar: Option<ProgressBar>,
-    start: Instant,
-    samples_per_row: u64,
-}
-
-impl BarProgress {
-    fn new(quiet: bool, samples_per_row: u64) -> Self {
-        let bar = (!quiet).then(|| {
-            let b = ProgressBar::new(0);
-            b.set_style(
-                ProgressStyle::with_template("{bar:40} {percent:>3}% {human_pos}/{human_len} samples, ETA {eta} {msg}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            b.enable_steady_tick(Duration::from_millis(250));
-            b
-        });
-        Self { bar, start: Instant::now(), samples_per_row }
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
-    }
-}
-
-impl Progress for BarProgress {
-    fn rows_done(&self, done: u64, total: u64, rays: u64) {
-        if let Some(b) = &self.bar {
-            b.set_length(total * self.samples_per_row);
-            b.set_position(done * self.samples_per_row);
-            let secs = self.start.elapsed().as_secs_f64().max(1e-6);
-            b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
         }
     }
 }

@@ -146,3 +146,44 @@ impl Progress for RunsBar {
         }
     }
 }
+
+/// indicatif progress in samples (updated per finished row), with the ray throughput so far.
+pub struct BarProgress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    samples_per_row: u64,
+}
+
+impl BarProgress {
+    /// A bar of `samples_per_row` samples per finished row; hidden when `quiet`.
+    pub fn new(quiet: bool, samples_per_row: u64) -> Self {
+        let bar = (!quiet).then(|| {
+            let b = ProgressBar::new(0);
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {percent:>3}% {human_pos}/{human_len} samples, ETA {eta} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.enable_steady_tick(Duration::from_millis(250));
+            b
+        });
+        Self { bar, start: Instant::now(), samples_per_row }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for BarProgress {
+    fn rows_done(&self, done: u64, total: u64, rays: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total * self.samples_per_row);
+            b.set_position(done * self.samples_per_row);
+            let secs = self.start.elapsed().as_secs_f64().max(1e-6);
+            b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
+        }
+    }
+}

@@ -41,14 +41,14 @@ impl SceneArgs {
     pub fn build(&self) -> Result<Scene> {
         let mut desc = if self.demo {
             let (w, h) = (self.width.unwrap_or(DEMO_SIZE.0), self.height.unwrap_or(DEMO_SIZE.1));
-            crate::check_resolution(w, h)?;
+            crate::args::check_resolution(w, h)?;
             demo_scene(w, h)
         } else {
             let path = self.scene.as_ref().context("no scene given")?;
             mitsuba::load(path, &LoadOptions { defaults: self.defines()?, env_override: None })?
         };
         if let (Some(w), Some(h)) = (self.width, self.height) {
-            crate::check_resolution(w, h)?;
+            crate::args::check_resolution(w, h)?;
             desc.film.width = w;
             desc.film.height = h;
             desc.film.crop = None;

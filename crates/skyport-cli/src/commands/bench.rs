@@ -54,7 +54,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// How to pick among several portals: uniform, solid-angle or radiance.
-    #[arg(long, default_value = "radiance", value_parser = crate::parse_pick)]
+    #[arg(long, default_value = "radiance", value_parser = crate::args::parse_pick)]
     portal_pick: PortalPick,
     /// Probability of portal sampling in `mix` (default: the scene's, else the default).
     #[arg(long)]
@@ -74,7 +74,7 @@ pub fn strategies_for(names: &[String], scene: &Scene) -> Result<Vec<DomeStrateg
     }
     let mut out = Vec::new();
     for name in names {
-        let s = crate::parse_strategy(name.trim()).map_err(anyhow::Error::msg)?;
+        let s = crate::args::parse_strategy(name.trim()).map_err(anyhow::Error::msg)?;
         if s.uses_portals() && scene.portals.is_empty() {
             bail!("strategy {} samples portals, but the scene has none (use dome, or a scene with portals)", s.name());
         }
@@ -95,7 +95,7 @@ pub fn portal_weight(option: Option<f32>, scene: &Scene) -> Result<f32> {
 }
 
 /// Runs `skyport bench`.
-pub fn run_bench(args: BenchArgs) -> Result<()> {
+pub fn run(args: BenchArgs) -> Result<()> {
     let reference_path = args.reference.as_deref().ok_or_else(|| {
         anyhow!("bench needs a reference image: --reference REF.exr (render one with `skyport reference SCENE.xml --spp 1024 -o REF.exr`)")
     })?;

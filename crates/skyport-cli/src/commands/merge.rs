@@ -62,7 +62,7 @@ enum Data {
 }
 
 /// Runs `skyport merge`.
-pub fn run_merge(args: MergeArgs) -> Result<()> {
+pub fn run(args: MergeArgs) -> Result<()> {
     if !args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
         bail!("the merged image {} must be an .exr file", args.output.display());
     }
@@ -91,7 +91,7 @@ pub fn run_merge(args: MergeArgs) -> Result<()> {
     attributes.push(("skyport.samples".into(), format_ranges(&ranges)));
     attributes.push(("skyport.spp".into(), counts.0.to_string()));
     attributes.push(("skyport.spp_max".into(), counts.1.to_string()));
-    crate::write_outputs(&args.output, &image, args.exposure, &attributes)?;
+    crate::output::write_outputs(&args.output, &image, args.exposure, &attributes)?;
     eprintln!(
         "merged {} renders ({}): samples {}, {} spp{} -> {}",
         inputs.len(),

@@ -18,7 +18,7 @@ use skyport::image_io;
 use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::render::{image_size, render_passes};
 
-use crate::bench::{portal_weight, strategies_for};
+use crate::commands::bench::{portal_weight, strategies_for};
 use crate::checkpoint::{state_path, State};
 use crate::progress::{RunsBar, Work};
 use crate::scene_args::SceneArgs;
@@ -51,7 +51,7 @@ pub struct ReferenceArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// How to pick among several portals: uniform, solid-angle or radiance.
-    #[arg(long, default_value = "radiance", value_parser = crate::parse_pick)]
+    #[arg(long, default_value = "radiance", value_parser = crate::args::parse_pick)]
     portal_pick: PortalPick,
     /// Probability of portal sampling in `mix` (default: the scene's, else the default).
     #[arg(long)]
@@ -74,7 +74,7 @@ pub(crate) fn pick_name(p: PortalPick) -> &'static str {
 }
 
 /// Runs `skyport reference`.
-pub fn run_reference(args: ReferenceArgs) -> Result<()> {
+pub fn run(args: ReferenceArgs) -> Result<()> {
     if args.spp == 0 || args.pass_spp == 0 {
         bail!("--spp and --pass-spp must be at least 1");
     }

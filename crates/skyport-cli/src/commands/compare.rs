@@ -1,0 +1,38 @@
+//! `skyport compare`: an image against a reference, as numbers and an error map.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::Args;
+use skyport::compare::{compare, error_map};
+use skyport::image_io;
+
+use crate::measure::print_metrics;
+
+/// Options of `skyport compare`.
+#[derive(Args)]
+pub struct CompareArgs {
+    /// The image to measure.
+    image: PathBuf,
+    /// The reference image.
+    reference: PathBuf,
+    /// Write a false-colour map of the per-pixel relative error (PNG).
+    #[arg(long)]
+    error_map: Option<PathBuf>,
+}
+
+/// Runs `skyport compare`.
+pub fn run(args: CompareArgs) -> Result<()> {
+    let (aw, ah, a) = image_io::read_rgb(&args.image)?;
+    let (bw, bh, b) = image_io::read_rgb(&args.reference)?;
+    if (aw, ah) != (bw, bh) {
+        bail!("{} is {aw}x{ah} but the reference {} is {bw}x{bh}", args.image.display(), args.reference.display());
+    }
+    let m = compare(&a, &b).map_err(anyhow::Error::msg)?;
+    print_metrics(&m);
+    if let Some(path) = &args.error_map {
+        image_io::write_png(path, aw, ah, &error_map(&a, &b), 0.0)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
