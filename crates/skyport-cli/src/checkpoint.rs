@@ -131,12 +131,17 @@ impl State {
     }
 
     /// Checks that the state (read from `path`) was made with the `wanted` settings (raw
-    /// values, compared escaped as stored); the error lists every difference.
+    /// values, compared escaped as stored); the error lists every difference. A key the state
+    /// lacks matches an option not given (`scene` or empty): states of `skyport reference`
+    /// from before it took `--env`, `--camera`, `--portal` and `--max-depth` continue.
     pub fn check_identity(&self, path: &Path, wanted: &[(String, String)]) -> Result<()> {
         let diffs: Vec<String> = wanted
             .iter()
             .map(|(k, v)| (k, v.escape_default().to_string()))
-            .filter(|(k, v)| self.get(k) != Some(v.as_str()))
+            .filter(|(k, v)| match self.get(k) {
+                Some(saved) => saved != v,
+                None => !(v.is_empty() || v == "scene"),
+            })
             .map(|(k, v)| format!("{k} was '{}', now '{v}'", self.get(k).unwrap_or("")))
             .collect();
         if !diffs.is_empty() {
@@ -251,6 +256,12 @@ mod tests {
         let other = vec![("seed".to_string(), "8".to_string())];
         let err = back.check_identity(Path::new("s"), &other).unwrap_err().to_string();
         assert!(err.contains("seed was '7', now '8'"), "{err}");
+        // A key the state lacks (an older skyport's) stands for the option not given.
+        let newer = [identity.clone(), vec![("env".to_string(), "scene".to_string()), ("portals".to_string(), String::new())]].concat();
+        assert!(back.check_identity(Path::new("s"), &newer).is_ok());
+        let given = [identity.clone(), vec![("env".to_string(), "constant:1".to_string())]].concat();
+        let err = back.check_identity(Path::new("s"), &given).unwrap_err().to_string();
+        assert!(err.contains("env was '', now 'constant:1'"), "{err}");
         let bytes = state.to_bytes();
         assert!(is_state(&bytes));
         for bad in [&bytes[..bytes.len() - 1], b"skyport state 2\nfirst=x\nend\n", b"skyport state 1\nend\n", b"garbage"] {

@@ -16,7 +16,6 @@ mod measure;
 mod output;
 mod plot;
 mod progress;
-mod scene_args;
 mod strip;
 mod timed;
 

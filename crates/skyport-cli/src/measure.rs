@@ -1,5 +1,6 @@
-//! Reading a reference image and reporting an image's error against it (`bench`, and
-//! `render --reference`).
+//! References and measuring against them: the seed references are rendered with (`reference`,
+//! `demo`), reading a reference image and reporting an image's error against it (`bench`,
+//! `render --reference`, `compare`).
 
 use std::path::Path;
 
@@ -8,6 +9,10 @@ use skyport::compare::ErrorMetrics;
 use skyport::film::Image;
 use skyport::image_io;
 use skyport::Rgb;
+
+/// Seed of references: unlike the default of `render` and `bench` (0), so that a reference
+/// never shares random streams with the images measured against it.
+pub const REFERENCE_SEED: u64 = 1_000_003;
 
 /// Reads the reference image at `path` (any format `compare` reads; EXR for real use) and
 /// checks that it is `size` pixels, with a message naming both sizes otherwise.

@@ -73,7 +73,7 @@ fn table_numbers_equal_compare_on_the_written_images() {
 fn plot_and_strip_are_pngs_of_the_expected_size() {
     let dir = scratch("pictures");
     let reference = reference(&dir, 8);
-    let out = bench(&dir, &reference, &["--strategies", "dome,portal-solid-angle", "--spp", "1,2,4"]);
+    let out = bench(&dir, &reference, &["--dome-sampling", "dome,portal-solid-angle", "--spp", "1,2,4"]);
     assert_eq!(size(&out.join("convergence.png")), (1400, 560));
     // Three columns (two strategies and the reference) of 32 px with 6 px gaps; a 58 px label
     // band above the image and error-map rows of 24 px.
@@ -137,11 +137,51 @@ fn bad_bench_arguments_fail_clearly() {
     refused(&run(&[]), &["--reference", "skyport reference"]);
     refused(&run(&["--reference", "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr", "does not exist"]);
     refused(&sized("16", "12", &["--reference", s(&reference)]), &["32x24", "16x12"]);
-    refused(&run(&["--reference", s(&reference), "--strategies", "dome,portals"]), &["unknown dome sampling 'portals'", "portal-solid-angle"]);
+    let unknown = run(&["--reference", s(&reference), "--dome-sampling", "dome,portals"]);
+    let stderr = String::from_utf8_lossy(&unknown.stderr);
+    assert_eq!(unknown.status.code(), Some(2), "clap rejects it:\n{stderr}");
+    assert!(stderr.contains("unknown dome sampling 'portals'") && stderr.contains("portal-solid-angle"), "{stderr}");
     refused(&run(&["--reference", s(&reference), "--time-budget", "10parsecs"]), &["--time-budget", "10parsecs", "unit"]);
     refused(&run(&["--reference", s(&reference), "--time-budget", "0s"]), &["positive"]);
     refused(&run(&["--reference", s(&reference), "--spp", "0"]), &["at least 1"]);
     let not_an_image = dir.join("ref.txt");
     std::fs::write(&not_an_image, "not an image").unwrap();
     refused(&run(&["--reference", s(&not_an_image)]), &["ref.txt"]);
+}
+
+/// A scene fixture of the library's tests.
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../skyport/tests/fixtures").join(name)
+}
+
+#[test]
+fn reference_and_bench_read_every_scene_format() {
+    let dir = scratch("formats");
+    // pbrt-v4: the reference is the plain render of the same options, bit for bit.
+    let pbrt = fixture("pbrt/box-room.pbrt");
+    let size = ["--width", "16", "--height", "12"];
+    let reference = dir.join("pbrt-ref.exr");
+    ok(&skyport(&[&["reference", s(&pbrt), "--spp", "3", "--max-depth", "3", "--quiet", "-o", s(&reference)][..], &size].concat()));
+    let plain = dir.join("pbrt-plain.exr");
+    ok(&skyport(&[&["render", s(&pbrt), "--spp", "3", "--max-depth", "3", "--seed", "1000003", "--quiet", "-o", s(&plain)][..], &size].concat()));
+    assert_eq!(pixels(&reference), pixels(&plain), "reference of a pbrt scene != its render");
+    let out = dir.join("pbrt-bench");
+    ok(&skyport(&[&["bench", s(&pbrt), "--max-depth", "3", "--reference", s(&reference), "--spp", "1", "--quiet", "-o", s(&out)][..], &size].concat()));
+    assert!(std::fs::read_to_string(out.join("table.csv")).unwrap().contains("1spp,dome,1,"));
+
+    // A plain OBJ lit by --env, with a portal added on the command line.
+    let obj = fixture("quad.obj");
+    let portal = "0,0,1,1,0,1,1,1,1,0,1,1";
+    let reference = dir.join("obj-ref.exr");
+    let obj_reference = |env: &str| {
+        skyport(&[&["reference", s(&obj), "--env", env, "--portal", portal, "--dome-sampling", "portal-solid-angle", "--spp", "2", "--quiet", "-o", s(&reference)][..], &size].concat())
+    };
+    ok(&obj_reference("constant:1"));
+    let out = dir.join("obj-bench");
+    let bench = [&["bench", s(&obj), "--env", "constant:1", "--portal", portal, "--dome-sampling", "dome,portal-area", "--reference", s(&reference)][..], &["--spp", "1", "--quiet", "-o", s(&out)], &size].concat();
+    ok(&skyport(&bench));
+    let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
+    assert!(csv.contains("1spp,dome,1,") && csv.contains("1spp,portal-area,1,"), "{csv}");
+    // The reference's state names the dome: another --env does not continue it.
+    refused(&obj_reference("constant:2"), &["env was 'constant:1', now 'constant:2'", "--restart"]);
 }

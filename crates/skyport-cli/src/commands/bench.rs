@@ -6,16 +6,14 @@ use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, RunSettings, StrategyRun};
+use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, StrategyRun};
 use skyport::image_io;
-use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
-use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::render::image_size;
-use skyport::scene::Scene;
 
+use crate::args::sampling::SamplingArgs;
+use crate::args::scene::SceneArgs;
 use crate::measure::read_reference;
 use crate::progress::{RunsBar, Work};
-use crate::scene_args::SceneArgs;
 use crate::timed::parse_duration;
 use crate::{plot, strip};
 
@@ -24,16 +22,17 @@ const DEFAULT_SPP: [u32; 4] = [4, 8, 16, 32];
 
 /// Options of `skyport bench`.
 #[derive(Args, Debug)]
+#[command(mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: all the scene supports). The first is the baseline of the ratio columns")))]
 pub struct BenchArgs {
+    /// The scene and what to change in it.
     #[command(flatten)]
     scene: SceneArgs,
+    /// How the dome is sampled.
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// The converged image to measure every run against (make one with `skyport reference`).
     #[arg(long)]
     reference: Option<PathBuf>,
-    /// Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix,
-    /// auto (default: all the scene supports). The first is the baseline of the ratio columns.
-    #[arg(long, value_delimiter = ',')]
-    strategies: Vec<String>,
     /// Samples per pixel, comma-separated (default 4,8,16,32 unless --time-budget is given).
     #[arg(long, value_delimiter = ',')]
     spp: Vec<u32>,
@@ -53,45 +52,12 @@ pub struct BenchArgs {
     /// Worker threads (default: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// How to pick among several portals: uniform, solid-angle or radiance.
-    #[arg(long, default_value = "radiance", value_parser = crate::args::parse_pick)]
-    portal_pick: PortalPick,
-    /// Probability of portal sampling in `mix` (default: the scene's, else the default).
-    #[arg(long)]
-    portal_weight: Option<f32>,
     /// Exposure of the images in the strip, in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
     /// Do not show a progress bar.
     #[arg(long)]
     quiet: bool,
-}
-
-/// Parses `--strategies` and checks them against the scene; empty means all it supports.
-pub fn strategies_for(names: &[String], scene: &Scene) -> Result<Vec<DomeStrategy>> {
-    if names.is_empty() {
-        return Ok(applicable_strategies(scene));
-    }
-    let mut out = Vec::new();
-    for name in names {
-        let s = crate::args::parse_strategy(name.trim()).map_err(anyhow::Error::msg)?;
-        if s.uses_portals() && scene.portals.is_empty() {
-            bail!("strategy {} samples portals, but the scene has none (use dome, or a scene with portals)", s.name());
-        }
-        if !out.contains(&s) {
-            out.push(s);
-        }
-    }
-    Ok(out)
-}
-
-/// The portal weight of `mix`: the option, else the scene's, else the default; in [0, 1].
-pub fn portal_weight(option: Option<f32>, scene: &Scene) -> Result<f32> {
-    let w = option.or(scene.settings.portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
-    if !(0.0..=1.0).contains(&w) {
-        bail!("portal weight {w} is outside [0, 1]");
-    }
-    Ok(w)
 }
 
 /// Runs `skyport bench`.
@@ -110,8 +76,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let scene = args.scene.build()?;
     let (width, height) = image_size(&scene);
     let reference = read_reference(reference_path, (width, height))?;
-    let strategies = strategies_for(&args.strategies, &scene)?;
-    let run = RunSettings { spp: args.pass_spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight: portal_weight(args.portal_weight, &scene)? };
+    let strategies = args.sampling.strategies(&scene, || applicable_strategies(&scene))?;
+    let run = args.sampling.run_settings(&scene, args.pass_spp, args.seed, args.threads)?;
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("bench-output").join(args.scene.stem()));
     let images = output.join("images");
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;

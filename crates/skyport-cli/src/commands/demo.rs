@@ -12,7 +12,7 @@ use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::scene::{BuildOptions, Scene};
 
-use crate::args::check_resolution;
+use crate::args::scene::check_resolution;
 use crate::progress::BarProgress;
 
 /// Options of `skyport demo`.

@@ -13,34 +13,33 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use clap::Args;
-use skyport::experiment::{render_settings, RunSettings};
+use skyport::experiment::render_settings;
 use skyport::image_io;
-use skyport::integrator::{DomeStrategy, PortalPick};
+use skyport::integrator::DomeStrategy;
 use skyport::render::{image_size, render_passes};
 
-use crate::commands::bench::{portal_weight, strategies_for};
+use crate::args::sampling::{one_strategy, pick_name, SamplingArgs};
+use crate::args::scene::SceneArgs;
 use crate::checkpoint::{state_path, State};
+use crate::measure::REFERENCE_SEED;
 use crate::progress::{RunsBar, Work};
-use crate::scene_args::SceneArgs;
-
-/// Seed of references: unlike the default of `render` and `bench` (0), so that a reference
-/// never shares random streams with the images measured against it.
-pub const REFERENCE_SEED: u64 = 1_000_003;
 
 /// Options of `skyport reference`.
 #[derive(Args, Debug)]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")))]
 pub struct ReferenceArgs {
+    /// The scene and what to change in it.
     #[command(flatten)]
     scene: SceneArgs,
+    /// How the dome is sampled.
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// Samples per pixel of the finished reference.
     #[arg(long)]
     spp: u32,
     /// Output image (OpenEXR; default <scene stem>-ref.exr). The state goes beside it.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Strategy (default: auto when the scene has portals, else dome).
-    #[arg(long)]
-    strategy: Option<String>,
     /// Samples per pixel of one pass (a save point); does not change the image.
     #[arg(long, default_value_t = 16)]
     pass_spp: u32,
@@ -50,27 +49,12 @@ pub struct ReferenceArgs {
     /// Worker threads (default: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// How to pick among several portals: uniform, solid-angle or radiance.
-    #[arg(long, default_value = "radiance", value_parser = crate::args::parse_pick)]
-    portal_pick: PortalPick,
-    /// Probability of portal sampling in `mix` (default: the scene's, else the default).
-    #[arg(long)]
-    portal_weight: Option<f32>,
     /// Ignore an existing state and start from zero samples.
     #[arg(long)]
     restart: bool,
     /// Do not show a progress bar.
     #[arg(long)]
     quiet: bool,
-}
-
-/// The command-line name of a portal pick (`--portal-pick`).
-pub(crate) fn pick_name(p: PortalPick) -> &'static str {
-    match p {
-        PortalPick::Uniform => "uniform",
-        PortalPick::SolidAngle => "solid-angle",
-        PortalPick::SolidAngleRadiance => "radiance",
-    }
 }
 
 /// Runs `skyport reference`.
@@ -83,12 +67,9 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         bail!("the reference {} must be an .exr file (it keeps the float values)", output.display());
     }
     let scene = args.scene.build()?;
-    let strategy = match &args.strategy {
-        Some(name) => strategies_for(std::slice::from_ref(name), &scene)?[0],
-        None => DomeStrategy::default_for(!scene.portals.is_empty()),
-    };
-    let run = RunSettings { spp: 1, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight: portal_weight(args.portal_weight, &scene)? };
-    let mut identity: Vec<(String, String)> = args.scene.identity().into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    let strategy = args.sampling.strategies(&scene, || vec![DomeStrategy::default_for(!scene.portals.is_empty())])?[0];
+    let run = args.sampling.run_settings(&scene, 1, args.seed, args.threads)?;
+    let mut identity = args.scene.identity();
     identity.extend([
         ("strategy".to_string(), strategy.name().to_string()),
         ("seed".into(), run.seed.to_string()),

@@ -6,28 +6,26 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
 use clap::Args;
-use skyport::experiment::{render_settings, RunSettings};
-use skyport::geometry::AccelKind;
-use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
-use skyport::integrator::{DomeStrategy, PortalPick};
+use skyport::experiment::render_settings;
+use skyport::integrator::DomeStrategy;
 use skyport::render::{Progress, RenderSettings};
-use skyport::scene::{BuildOptions, Scene};
 
-use crate::args::{check_resolution, load_description, parse_pick, parse_strategy};
-use crate::commands::reference;
+use crate::args::sampling::{one_strategy, pick_name, SamplingArgs};
+use crate::args::scene::SceneArgs;
 use crate::output::{output_kind, write_outputs};
 use crate::progress::BarProgress;
 use crate::{checkpoint, interrupt, measure, progress, timed};
 
 /// Options of `skyport render`.
 #[derive(Args)]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")))]
 pub struct RenderArgs {
-    /// The scene file: Mitsuba XML (0.6 or 3.x dialect), pbrt-v4 (.pbrt), or a mesh (.obj, .ply, .gltf, .glb; light it with --env).
-    #[arg(required_unless_present = "demo")]
-    pub scene: Option<PathBuf>,
-    /// Render the built-in demo scene (a room lit through a skylight) instead of a file.
-    #[arg(long, conflicts_with = "scene")]
-    pub demo: bool,
+    /// The scene and what to change in it.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// How the dome is sampled.
+    #[command(flatten)]
+    pub sampling: SamplingArgs,
     /// Output image (.exr, linear float; a .png preview is written beside it).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -40,45 +38,6 @@ pub struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Image width in pixels (overrides the scene's film; give with --height).
-    #[arg(long, requires = "height")]
-    pub width: Option<u32>,
-    /// Image height in pixels.
-    #[arg(long, requires = "width")]
-    pub height: Option<u32>,
-    /// Longest path (Mitsuba's max_depth: 1 = emitters only, 2 = direct light, -1 = unbounded).
-    #[arg(long, allow_negative_numbers = true)]
-    pub max_depth: Option<i32>,
-    /// The dome: a lat-long image FILE or constant:R (constant:R,G,B); replaces the scene's
-    /// environment (or stands in for `sunsky`) and lights plain .obj/.ply/.gltf/.glb meshes.
-    #[arg(long, value_name = "FILE|constant:R")]
-    pub env: Option<PathBuf>,
-    /// Camera as eye,target,up,fov (ten numbers, vertical fov in degrees); replaces the scene's.
-    #[arg(long, value_name = "EYE,TARGET,UP,FOV", allow_negative_numbers = true)]
-    pub camera: Option<String>,
-    /// Set a scene <default> parameter, e.g. -D spp=16.
-    #[arg(short = 'D', value_name = "NAME=VALUE")]
-    pub define: Vec<String>,
-    /// How next-event estimation samples the dome: dome, portal-area, portal-solid-angle,
-    /// portal-masked, mix or auto (default: auto when the scene has portals, else dome).
-    #[arg(long, value_parser = parse_strategy)]
-    pub dome_sampling: Option<DomeStrategy>,
-    /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else
-    /// the measured default).
-    #[arg(long)]
-    pub portal_weight: Option<f32>,
-    /// How to pick among several portals: uniform, solid-angle or radiance (solid angle
-    /// times the dome radiance seen through the portal).
-    #[arg(long, default_value = "radiance", value_parser = parse_pick)]
-    pub portal_pick: PortalPick,
-    /// Add a portal: four corners x0,y0,z0,...,x3,y3,z3, counter-clockwise seen from inside
-    /// (normal into the room). May be repeated.
-    #[arg(long, value_name = "12 NUMBERS", allow_negative_numbers = true)]
-    pub portal: Vec<String>,
-    /// Acceleration structure: obvhs (default, pure Rust) or embree (a build with
-    /// `--features embree`, which needs libembree-dev).
-    #[arg(long, default_value = "obvhs")]
-    pub accel: AccelKind,
     /// Exposure of the PNG preview in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
@@ -134,32 +93,14 @@ fn pass_range(spp: u32, (i, n): (u32, u32)) -> Result<std::ops::Range<u32>> {
 /// Runs `skyport render`.
 pub fn run(args: RenderArgs) -> Result<()> {
     let t_load = Instant::now();
-    let mut desc = load_description(&args)?;
-    let build_options = BuildOptions { accel: args.accel };
-    if let (Some(w), Some(h)) = (args.width, args.height) {
-        check_resolution(w, h)?;
-        desc.film.width = w;
-        desc.film.height = h;
-        desc.film.crop = None;
-    }
-    if let Some(d) = args.max_depth {
-        desc.integrator.max_depth = d;
-    }
-    let scene = Scene::build(desc, &build_options)?;
+    let scene = args.scene.build()?;
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
-    let strategy = args.dome_sampling.unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
+    let strategy = args.sampling.dome_sampling.first().copied().unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
     if strategy.uses_portals() && scene.portals.is_empty() {
         eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
     }
-    let portal_weight = args.portal_weight.or(scene.settings.portal_weight).unwrap_or(DEFAULT_PORTAL_WEIGHT);
-    if !(0.0..=1.0).contains(&portal_weight) {
-        bail!("portal weight {portal_weight} is outside [0, 1]");
-    }
-    for w in &scene.warnings {
-        eprintln!("warning: {w}");
-    }
-    let run = RunSettings { spp, seed: args.seed, threads: args.threads, pick: args.portal_pick, portal_weight };
+    let run = args.sampling.run_settings(&scene, spp, args.seed, args.threads)?;
     let (setup_start, setup_cpu) = (Instant::now(), skyport::render::process_cpu_time());
     let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
     let ds = &settings.integrator.dome_sampling;
@@ -300,38 +241,17 @@ fn initial_state(resume: Option<&Path>, identity: &[(String, String)], first: u3
 /// render must match) and, prefixed with `skyport.`, in the EXR header (merged passes must
 /// match, but for `pass`).
 fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32) -> Vec<(String, String)> {
-    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string();
-    let scene = match &args.scene {
-        Some(p) if !args.demo => canonical(p),
-        _ => "demo".into(),
-    };
-    let env = match &args.env {
-        Some(e) if e.to_str().is_some_and(|t| t.starts_with("constant:")) => e.display().to_string(),
-        Some(e) => canonical(e),
-        None => "scene".into(),
-    };
-    let size = match (args.width, args.height) {
-        (Some(w), Some(h)) => format!("{w}x{h}"),
-        _ => "scene".into(),
-    };
     let ds = &settings.integrator.dome_sampling;
-    let pairs = [
-        ("scene", scene),
-        ("size", size),
-        ("defines", args.define.join(" ")),
-        ("env", env),
-        ("camera", args.camera.clone().unwrap_or_else(|| "scene".into())),
-        ("portals", args.portal.join(" ")),
-        ("max_depth", args.max_depth.map_or("scene".into(), |d| d.to_string())),
-        ("accel", args.accel.name().into()),
-        ("strategy", ds.strategy().name().into()),
-        ("portal_pick", reference::pick_name(args.portal_pick).into()),
-        ("portal_weight", args.portal_weight.map_or("scene".into(), |w| w.to_string())),
-        ("seed", settings.seed.to_string()),
-        ("spp_total", total_spp.to_string()),
-        ("pass", args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
-    ];
-    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    let mut pairs = args.scene.identity();
+    pairs.extend([
+        ("strategy".to_string(), ds.strategy().name().to_string()),
+        ("portal_pick".into(), pick_name(args.sampling.portal_pick).into()),
+        ("portal_weight".into(), args.sampling.portal_weight.map_or("scene".into(), |w| w.to_string())),
+        ("seed".into(), settings.seed.to_string()),
+        ("spp_total".into(), total_spp.to_string()),
+        ("pass".into(), args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
+    ]);
+    pairs
 }
 
 /// Maps the rows of one chunk of passes onto the render's bar.
@@ -353,9 +273,9 @@ impl Progress for ChunkProgress<'_> {
 
 /// The output when `-o` is not given: the scene file's stem, or `demo`, as EXR.
 fn default_output(args: &RenderArgs) -> PathBuf {
-    match &args.scene {
-        Some(s) if !args.demo => PathBuf::from(s.file_stem().unwrap_or_default()).with_extension("exr"),
-        _ => PathBuf::from("demo.exr"),
+    match args.scene.file() {
+        Some(s) => PathBuf::from(s.file_stem().unwrap_or_default()).with_extension("exr"),
+        None => PathBuf::from("demo.exr"),
     }
 }
 

@@ -1,0 +1,94 @@
+//! How next-event estimation samples the dome: `--dome-sampling`, `--portal-weight` and
+//! `--portal-pick`, the same in every command. `bench` and `demo` compare several strategies
+//! (a comma-separated list); `render` and `reference` take one (see [`one_strategy`]).
+
+use anyhow::{bail, Result};
+use clap::Args;
+use skyport::experiment::RunSettings;
+use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
+use skyport::integrator::{DomeStrategy, PortalPick};
+use skyport::scene::Scene;
+
+/// The command-line names of the portal picks.
+const PICKS: [(&str, PortalPick); 3] =
+    [("uniform", PortalPick::Uniform), ("solid-angle", PortalPick::SolidAngle), ("radiance", PortalPick::SolidAngleRadiance)];
+
+/// The dome sampling options.
+#[derive(Args, Debug)]
+pub struct SamplingArgs {
+    /// How next-event estimation samples the dome, comma-separated: dome, portal-area,
+    /// portal-solid-angle, portal-masked, mix or auto.
+    #[arg(long, value_name = "STRATEGY", value_delimiter = ',', value_parser = parse_strategy)]
+    pub dome_sampling: Vec<DomeStrategy>,
+    /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else the
+    /// measured default).
+    #[arg(long)]
+    pub portal_weight: Option<f32>,
+    /// How to pick among several portals: uniform, solid-angle or radiance (solid angle
+    /// times the dome radiance seen through the portal).
+    #[arg(long, default_value = "radiance", value_parser = parse_pick)]
+    pub portal_pick: PortalPick,
+}
+
+/// `--dome-sampling` of a command that renders with one strategy: one name, not a list, and
+/// that command's `help`. For `#[command(mut_arg("dome_sampling", |a| one_strategy(a, ...)))]`.
+pub fn one_strategy(arg: clap::Arg, help: &'static str) -> clap::Arg {
+    arg.value_delimiter(None).action(clap::ArgAction::Set).help(help)
+}
+
+impl SamplingArgs {
+    /// The strategies given, checked against the scene (a portal strategy needs portals) and
+    /// without repeats; `default` when none is given.
+    pub fn strategies(&self, scene: &Scene, default: impl FnOnce() -> Vec<DomeStrategy>) -> Result<Vec<DomeStrategy>> {
+        if self.dome_sampling.is_empty() {
+            return Ok(default());
+        }
+        let mut out = Vec::new();
+        for &s in &self.dome_sampling {
+            if s.uses_portals() && scene.portals.is_empty() {
+                bail!("--dome-sampling {} samples portals, but the scene has none (use dome, or add --portal)", s.name());
+            }
+            if !out.contains(&s) {
+                out.push(s);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The portal weight of `mix`: `--portal-weight`, else the scene's `portal_weight`, else
+    /// [`DEFAULT_PORTAL_WEIGHT`]; in [0, 1].
+    pub fn portal_weight(&self, scene: &Scene) -> Result<f32> {
+        let given = self.portal_weight.map(|w| (w, "--portal-weight"));
+        let Some((w, from)) = given.or(scene.settings.portal_weight.map(|w| (w, "the scene's portal_weight"))) else {
+            return Ok(DEFAULT_PORTAL_WEIGHT);
+        };
+        if !(0.0..=1.0).contains(&w) {
+            bail!("{from} {w} is outside [0, 1]");
+        }
+        Ok(w)
+    }
+
+    /// The settings of renders of `scene` with these options.
+    pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
+        Ok(RunSettings { spp, seed, threads, pick: self.portal_pick, portal_weight: self.portal_weight(scene)? })
+    }
+}
+
+/// Parses a `--dome-sampling` name.
+pub fn parse_strategy(s: &str) -> Result<DomeStrategy, String> {
+    DomeStrategy::from_name(s.trim()).ok_or_else(|| {
+        let names: Vec<_> = DomeStrategy::ALL.iter().map(|s| s.name()).collect();
+        format!("unknown dome sampling '{s}' (one of: {})", names.join(", "))
+    })
+}
+
+/// Parses a `--portal-pick` name.
+pub fn parse_pick(s: &str) -> Result<PortalPick, String> {
+    let names: Vec<&str> = PICKS.iter().map(|(name, _)| *name).collect();
+    PICKS.iter().find(|(name, _)| *name == s).map(|&(_, pick)| pick).ok_or_else(|| format!("unknown portal pick '{s}' (one of: {})", names.join(", ")))
+}
+
+/// The command-line name of a portal pick (`--portal-pick`).
+pub fn pick_name(pick: PortalPick) -> &'static str {
+    PICKS.iter().find(|(_, p)| *p == pick).map_or("radiance", |(name, _)| name)
+}
