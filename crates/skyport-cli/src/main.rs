@@ -36,8 +36,9 @@ enum Command {
     Render(render::RenderArgs),
     /// Compare an image against a reference: MSE, RMSE, relMSE, mean ratio, non-finite pixels.
     Compare(compare::CompareArgs),
-    /// The built-in demo: dome versus portal sampling at equal samples, each measured
-    /// against a converged reference, as a table and side-by-side pictures.
+    /// The built-in demo (or any scene): dome versus portal sampling at equal samples, each
+    /// measured against a converged reference, as a table and bench's labelled strip of
+    /// images and error maps.
     Demo(demo::DemoArgs),
     /// Compare strategies against a reference at equal samples and equal time: tables (MD,
     /// CSV), a convergence plot and a labelled strip of images and error maps.

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{ok, ok_stdout, refused, scratch, skyport};
+use common::{ok, ok_stdout, refused, s, scratch, size, skyport};
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -104,4 +104,24 @@ fn compare_size_mismatch() {
     skyport::image_io::write_exr(&b, 2, 4, &[skyport::Rgb::ONE; 8]).unwrap();
     refused(&skyport(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]), &["4x4", "2x4"]);
     refused(&skyport(&["compare", a.to_str().unwrap(), "/nonexistent/ref.exr"]), &["/nonexistent/ref.exr"]);
+}
+
+#[test]
+fn demo_draws_the_labelled_strip_of_bench() {
+    let dir = scratch("demo-strip");
+    let out = dir.join("demo");
+    let stdout = ok_stdout(&skyport(&["demo", "--width", "16", "--height", "12", "--spp", "1", "--reference-spp", "2", "--quiet", "-o", s(&out)]));
+    assert!(stdout.contains("| portal-solid-angle |"), "{stdout}");
+    // Dome, portal area, portal solid angle and the reference: four columns of 16 px with 6 px
+    // gaps; a 58 px label band above the image and error-map rows of 12 px.
+    assert_eq!(size(&out.join("comparison.png")), (4 * 16 + 5 * 6, 58 + 2 * 12 + 3 * 6));
+    for name in ["table.md", "dome.png", "portal-area.png", "portal-solid-angle.png", "reference.exr"] {
+        assert!(out.join(name).exists(), "no {name}");
+    }
+    // Any scene file: a pbrt scene without portals compares what it supports (dome sampling).
+    let pbrt = Path::new(env!("CARGO_MANIFEST_DIR")).join("../skyport/tests/fixtures/pbrt/box-room.pbrt");
+    let args = ["demo", s(&pbrt), "--width", "16", "--height", "12", "--spp", "1", "--reference-spp", "2", "--quiet", "-o", s(&out)];
+    ok(&skyport(&args));
+    assert_eq!(size(&out.join("comparison.png")), (2 * 16 + 3 * 6, 58 + 2 * 12 + 3 * 6));
+    refused(&skyport(&[&args[..], &["--dome-sampling", "portal-area"]].concat()), &["--dome-sampling portal-area", "no", "--portal"]);
 }
