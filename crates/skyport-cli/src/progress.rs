@@ -1,5 +1,6 @@
-//! One progress bar over a sequence of renders (a bench's runs, a reference's passes): which
-//! run, and an ETA over all that is left.
+//! The progress bars: [`BarProgress`] over the samples of one render (`render`, `demo`), and
+//! [`RunsBar`], one bar over a sequence of renders (a bench's runs, a reference's passes):
+//! which run, and an ETA over all that is left.
 //!
 //! Runs are given as work up front: a number of pixel samples, or a time budget. The ETA of
 //! sample runs comes from the sample rate measured so far (over all finished and running

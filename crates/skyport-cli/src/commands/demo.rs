@@ -40,7 +40,8 @@ pub struct DemoArgs {
     /// Samples per pixel of each compared strategy.
     #[arg(long, default_value_t = 32)]
     spp: u32,
-    /// Samples per pixel of the reference (portal solid-angle sampling, another seed).
+    /// Samples per pixel of the reference (portal solid-angle sampling, or dome sampling in a
+    /// scene without portals; another seed).
     #[arg(long, default_value_t = 512)]
     reference_spp: u32,
     /// Worker threads (default: all cores).
