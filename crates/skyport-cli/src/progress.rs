@@ -1,5 +1,6 @@
-//! One progress bar over a sequence of renders (a bench's runs, a reference's passes): which
-//! run, and an ETA over all that is left.
+//! The progress bars: [`BarProgress`] over the samples of one render (`render`, `demo`), and
+//! [`RunsBar`], one bar over a sequence of renders (a bench's runs, a reference's passes):
+//! which run, and an ETA over all that is left.
 //!
 //! Runs are given as work up front: a number of pixel samples, or a time budget. The ETA of
 //! sample runs comes from the sample rate measured so far (over all finished and running
@@ -143,6 +144,47 @@ impl Progress for RunsBar {
                 s.run_fraction = done as f64 / total.max(1) as f64;
             }
             self.draw(&s);
+        }
+    }
+}
+
+/// indicatif progress in samples (updated per finished row), with the ray throughput so far.
+pub struct BarProgress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    samples_per_row: u64,
+}
+
+impl BarProgress {
+    /// A bar of `samples_per_row` samples per finished row; hidden when `quiet`.
+    pub fn new(quiet: bool, samples_per_row: u64) -> Self {
+        let bar = (!quiet).then(|| {
+            let b = ProgressBar::new(0);
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {percent:>3}% {human_pos}/{human_len} samples, ETA {eta} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.enable_steady_tick(Duration::from_millis(250));
+            b
+        });
+        Self { bar, start: Instant::now(), samples_per_row }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for BarProgress {
+    fn rows_done(&self, done: u64, total: u64, rays: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total * self.samples_per_row);
+            b.set_position(done * self.samples_per_row);
+            let secs = self.start.elapsed().as_secs_f64().max(1e-6);
+            b.set_message(format!("{:.2} Mrays/s", rays as f64 / secs / 1e6));
         }
     }
 }
