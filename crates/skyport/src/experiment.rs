@@ -10,7 +10,6 @@ use crate::film::{AccumulationImage, Image};
 use crate::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use crate::render::{image_size, render, render_for, Progress, RenderSettings, RenderStats};
 use crate::scene::Scene;
-use crate::Rgb;
 
 /// One strategy's render and its error against the reference.
 #[derive(Clone, Debug)]
@@ -328,23 +327,6 @@ pub fn markdown_table(runs: &[StrategyRun]) -> String {
         );
     }
     s
-}
-
-/// The images side by side, left to right, separated by `gap` black columns.
-pub fn side_by_side(images: &[&Image], gap: u32) -> Image {
-    let height = images.iter().map(|i| i.height).max().unwrap_or(0);
-    let width = images.iter().map(|i| i.width).sum::<u32>() + gap * images.len().saturating_sub(1) as u32;
-    let mut pixels = vec![Rgb::ZERO; (width * height) as usize];
-    let mut x0 = 0;
-    for img in images {
-        for y in 0..img.height {
-            for x in 0..img.width {
-                pixels[(y * width + x0 + x) as usize] = img.pixel(x, y);
-            }
-        }
-        x0 += img.width + gap;
-    }
-    Image { width, height, variance: vec![Rgb::ZERO; pixels.len()], pixels }
 }
 
 #[cfg(test)]
