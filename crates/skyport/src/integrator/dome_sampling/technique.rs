@@ -5,12 +5,14 @@
 //! ([`DomeTechnique::build`]), and seen once per shading point ([`DomeTechnique::view`]):
 //! whatever the point's samples and pdfs share (each portal's spherical rectangle, a window
 //! in a rectified table) is computed there, once. Adding a technique is one file
-//! implementing [`DomeTechnique`] and one line in the list at the end of this module.
+//! implementing [`DomeTechnique`] (declared with `mod` in `dome_sampling/mod.rs`) and one line
+//! in the list at the end of this module; the CLI's `--dome-sampling`, the strategy list and
+//! the pilot's cost model pick it up from there.
 
 use glam::{Vec2, Vec3};
 use portal_sampling::PortalSet;
 
-use super::{dome_own, portal, portal_masked, DomeSamplingError, PortalPick};
+use super::{DomeSamplingError, PortalPick};
 use crate::lights::Dome;
 
 /// What a technique may use when it is built.
@@ -146,13 +148,13 @@ macro_rules! dome_techniques {
 
 dome_techniques! {
     /// A point uniform on a portal's area, pdf `p_A |v|^3 / (v . n)`.
-    PortalArea: portal::PortalTechnique, "portal-area", portal::AREA_COST;
+    PortalArea: super::portal::PortalTechnique, "portal-area", super::portal::AREA_COST;
     /// Uniform in the solid angle of a portal (Urena et al. 2013).
-    PortalSolidAngle: portal::PortalTechnique, "portal-solid-angle", portal::SOLID_ANGLE_COST;
+    PortalSolidAngle: super::portal::PortalTechnique, "portal-solid-angle", super::portal::SOLID_ANGLE_COST;
     /// Directions through a portal with density proportional to the dome's luminance inside
     /// the portal's window of the rectified map (Bitterli et al. 2015).
-    PortalMasked: portal_masked::PortalMasked, "portal-masked", portal_masked::COST;
+    PortalMasked: super::portal_masked::PortalMasked, "portal-masked", super::portal_masked::COST;
     /// The dome's own sampling: uniform sphere for a constant dome, the image distribution
     /// for an env map.
-    Dome: dome_own::DomeOwn, "dome", dome_own::COST;
+    Dome: super::dome_own::DomeOwn, "dome", super::dome_own::COST;
 }
