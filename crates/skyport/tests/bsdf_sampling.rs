@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Material, Microfacet, MicrofacetKind, Texture};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -153,12 +153,12 @@ fn diffuse(albedo: f32) -> Material {
 fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str) -> Material {
     let (eta, k) = conductor_ior(metal).unwrap();
     material(
-        Bsdf::RoughConductor {
-            distribution: Microfacet { kind, alpha_u, alpha_v },
+        Bsdf::Conductor(Conductor {
+            distribution: Some(Microfacet { kind, alpha_u, alpha_v }),
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         true,
     )
 }
@@ -337,11 +337,12 @@ fn one_sided_materials_are_black_from_behind() {
 fn component_flags() {
     let (eta, k) = conductor_ior("Ag").unwrap();
     let conductor = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     assert!(!conductor.has_smooth_component() && !conductor.has_transmission());
@@ -365,11 +366,12 @@ fn no_nan_or_inf_anywhere() {
     mats.push((
         "conductor".into(),
         material(
-            Bsdf::Conductor {
+            Bsdf::Conductor(Conductor {
+                distribution: None,
                 eta,
                 k,
                 specular_reflectance: white(),
-            },
+            }),
             true,
         ),
     ));
@@ -509,11 +511,12 @@ fn energy_conserved() {
     // Diffuse with albedo 1 and the perfect mirror reflect everything.
     let (eta, k) = conductor_ior("none").unwrap();
     let mirror = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     for (name, m) in [("diffuse", diffuse(1.0)), ("conductor none", mirror)] {
@@ -626,11 +629,12 @@ fn fresnel_known_values() {
     for metal in ["Au", "Cu", "Al", "Ag", "Cr", "W", "Ni", "Ti", "Pt", "Fe"] {
         let (eta, k) = conductor_ior(metal).unwrap();
         let m = material(
-            Bsdf::Conductor {
+            Bsdf::Conductor(Conductor {
+                distribution: None,
                 eta,
                 k,
                 specular_reflectance: white(),
-            },
+            }),
             false,
         );
         let s = m.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap();
@@ -647,11 +651,12 @@ fn fresnel_known_values() {
     // Gold is yellow, silver is neutral and bright.
     let (eta, k) = conductor_ior("Au").unwrap();
     let gold = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     let g = gold.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap().weight;

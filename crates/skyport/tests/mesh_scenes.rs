@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use skyport::image_io::write_png;
-use skyport::materials::{Bsdf, Texture};
+use skyport::materials::{Bsdf, Conductor, Texture};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::mitsuba;
@@ -183,7 +183,7 @@ fn gltf_materials_map_as_documented() {
     };
     let d = load(r#"{"pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.6, 0.3, 1], "metallicFactor": 1, "roughnessFactor": 0.5}}"#);
     match &d.materials[0].bsdf {
-        Bsdf::RoughConductor { distribution, eta, k, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, k, .. }) => {
             assert!((distribution.alpha_u - 0.25).abs() < 1e-6, "alpha = roughness^2");
             // Normal-incidence Fresnel reflectance ((eta-1)^2 + k^2) / ((eta+1)^2 + k^2) = F0.
             let f0 = ((*eta - 1.0) * (*eta - 1.0) + *k * *k) / ((*eta + 1.0) * (*eta + 1.0) + *k * *k);

@@ -12,7 +12,7 @@ use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
-use skyport::materials::{Bsdf, Texture};
+use skyport::materials::{Bsdf, Conductor, Texture};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::mitsuba;
 use skyport::scene::pbrt::envmap::equal_area_square_to_sphere;
@@ -225,7 +225,7 @@ Shape "disk" "float radius" 1
     assert!(d.spheres[0].flip_normals && (d.spheres[0].radius - 0.25).abs() < 1e-6, "Attribute radius");
     assert_eq!(d.spheres[0].center, Vec3::new(0.0, 0.0, 7.0));
     match &d.materials[patch.material as usize].bsdf {
-        Bsdf::RoughConductor { distribution, eta, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, .. }) => {
             assert!((distribution.alpha_u - 0.2).abs() < 1e-6, "alpha = sqrt(roughness)");
             assert_eq!(*eta, skyport::materials::conductor_ior("Au").unwrap().0);
         }

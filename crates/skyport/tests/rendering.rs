@@ -10,7 +10,7 @@ use glam::{Mat4, Vec3};
 use skyport::demo::{demo_scene, look_at};
 use skyport::integrator::PathIntegrator;
 use skyport::lights::dome::EnvMap;
-use skyport::materials::{Bitmap, Bsdf, Material, Texture};
+use skyport::materials::{Bitmap, Bsdf, Conductor, Material, Texture};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::*;
 use skyport::scene::mitsuba::{self, LoadOptions};
@@ -71,12 +71,8 @@ fn white_furnace_diffuse() {
 
 #[test]
 fn white_furnace_mirror() {
-    let bsdf = Bsdf::Conductor { eta: Rgb::ZERO, k: Rgb::ONE, specular_reflectance: Texture::Constant(Rgb::ONE) };
     let (eta, k) = skyport::materials::conductor_ior("none").unwrap();
-    let bsdf = match bsdf {
-        Bsdf::Conductor { specular_reflectance, .. } => Bsdf::Conductor { eta, k, specular_reflectance },
-        b => b,
-    };
+    let bsdf = Bsdf::Conductor(Conductor { distribution: None, eta, k, specular_reflectance: Texture::Constant(Rgb::ONE) });
     assert_furnace("conductor none", Material { bsdf, two_sided: false, opacity: None });
 }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use skyport::image_io::{self, ColorEncoding, ImageError};
-use skyport::materials::{Bsdf, MicrofacetKind, Texture};
+use skyport::materials::{Bsdf, Conductor, MicrofacetKind, Texture};
 use skyport::scene::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
 use skyport::scene::mitsuba::{load, LoadOptions};
 use skyport::scene::{obj, ply};
@@ -261,7 +261,7 @@ fn living_room_0_6_dialect() {
     }
     // BrushedStainlessSteel: roughconductor, ggx, alpha 0.02, extEta 1.
     assert!(scene.materials.iter().any(|m| matches!(&m.bsdf,
-        Bsdf::RoughConductor { distribution, eta, .. }
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, .. })
             if distribution.kind == MicrofacetKind::Ggx && distribution.alpha_u == 0.02
                 && (eta.x - 1.65746).abs() < 1e-5)));
     let src = std::fs::read_to_string(&path).unwrap();
@@ -322,7 +322,7 @@ fn classroom_needs_env_override() {
         other => panic!("expected the --env map, got {other:?}"),
     }
     // ChairStainless: a smooth conductor with explicit eta and k (extEta 1).
-    assert!(scene.materials.iter().any(|m| matches!(&m.bsdf, Bsdf::Conductor { eta, k, .. }
+    assert!(scene.materials.iter().any(|m| matches!(&m.bsdf, Bsdf::Conductor(Conductor { distribution: None, eta, k, .. })
         if (eta.x - 1.65746).abs() < 1e-5 && (k.z - 4.837).abs() < 1e-5)));
     assert_warnings(
         &scene,
@@ -398,9 +398,9 @@ fn legacy_names_map_to_mitsuba_3() {
     assert_close(scene.meshes[0].positions[2], Rgb::new(2.0, 2.0, 0.0), 1e-6);
     assert_eq!(scene.meshes[0].indices.len(), 2, "quad triangulated");
     // A 0.6 conductor without material is copper.
-    assert!(matches!(&mesh_mat(1).bsdf, Bsdf::Conductor { eta, .. } if (eta.x - 0.200_438).abs() < 1e-4));
+    assert!(matches!(&mesh_mat(1).bsdf, Bsdf::Conductor(Conductor { distribution: None, eta, .. }) if (eta.x - 0.200_438).abs() < 1e-4));
     match &mesh_mat(2).bsdf {
-        Bsdf::RoughConductor { distribution, eta, k, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, k, .. }) => {
             assert_eq!(distribution.kind, MicrofacetKind::Beckmann);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.1, 0.3));
             assert_close(*eta, Rgb::new(1.0, 2.0, 3.0), 1e-6);

@@ -24,7 +24,7 @@ use glam::{Vec2, Vec3};
 use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 
 use crate::Rgb;
-use conductor::RoughConductor;
+pub use conductor::Conductor;
 pub use ior::{conductor_ior, dielectric_ior};
 use plastic::{Plastic, RoughPlastic};
 pub use texture::{Bitmap, Texture};
@@ -75,26 +75,9 @@ pub enum Bsdf {
         /// Albedo.
         reflectance: Texture,
     },
-    /// Smooth metal (`conductor`): mirror reflection with the conductor Fresnel term.
-    Conductor {
-        /// Real part of the complex index of refraction, relative to the exterior.
-        eta: Rgb,
-        /// Imaginary part (absorption).
-        k: Rgb,
-        /// Extra multiplier (not physical; Mitsuba's `specular_reflectance`).
-        specular_reflectance: Texture,
-    },
-    /// Rough metal (`roughconductor`).
-    RoughConductor {
-        /// Microfacet distribution.
-        distribution: Microfacet,
-        /// Real part of the complex index of refraction, relative to the exterior.
-        eta: Rgb,
-        /// Imaginary part (absorption).
-        k: Rgb,
-        /// Extra multiplier.
-        specular_reflectance: Texture,
-    },
+    /// Metal (`conductor`, `roughconductor`): mirror or microfacet reflection with the
+    /// conductor Fresnel term.
+    Conductor(Conductor),
     /// Smooth glass interface (`dielectric`).
     Dielectric {
         /// Interior over exterior index of refraction.
@@ -139,6 +122,18 @@ pub enum Bsdf {
     },
 }
 
+/// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
+/// frame (the two-sided logic is [`Material`]'s), with the semantics of [`Material::eval`],
+/// [`Material::pdf`] and [`Material::sample`].
+trait BsdfModel {
+    /// `f(wo, wi) · |cos θi|` of the non-delta components.
+    fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb;
+    /// Solid-angle pdf with which [`BsdfModel::sample`] produces `wi` through non-delta components.
+    fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32;
+    /// Samples `wi`: `u_lobe` chooses among components, `u` warps within one.
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
+}
+
 /// A surface material: a BSDF plus how its back face and its alpha mask behave.
 #[derive(Clone, Debug)]
 pub struct Material {
@@ -181,9 +176,9 @@ impl Material {
     ///
     /// For a material mixing a delta and a smooth lobe (`plastic`) this is the probability of
     /// choosing the smooth lobe times its density, so it integrates to less than one.
-    pub fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
+    pub fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
         let pdf = match self.orient(wo, wi) {
-            Some((wo, wi)) => self.bsdf.pdf(wo, wi),
+            Some((wo, wi)) => self.bsdf.pdf(uv, wo, wi),
             None => 0.0,
         };
         if is_positive_finite(pdf) {
@@ -222,7 +217,7 @@ impl Material {
     pub fn has_smooth_component(&self) -> bool {
         !matches!(
             self.bsdf,
-            Bsdf::Conductor { .. } | Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
+            Bsdf::Conductor(Conductor { distribution: None, .. }) | Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
         )
     }
 
@@ -266,10 +261,8 @@ fn flip_z(v: Vec3) -> Vec3 {
 enum Model<'a> {
     /// Lambertian.
     Diffuse(&'a Texture),
-    /// Delta mirror with conductor Fresnel.
-    Conductor { eta: Rgb, k: Rgb, specular: &'a Texture },
-    /// Microfacet metal.
-    RoughConductor(RoughConductor<'a>),
+    /// Metal.
+    Conductor(&'a Conductor),
     /// Smooth glass interface.
     Dielectric {
         eta: f32,
@@ -298,26 +291,7 @@ impl Bsdf {
     fn model(&self) -> Model<'_> {
         match self {
             Bsdf::Diffuse { reflectance } => Model::Diffuse(reflectance),
-            Bsdf::Conductor {
-                eta,
-                k,
-                specular_reflectance,
-            } => Model::Conductor {
-                eta: *eta,
-                k: *k,
-                specular: specular_reflectance,
-            },
-            Bsdf::RoughConductor {
-                distribution,
-                eta,
-                k,
-                specular_reflectance,
-            } => Model::RoughConductor(RoughConductor {
-                distribution,
-                eta: *eta,
-                k: *k,
-                specular: specular_reflectance,
-            }),
+            Bsdf::Conductor(m) => Model::Conductor(m),
             Bsdf::Dielectric {
                 eta,
                 specular_reflectance,
@@ -373,15 +347,15 @@ impl Bsdf {
                 // Lambert: ρ / π · cos θi.
                 reflectance.eval(uv) * (wi.z * FRAC_1_PI)
             }
-            Model::RoughConductor(m) => m.eval(uv, wo, wi),
+            Model::Conductor(m) => m.eval(uv, wo, wi),
             Model::Plastic(m) => m.eval(uv, wo, wi),
             Model::RoughPlastic(m) => m.eval(uv, wo, wi),
-            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
+            Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
         }
     }
 
     /// Solid-angle pdf of the non-delta components in the (oriented) local frame.
-    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+    fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
         match self.model() {
             Model::Diffuse(_) => {
                 if wo.z <= 0.0 || wi.z <= 0.0 {
@@ -389,10 +363,10 @@ impl Bsdf {
                 }
                 cosine_hemisphere_pdf(wi)
             }
-            Model::RoughConductor(m) => m.pdf(wo, wi),
+            Model::Conductor(m) => m.pdf(uv, wo, wi),
             Model::Plastic(m) => m.pdf(wo, wi),
             Model::RoughPlastic(m) => m.pdf(wo, wi),
-            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
+            Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
         }
     }
 
@@ -417,8 +391,7 @@ impl Bsdf {
                     eta: 1.0,
                 })
             }
-            Model::Conductor { eta, k, specular } => conductor::sample_smooth(uv, wo, eta, k, specular),
-            Model::RoughConductor(m) => m.sample(uv, wo, u),
+            Model::Conductor(m) => m.sample(uv, wo, u_lobe, u),
             Model::Dielectric {
                 eta,
                 reflectance,

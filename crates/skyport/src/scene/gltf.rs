@@ -26,7 +26,7 @@ use glam::{Mat4, Vec2, Vec3};
 use ::gltf::mesh::Mode;
 
 use crate::image_io::ColorEncoding;
-use crate::materials::{Bitmap, Bsdf, Material, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
 use crate::scene::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
 use crate::scene::load::common::{mesh_to_world, ImageRequests};
 use crate::scene::load::{frame_bounds, mesh_scene};
@@ -412,11 +412,8 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         // F0 = base colour, as pbrt-v4's conductor "reflectance": eta = 1, k = 2 sqrt(r) / sqrt(1 - r).
         let f0 = factor.clamp(Rgb::ZERO, Rgb::splat(0.9999));
         let k = Rgb::new(f0.x.sqrt() * 2.0 / (1.0 - f0.x).sqrt(), f0.y.sqrt() * 2.0 / (1.0 - f0.y).sqrt(), f0.z.sqrt() * 2.0 / (1.0 - f0.z).sqrt());
-        if alpha < 1e-3 {
-            Bsdf::Conductor { eta: Rgb::ONE, k, specular_reflectance: one() }
-        } else {
-            Bsdf::RoughConductor { distribution: ggx, eta: Rgb::ONE, k, specular_reflectance: one() }
-        }
+        let distribution = if alpha < 1e-3 { None } else { Some(ggx) };
+        Bsdf::Conductor(Conductor { distribution, eta: Rgb::ONE, k, specular_reflectance: one() })
     } else if roughness >= 0.99 || m.specular().is_some_and(|s| s.specular_factor() == 0.0) {
         Bsdf::Diffuse { reflectance: albedo }
     } else if alpha < 1e-3 {

@@ -8,7 +8,7 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use crate::image_io::ColorEncoding;
-use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
 use crate::spectrum::luminance;
 use crate::{Rgb, SceneError};
 
@@ -19,9 +19,7 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
     }
     match &mut m.bsdf {
         Bsdf::Diffuse { reflectance } => f(reflectance),
-        Bsdf::Conductor { specular_reflectance, .. } | Bsdf::RoughConductor { specular_reflectance, .. } => {
-            f(specular_reflectance)
-        }
+        Bsdf::Conductor(c) => f(&mut c.specular_reflectance),
         Bsdf::Dielectric { specular_reflectance, specular_transmittance, .. }
         | Bsdf::ThinDielectric { specular_reflectance, specular_transmittance, .. } => {
             f(specular_reflectance);
@@ -116,13 +114,13 @@ impl<'a> Builder<'a> {
             "conductor" | "roughconductor" => {
                 let (eta, k) = self.conductor_ior(&p)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
-                if ty == "conductor" {
-                    plain(Bsdf::Conductor { eta, k, specular_reflectance })
+                let distribution = if ty == "conductor" {
+                    None
                 } else {
                     p.ignore(&["sample_visible"]);
-                    let distribution = microfacet(&p, true)?;
-                    plain(Bsdf::RoughConductor { distribution, eta, k, specular_reflectance })
-                }
+                    Some(microfacet(&p, true)?)
+                };
+                plain(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
             }
             "dielectric" | "thindielectric" => {
                 let eta = ior_ratio(&p)?;

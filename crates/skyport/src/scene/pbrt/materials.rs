@@ -22,7 +22,7 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use crate::materials::{Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
 use crate::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
@@ -228,11 +228,9 @@ impl<'a> MaterialBuilder<'a> {
         if eta.min_element() < 0.0 || k.min_element() < 0.0 {
             return Err(at.err("conductor eta and k must not be negative"));
         }
-        Ok(if au.max(av) < SMOOTH_ALPHA {
-            Bsdf::Conductor { eta, k, specular_reflectance }
-        } else {
-            Bsdf::RoughConductor { distribution: Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av }, eta, k, specular_reflectance }
-        })
+        let distribution =
+            if au.max(av) < SMOOTH_ALPHA { None } else { Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av }) };
+        Ok(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
     }
 
     fn metal_spectrum(&self, p: &ParamList, at: &Loc, name: &str, default: &str) -> Result<Rgb, SceneError> {
