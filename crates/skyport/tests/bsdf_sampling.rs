@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -165,29 +165,30 @@ fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str
 
 fn plastic(diffuse: f32, nonlinear: bool) -> Material {
     material(
-        Bsdf::Plastic {
+        Bsdf::Plastic(Plastic {
+            distribution: None,
             eta: 1.49,
             diffuse_reflectance: Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)),
             specular_reflectance: white(),
             nonlinear,
-        },
+        }),
         false,
     )
 }
 
 fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
     material(
-        Bsdf::RoughPlastic {
-            distribution: Microfacet {
+        Bsdf::Plastic(Plastic {
+            distribution: Some(Microfacet {
                 kind,
                 alpha_u: alpha,
                 alpha_v: alpha,
-            },
+            }),
             eta: 1.49,
             diffuse_reflectance: Texture::Constant(Rgb::splat(diffuse)),
             specular_reflectance: white(),
             nonlinear: false,
-        },
+        }),
         false,
     )
 }
@@ -485,12 +486,13 @@ fn energy_bounded_with_unit_reflectance() {
     }
     for nonlinear in [false, true] {
         let m = material(
-            Bsdf::Plastic {
+            Bsdf::Plastic(Plastic {
+                distribution: None,
                 eta: 1.5,
                 diffuse_reflectance: white(),
                 specular_reflectance: white(),
                 nonlinear,
-            },
+            }),
             false,
         );
         mats.push((format!("plastic nonlinear={nonlinear}"), m, PLASTIC_FIT_EXCESS));

@@ -12,7 +12,7 @@ use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
-use skyport::materials::{Bsdf, Conductor, Texture};
+use skyport::materials::{Bsdf, Conductor, Plastic, Texture};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::mitsuba;
 use skyport::scene::pbrt::envmap::equal_area_square_to_sphere;
@@ -309,7 +309,7 @@ AttributeEnd
         other => panic!("{other:?}"),
     }
     match &d.materials[d.meshes[0].material as usize].bsdf {
-        Bsdf::RoughPlastic { distribution, eta, nonlinear, .. } => {
+        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, nonlinear, .. }) => {
             assert!((distribution.alpha_u - 0.3).abs() < 1e-6 && *eta == 1.5 && *nonlinear);
         }
         other => panic!("{other:?}"),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use skyport::image_io::{self, ColorEncoding, ImageError};
-use skyport::materials::{Bsdf, Conductor, MicrofacetKind, Texture};
+use skyport::materials::{Bsdf, Conductor, MicrofacetKind, Plastic, Texture};
 use skyport::scene::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
 use skyport::scene::mitsuba::{load, LoadOptions};
 use skyport::scene::{obj, ply};
@@ -379,7 +379,7 @@ fn legacy_names_map_to_mitsuba_3() {
     let mats = &scene.materials;
     let mesh_mat = |i: usize| &mats[scene.meshes[i].material as usize];
     match &mesh_mat(0).bsdf {
-        Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear } => {
+        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, diffuse_reflectance, specular_reflectance, nonlinear }) => {
             assert_eq!(distribution.kind, MicrofacetKind::Ggx);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.2, 0.2));
             assert!((eta - 1.5).abs() < 1e-6, "intIOR / extIOR (vacuum)");
@@ -437,7 +437,7 @@ fn v3_features_and_transform_order() {
     let cube = scene.meshes.iter().find(|m| m.name == "box").unwrap();
     assert_eq!(cube.indices.len(), 12);
     match &scene.materials[cube.material as usize].bsdf {
-        Bsdf::Plastic { diffuse_reflectance: Texture::Constant(c), eta, .. } => {
+        Bsdf::Plastic(Plastic { distribution: None, diffuse_reflectance: Texture::Constant(c), eta, .. }) => {
             assert_close(*c, Rgb::new(0.8, 0.1, 0.1), 1e-6);
             assert!((eta - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
         }

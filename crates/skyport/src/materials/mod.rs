@@ -26,7 +26,7 @@ use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 use crate::Rgb;
 pub use conductor::Conductor;
 pub use ior::{conductor_ior, dielectric_ior};
-use plastic::{Plastic, RoughPlastic};
+pub use plastic::Plastic;
 pub use texture::{Bitmap, Texture};
 
 /// Index of a material in the scene's material list.
@@ -96,30 +96,8 @@ pub enum Bsdf {
         /// Multiplier of the transmitted part.
         specular_transmittance: Texture,
     },
-    /// Diffuse base under a smooth dielectric coating (`plastic`).
-    Plastic {
-        /// Interior over exterior index of refraction of the coating.
-        eta: f32,
-        /// Albedo of the diffuse base.
-        diffuse_reflectance: Texture,
-        /// Multiplier of the specular reflection.
-        specular_reflectance: Texture,
-        /// Mitsuba's `nonlinear`: account for colour shifts from internal scattering.
-        nonlinear: bool,
-    },
-    /// Diffuse base under a rough dielectric coating (`roughplastic`).
-    RoughPlastic {
-        /// Microfacet distribution of the coating.
-        distribution: Microfacet,
-        /// Interior over exterior index of refraction of the coating.
-        eta: f32,
-        /// Albedo of the diffuse base.
-        diffuse_reflectance: Texture,
-        /// Multiplier of the specular reflection.
-        specular_reflectance: Texture,
-        /// Mitsuba's `nonlinear`.
-        nonlinear: bool,
-    },
+    /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
+    Plastic(Plastic),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -275,10 +253,8 @@ enum Model<'a> {
         reflectance: &'a Texture,
         transmittance: &'a Texture,
     },
-    /// Smooth coating over a diffuse base.
-    Plastic(Plastic<'a>),
-    /// Rough coating over a diffuse base.
-    RoughPlastic(RoughPlastic<'a>),
+    /// Coating over a diffuse base.
+    Plastic(&'a Plastic),
 }
 
 impl Bsdf {
@@ -310,30 +286,7 @@ impl Bsdf {
                 reflectance: specular_reflectance,
                 transmittance: specular_transmittance,
             },
-            Bsdf::Plastic {
-                eta,
-                diffuse_reflectance,
-                specular_reflectance,
-                nonlinear,
-            } => Model::Plastic(Plastic {
-                eta: *eta,
-                diffuse: diffuse_reflectance,
-                specular: specular_reflectance,
-                nonlinear: *nonlinear,
-            }),
-            Bsdf::RoughPlastic {
-                distribution,
-                eta,
-                diffuse_reflectance,
-                specular_reflectance,
-                nonlinear,
-            } => Model::RoughPlastic(RoughPlastic {
-                distribution,
-                eta: *eta,
-                diffuse: diffuse_reflectance,
-                specular: specular_reflectance,
-                nonlinear: *nonlinear,
-            }),
+            Bsdf::Plastic(m) => Model::Plastic(m),
         }
     }
 
@@ -349,7 +302,6 @@ impl Bsdf {
             }
             Model::Conductor(m) => m.eval(uv, wo, wi),
             Model::Plastic(m) => m.eval(uv, wo, wi),
-            Model::RoughPlastic(m) => m.eval(uv, wo, wi),
             Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
         }
     }
@@ -364,8 +316,7 @@ impl Bsdf {
                 cosine_hemisphere_pdf(wi)
             }
             Model::Conductor(m) => m.pdf(uv, wo, wi),
-            Model::Plastic(m) => m.pdf(wo, wi),
-            Model::RoughPlastic(m) => m.pdf(wo, wi),
+            Model::Plastic(m) => m.pdf(uv, wo, wi),
             Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
         }
     }
@@ -403,7 +354,6 @@ impl Bsdf {
                 transmittance,
             } => dielectric::sample_thin_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
             Model::Plastic(m) => m.sample(uv, wo, u_lobe, u),
-            Model::RoughPlastic(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }

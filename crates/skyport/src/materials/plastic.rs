@@ -1,5 +1,6 @@
 //! Coated diffuse materials: Mitsuba 3's `plastic` (smooth dielectric coating) and
-//! `roughplastic` (microfacet coating) over a Lambertian base. Front-sided (`wo.z > 0`).
+//! `roughplastic` (microfacet coating) over a Lambertian base, one model whose roughness is
+//! optional. Front-sided (`wo.z > 0`).
 //!
 //! Sampling chooses the specular lobe with probability
 //! `p_spec = F w / (F w + (1 - F)(1 - w))`, where `F` is the coating's reflectance towards the
@@ -15,7 +16,7 @@ use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect, reflect_about};
 use super::microfacet::half_vector;
-use super::{is_positive_finite, BsdfSample, Microfacet, Texture};
+use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, Texture};
 use crate::Rgb;
 
 /// Mitsuba's `specular_sampling_weight` = mean(specular) / (mean(diffuse) + mean(specular)).
@@ -71,154 +72,93 @@ fn smooth_internal_reflectance(eta: f32) -> f32 {
     }
 }
 
-/// Smooth plastic parameters, borrowed from [`super::Bsdf::Plastic`].
-pub(crate) struct Plastic<'a> {
-    /// Interior / exterior index of the coating.
-    pub(crate) eta: f32,
-    /// Base albedo.
-    pub(crate) diffuse: &'a Texture,
-    /// Specular multiplier.
-    pub(crate) specular: &'a Texture,
-    /// Mitsuba's `nonlinear`.
-    pub(crate) nonlinear: bool,
-}
-
-impl Plastic<'_> {
-    /// Diffuse part of `f · cos θi`:
-    /// `ρ_eff (1 - F(cos θo)) (1 - F(cos θi)) cos θi / (π η²)` (Mitsuba 3 `plastic`).
-    pub(crate) fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
-            return Rgb::ZERO;
-        }
-        let f_o = fresnel_dielectric(wo.z, self.eta).r;
-        let f_i = fresnel_dielectric(wi.z, self.eta).r;
-        let fdr_int = fresnel_diffuse_reflectance(1.0 / self.eta);
-        let diff = diffuse_albedo(self.diffuse.eval(uv), fdr_int, self.nonlinear);
-        diff * ((1.0 - f_o) * (1.0 - f_i) * wi.z * FRAC_1_PI / (self.eta * self.eta))
-    }
-
-    /// Probability of sampling the specular delta for viewer direction `wo`.
-    fn p_spec(&self, wo: Vec3) -> f32 {
-        let f_o = fresnel_dielectric(wo.z, self.eta).r;
-        specular_probability(f_o, specular_sampling_weight(self.diffuse, self.specular))
-    }
-
-    /// `(1 - p_spec) cos θi / π`: the pdf of the diffuse (non-delta) part.
-    pub(crate) fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
-            return 0.0;
-        }
-        (1.0 - self.p_spec(wo)) * cosine_hemisphere_pdf(wi)
-    }
-
-    /// Chooses the specular delta (weight `F specular / p_spec`) or a cosine-weighted diffuse
-    /// direction (weight `eval / pdf`).
-    pub(crate) fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        if wo.z <= 0.0 || !is_positive_finite(self.eta) {
-            return None;
-        }
-        let f_o = fresnel_dielectric(wo.z, self.eta).r;
-        let p_spec = self.p_spec(wo);
-        if u_lobe < p_spec {
-            let weight = self.specular.eval(uv) * (f_o / p_spec);
-            return Some(BsdfSample {
-                wi: reflect(wo),
-                weight,
-                pdf: p_spec,
-                delta: true,
-                eta: 1.0,
-            });
-        }
-        let wi = sample_cosine_hemisphere(u);
-        let pdf = (1.0 - p_spec) * cosine_hemisphere_pdf(wi);
-        if wi.z <= 0.0 || !is_positive_finite(pdf) {
-            return None;
-        }
-        let weight = self.eval(uv, wo, wi) / pdf;
-        Some(BsdfSample {
-            wi,
-            weight,
-            pdf,
-            delta: false,
-            eta: 1.0,
-        })
-    }
-}
-
-/// Rough plastic parameters, borrowed from [`super::Bsdf::RoughPlastic`].
+/// A Lambertian base under a dielectric coating (Mitsuba 3's `plastic` and `roughplastic`).
 ///
-/// Approximation: Mitsuba 3 tabulates the coating's external transmittance `t(cos θ)` and
-/// internal diffuse reflectance by integrating the rough dielectric BSDF; here they are the
-/// smooth-interface values `t(cos θ) = 1 - F(cos θ)` and [`smooth_internal_reflectance`],
-/// exact as α → 0. Since the rough specular albedo slightly exceeds the smooth `F` where
-/// `F` is convex in the angle, the total albedo for white materials can exceed 1 by a few
-/// tenths of a percent.
-pub(crate) struct RoughPlastic<'a> {
-    /// Coating microfacet distribution.
-    pub(crate) distribution: &'a Microfacet,
-    /// Interior / exterior index of the coating.
-    pub(crate) eta: f32,
-    /// Base albedo.
-    pub(crate) diffuse: &'a Texture,
-    /// Specular multiplier.
-    pub(crate) specular: &'a Texture,
-    /// Mitsuba's `nonlinear`.
-    pub(crate) nonlinear: bool,
+/// Approximation for the rough coating: Mitsuba 3 tabulates the coating's external
+/// transmittance `t(cos θ)` and internal diffuse reflectance by integrating the rough
+/// dielectric BSDF; here they are the smooth-interface values `t(cos θ) = 1 - F(cos θ)` and
+/// [`smooth_internal_reflectance`], exact as α → 0. Since the rough specular albedo slightly
+/// exceeds the smooth `F` where `F` is convex in the angle, the total albedo for white
+/// materials can exceed 1 by a few tenths of a percent.
+#[derive(Clone, Debug)]
+pub struct Plastic {
+    /// Microfacet distribution of the coating (`roughplastic`); `None` for a smooth coating
+    /// (`plastic`), whose specular lobe is a delta.
+    pub distribution: Option<Microfacet>,
+    /// Interior over exterior index of refraction of the coating.
+    pub eta: f32,
+    /// Albedo of the diffuse base.
+    pub diffuse_reflectance: Texture,
+    /// Multiplier of the specular reflection.
+    pub specular_reflectance: Texture,
+    /// Mitsuba's `nonlinear`: account for colour shifts from internal scattering.
+    pub nonlinear: bool,
 }
 
-impl RoughPlastic<'_> {
-    /// `f · cos θi` = `F(wo·h) D G / (4 cos θo) · specular` (Walter et al. 2007, eq. 20) +
-    /// `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` (Mitsuba 3 `roughplastic`).
-    pub(crate) fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
+impl BsdfModel for Plastic {
+    /// `f · cos θi` = `F(wo·h) D G / (4 cos θo) · specular` (Walter et al. 2007, eq. 20; rough
+    /// coating only) + `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` (Mitsuba 3 `plastic` and
+    /// `roughplastic`).
+    fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
             return Rgb::ZERO;
         }
-        let Some(h) = half_vector(wo, wi) else { return Rgb::ZERO };
-        let d = self.distribution.d(h);
-        let spec = if d > 0.0 {
-            let f = fresnel_dielectric(wo.dot(h), self.eta).r;
-            let g = self.distribution.g(wo, wi, h);
-            self.specular.eval(uv) * (f * d * g / (4.0 * wo.z))
-        } else {
-            Rgb::ZERO
-        };
-        let t_o = 1.0 - fresnel_dielectric(wo.z, self.eta).r;
-        let t_i = 1.0 - fresnel_dielectric(wi.z, self.eta).r;
-        let fdr_int = smooth_internal_reflectance(self.eta);
-        let diff = diffuse_albedo(self.diffuse.eval(uv), fdr_int, self.nonlinear);
-        spec + diff * (t_o * t_i * wi.z * FRAC_1_PI / (self.eta * self.eta))
+        match &self.distribution {
+            None => self.eval_diffuse(uv, wo, wi),
+            Some(distribution) => match self.eval_microfacet(distribution, uv, wo, wi) {
+                Some(spec) => spec + self.eval_diffuse(uv, wo, wi),
+                None => Rgb::ZERO,
+            },
+        }
     }
 
-    /// Probability of sampling the specular lobe: `F w / (F w + t (1 - w))` with `F = 1 - t`.
-    fn p_spec(&self, wo: Vec3) -> f32 {
-        let f_o = fresnel_dielectric(wo.z, self.eta).r;
-        specular_probability(f_o, specular_sampling_weight(self.diffuse, self.specular))
-    }
-
-    /// Mixture pdf `p_spec p_microfacet(wi) + (1 - p_spec) cos θi / π`.
-    pub(crate) fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+    /// Mixture pdf `p_spec p_microfacet(wi) + (1 - p_spec) cos θi / π`; for the smooth coating
+    /// the diffuse part `(1 - p_spec) cos θi / π` alone.
+    fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
             return 0.0;
         }
         let p_spec = self.p_spec(wo);
-        p_spec * self.distribution.pdf_reflection(wo, wi) + (1.0 - p_spec) * cosine_hemisphere_pdf(wi)
+        let p_diffuse = (1.0 - p_spec) * cosine_hemisphere_pdf(wi);
+        match &self.distribution {
+            Some(distribution) => p_spec * distribution.pdf_reflection(wo, wi) + p_diffuse,
+            None => p_diffuse,
+        }
     }
 
-    /// Picks a lobe with `u_lobe`, samples it with `u`; weight = `eval / pdf` of the mixture.
-    pub(crate) fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    /// Picks a lobe with `u_lobe`: the smooth coating's specular delta (weight
+    /// `F specular / p_spec`), or a microfacet or cosine-weighted diffuse direction sampled
+    /// with `u` (weight `eval / pdf` of the mixture).
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if wo.z <= 0.0 || !is_positive_finite(self.eta) {
             return None;
         }
-        let wi = if u_lobe < self.p_spec(wo) {
-            let (m, _) = self.distribution.sample_normal(wo, u)?;
-            reflect_about(wo, m)
+        let p_spec = self.p_spec(wo);
+        let wi = if u_lobe < p_spec {
+            match &self.distribution {
+                None => {
+                    let f_o = fresnel_dielectric(wo.z, self.eta).r;
+                    let weight = self.specular_reflectance.eval(uv) * (f_o / p_spec);
+                    return Some(BsdfSample {
+                        wi: reflect(wo),
+                        weight,
+                        pdf: p_spec,
+                        delta: true,
+                        eta: 1.0,
+                    });
+                }
+                Some(distribution) => {
+                    let (m, _) = distribution.sample_normal(wo, u)?;
+                    reflect_about(wo, m)
+                }
+            }
         } else {
             sample_cosine_hemisphere(u)
         };
         if wi.z <= 0.0 {
             return None;
         }
-        let pdf = self.pdf(wo, wi);
+        let pdf = self.pdf(uv, wo, wi);
         if !is_positive_finite(pdf) {
             return None;
         }
@@ -230,6 +170,48 @@ impl RoughPlastic<'_> {
             delta: false,
             eta: 1.0,
         })
+    }
+}
+
+impl Plastic {
+    /// Probability of sampling the specular lobe: `F w / (F w + t (1 - w))` with `F = 1 - t`
+    /// the coating's reflectance towards the viewer.
+    fn p_spec(&self, wo: Vec3) -> f32 {
+        let f_o = fresnel_dielectric(wo.z, self.eta).r;
+        specular_probability(f_o, specular_sampling_weight(&self.diffuse_reflectance, &self.specular_reflectance))
+    }
+
+    /// Rough coating's specular part of `f · cos θi`, `F(wo·h) D G / (4 cos θo) · specular`
+    /// (Walter et al. 2007, eq. 20); `None` without a half vector.
+    fn eval_microfacet(&self, distribution: &Microfacet, uv: Vec2, wo: Vec3, wi: Vec3) -> Option<Rgb> {
+        let h = half_vector(wo, wi)?;
+        let d = distribution.d(h);
+        Some(if d > 0.0 {
+            let f = fresnel_dielectric(wo.dot(h), self.eta).r;
+            let g = distribution.g(wo, wi, h);
+            self.specular_reflectance.eval(uv) * (f * d * g / (4.0 * wo.z))
+        } else {
+            Rgb::ZERO
+        })
+    }
+
+    /// Diffuse part of `f · cos θi`: `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` with
+    /// `t = 1 - F` (Mitsuba 3 `plastic`).
+    fn eval_diffuse(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
+        let t_o = 1.0 - fresnel_dielectric(wo.z, self.eta).r;
+        let t_i = 1.0 - fresnel_dielectric(wi.z, self.eta).r;
+        let diff = diffuse_albedo(self.diffuse_reflectance.eval(uv), self.internal_reflectance(), self.nonlinear);
+        diff * (t_o * t_i * wi.z * FRAC_1_PI / (self.eta * self.eta))
+    }
+
+    /// `F_dr,int`, the coating's hemispherical reflectance seen from inside: `F_dr(1 / η)` as
+    /// Mitsuba 3 `plastic` has it for the smooth coating, [`smooth_internal_reflectance`] for
+    /// the rough one.
+    fn internal_reflectance(&self) -> f32 {
+        match self.distribution {
+            None => fresnel_diffuse_reflectance(1.0 / self.eta),
+            Some(_) => smooth_internal_reflectance(self.eta),
+        }
     }
 }
 

@@ -26,7 +26,7 @@ use glam::{Mat4, Vec2, Vec3};
 use ::gltf::mesh::Mode;
 
 use crate::image_io::ColorEncoding;
-use crate::materials::{Bitmap, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
 use crate::scene::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
 use crate::scene::load::common::{mesh_to_world, ImageRequests};
 use crate::scene::load::{frame_bounds, mesh_scene};
@@ -416,10 +416,9 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         Bsdf::Conductor(Conductor { distribution, eta: Rgb::ONE, k, specular_reflectance: one() })
     } else if roughness >= 0.99 || m.specular().is_some_and(|s| s.specular_factor() == 0.0) {
         Bsdf::Diffuse { reflectance: albedo }
-    } else if alpha < 1e-3 {
-        Bsdf::Plastic { eta, diffuse_reflectance: albedo, specular_reflectance: one(), nonlinear: false }
     } else {
-        Bsdf::RoughPlastic { distribution: ggx, eta, diffuse_reflectance: albedo, specular_reflectance: one(), nonlinear: false }
+        let distribution = if alpha < 1e-3 { None } else { Some(ggx) };
+        Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: albedo, specular_reflectance: one(), nonlinear: false })
     };
     let opacity = match m.alpha_mode() {
         ::gltf::material::AlphaMode::Opaque => None,

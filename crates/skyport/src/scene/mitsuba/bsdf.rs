@@ -8,7 +8,7 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use crate::image_io::ColorEncoding;
-use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture};
 use crate::spectrum::luminance;
 use crate::{Rgb, SceneError};
 
@@ -25,10 +25,9 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
             f(specular_reflectance);
             f(specular_transmittance);
         }
-        Bsdf::Plastic { diffuse_reflectance, specular_reflectance, .. }
-        | Bsdf::RoughPlastic { diffuse_reflectance, specular_reflectance, .. } => {
-            f(diffuse_reflectance);
-            f(specular_reflectance);
+        Bsdf::Plastic(m) => {
+            f(&mut m.diffuse_reflectance);
+            f(&mut m.specular_reflectance);
         }
     }
 }
@@ -137,13 +136,13 @@ impl<'a> Builder<'a> {
                 let diffuse_reflectance = self.texture(&p, "diffuse_reflectance", TexMode::Rgb, 0.5)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let nonlinear = p.bool_or("nonlinear", false)?;
-                if ty == "plastic" {
-                    plain(Bsdf::Plastic { eta, diffuse_reflectance, specular_reflectance, nonlinear })
+                let distribution = if ty == "plastic" {
+                    None
                 } else {
                     p.ignore(&["sample_visible"]);
-                    let distribution = microfacet(&p, false)?;
-                    plain(Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear })
-                }
+                    Some(microfacet(&p, false)?)
+                };
+                plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
             }
             other => {
                 return Err(e.err(format!(

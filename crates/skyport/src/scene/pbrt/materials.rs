@@ -22,12 +22,22 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use crate::materials::{Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture};
 use crate::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
 /// (`TrowbridgeReitzDistribution::EffectivelySmooth`).
 const SMOOTH_ALPHA: f32 = 1e-3;
+
+/// The GGX distribution of roughnesses `au`, `av`; `None` (a smooth surface) below
+/// [`SMOOTH_ALPHA`].
+fn ggx_unless_smooth(au: f32, av: f32) -> Option<Microfacet> {
+    if au.max(av) < SMOOTH_ALPHA {
+        None
+    } else {
+        Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av })
+    }
+}
 
 /// A shape's alpha, as a key for material variants.
 #[derive(Clone, Debug, PartialEq)]
@@ -146,13 +156,8 @@ impl<'a> MaterialBuilder<'a> {
                 }
                 p.ignore(&["thickness", "albedo", "g", "maxdepth", "nsamples"]);
                 let specular = Texture::Constant(Rgb::ONE);
-                let bsdf = if au.max(av) < SMOOTH_ALPHA {
-                    Bsdf::Plastic { eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }
-                } else {
-                    let distribution = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av };
-                    Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }
-                };
-                two_sided(bsdf)
+                let distribution = ggx_unless_smooth(au, av);
+                two_sided(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }))
             }
             "interface" | "" | "none" => Material {
                 bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::ZERO) },
@@ -228,8 +233,7 @@ impl<'a> MaterialBuilder<'a> {
         if eta.min_element() < 0.0 || k.min_element() < 0.0 {
             return Err(at.err("conductor eta and k must not be negative"));
         }
-        let distribution =
-            if au.max(av) < SMOOTH_ALPHA { None } else { Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av }) };
+        let distribution = ggx_unless_smooth(au, av);
         Ok(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
     }
 
