@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -143,9 +143,9 @@ fn material(bsdf: Bsdf, two_sided: bool) -> Material {
 
 fn diffuse(albedo: f32) -> Material {
     material(
-        Bsdf::Diffuse {
+        Bsdf::Diffuse(Diffuse {
             reflectance: Texture::Constant(Rgb::splat(albedo)),
-        },
+        }),
         true,
     )
 }
@@ -195,22 +195,22 @@ fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
 
 fn dielectric(eta: f32) -> Material {
     material(
-        Bsdf::Dielectric {
+        Bsdf::Dielectric(Dielectric {
             eta,
             specular_reflectance: white(),
             specular_transmittance: white(),
-        },
+        }),
         false,
     )
 }
 
 fn thin_dielectric(eta: f32) -> Material {
     material(
-        Bsdf::ThinDielectric {
+        Bsdf::ThinDielectric(ThinDielectric {
             eta,
             specular_reflectance: white(),
             specular_transmittance: white(),
-        },
+        }),
         false,
     )
 }

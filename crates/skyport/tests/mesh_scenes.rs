@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use skyport::image_io::write_png;
-use skyport::materials::{Bsdf, Conductor, Plastic, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport::scene::mitsuba;
@@ -92,7 +92,7 @@ fn box_room_gltf_and_glb_render_as_the_mitsuba_version() {
     assert!(gltf.camera.to_world.abs_diff_eq(mitsuba.camera.to_world, 1e-5), "{} vs {}", gltf.camera.to_world, mitsuba.camera.to_world);
     assert!((gltf.camera.fov_degrees - 70.0).abs() < 1e-4);
     for m in &gltf.materials {
-        assert!(matches!(m.bsdf, Bsdf::Diffuse { .. }) && m.two_sided, "roughness 1, metallic 0: Lambertian");
+        assert!(matches!(m.bsdf, Bsdf::Diffuse(_)) && m.two_sided, "roughness 1, metallic 0: Lambertian");
     }
     // glTF carries no render settings: use the XML's filter and path length.
     let with_settings = |mut d: SceneDescription| {
@@ -207,7 +207,7 @@ fn gltf_materials_map_as_documented() {
     );
     let d = load_scene(&p, &constant_env()).unwrap();
     match &d.materials[0].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } => assert!((b.texels[0] - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => assert!((b.texels[0] - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
         other => panic!("{other:?}"),
     }
     assert_eq!(d.meshes[0].uvs.as_ref().unwrap()[2], glam::Vec2::new(0.0, 0.0));

@@ -12,7 +12,7 @@ use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
-use skyport::materials::{Bsdf, Conductor, Plastic, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
 use skyport::scene::description::{DomeDesc, SceneDescription};
 use skyport::scene::mitsuba;
 use skyport::scene::pbrt::envmap::equal_area_square_to_sphere;
@@ -232,7 +232,7 @@ Shape "disk" "float radius" 1
         other => panic!("gold: {other:?}"),
     }
     match &d.materials[inst[0].material as usize].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Constant(c) } => assert_eq!(*c, Rgb::new(0.1, 0.2, 0.3)),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(c) }) => assert_eq!(*c, Rgb::new(0.1, 0.2, 0.3)),
         other => panic!("textured diffuse: {other:?}"),
     }
     // The disk sits in the camera's coordinate system: centred on the eye, facing the view.

@@ -10,7 +10,7 @@ use glam::{Mat4, Vec3};
 use skyport::demo::{demo_scene, look_at};
 use skyport::integrator::PathIntegrator;
 use skyport::lights::dome::EnvMap;
-use skyport::materials::{Bitmap, Bsdf, Conductor, Material, Texture};
+use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Material, Texture, ThinDielectric};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::scene::description::*;
 use skyport::scene::mitsuba::{self, LoadOptions};
@@ -79,14 +79,14 @@ fn white_furnace_mirror() {
 #[test]
 fn white_furnace_dielectric() {
     let one = Texture::Constant(Rgb::ONE);
-    let bsdf = Bsdf::Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one };
+    let bsdf = Bsdf::Dielectric(Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
     assert_furnace("dielectric", Material { bsdf, two_sided: false, opacity: None });
 }
 
 #[test]
 fn white_furnace_thin_dielectric() {
     let one = Texture::Constant(Rgb::ONE);
-    let bsdf = Bsdf::ThinDielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one };
+    let bsdf = Bsdf::ThinDielectric(ThinDielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
     assert_furnace("thindielectric", Material { bsdf, two_sided: false, opacity: None });
 }
 

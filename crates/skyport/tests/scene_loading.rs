@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use skyport::image_io::{self, ColorEncoding, ImageError};
-use skyport::materials::{Bsdf, Conductor, MicrofacetKind, Plastic, Texture};
+use skyport::materials::{Bsdf, Conductor, Dielectric, Diffuse, MicrofacetKind, Plastic, Texture};
 use skyport::scene::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
 use skyport::scene::mitsuba::{load, LoadOptions};
 use skyport::scene::{obj, ply};
@@ -159,7 +159,7 @@ fn box_room_loads() {
     assert!(matches!(scene.dome, Some(DomeDesc::Constant { radiance }) if radiance == Rgb::ONE));
     assert!(scene.portals.is_empty());
     for m in &scene.materials {
-        assert!(m.two_sided && matches!(m.bsdf, Bsdf::Diffuse { .. }));
+        assert!(m.two_sided && matches!(m.bsdf, Bsdf::Diffuse(_)));
     }
     assert_warnings(&scene, &[]);
 }
@@ -220,7 +220,7 @@ fn sponza_textures_are_cached() {
     let scene = load_ok(&s.join("sponza/scene.xml"));
     let mut bitmaps = Vec::new();
     for m in &scene.materials {
-        if let Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } = &m.bsdf {
+        if let Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) = &m.bsdf {
             assert!(b.width > 0 && b.texels.len() == (b.width * b.height) as usize);
             bitmaps.push(b.clone());
         }
@@ -408,7 +408,7 @@ fn legacy_names_map_to_mitsuba_3() {
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(&mesh_mat(3).bsdf, Bsdf::Dielectric { eta, .. } if (eta - 1.5046).abs() < 1e-6));
+    assert!(matches!(&mesh_mat(3).bsdf, Bsdf::Dielectric(Dielectric { eta, .. }) if (eta - 1.5046).abs() < 1e-6));
     assert!(matches!(scene.dome, Some(DomeDesc::Constant { radiance }) if radiance == Rgb::splat(2.0)));
     assert_warnings(&scene, &[("legacy-0.6.xml", line_of(&src, "name=\"specularReflectance\""), "wavelength list")]);
 }
@@ -432,7 +432,7 @@ fn v3_features_and_transform_order() {
     assert_eq!(light.emission, Some(Rgb::new(10.0, 9.0, 8.0)));
     assert_close(light.positions[0], Rgb::new(-0.5, 1.5, 0.0), 1e-6);
     let def = &scene.materials[light.material as usize];
-    assert!(!def.two_sided && matches!(def.bsdf, Bsdf::Diffuse { reflectance: Texture::Constant(c) } if c == Rgb::splat(0.5)));
+    assert!(!def.two_sided && matches!(def.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(c) }) if c == Rgb::splat(0.5)));
     // cube: 12 triangles, material from the included 0.6 file (diffuseReflectance upgraded).
     let cube = scene.meshes.iter().find(|m| m.name == "box").unwrap();
     assert_eq!(cube.indices.len(), 12);
@@ -556,7 +556,7 @@ fn images_round_trip_and_are_cached() {
     <emitter type="envmap"><string name="filename" value="t.exr"/><float name="scale" value="3"/></emitter>"#;
     let scene = load_ok(&dir.write("scene.xml", scene_v3(FILM, body)));
     let tex = |i: usize| match &scene.materials[i].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } => b.clone(),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => b.clone(),
         other => panic!("{other:?}"),
     };
     assert!(Arc::ptr_eq(&tex(0), &tex(1)), "same file and encoding: one image");

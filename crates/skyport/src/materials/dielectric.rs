@@ -4,78 +4,112 @@
 use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_dielectric, reflect, refract};
-use super::{is_positive_finite, BsdfSample, Texture};
+use super::{is_positive_finite, BsdfModel, BsdfSample, Texture};
+use crate::Rgb;
 
-/// Smooth dielectric interface with relative index `eta` = interior / exterior.
+/// Smooth glass interface (Mitsuba 3's `dielectric`), relative index `eta` = interior /
+/// exterior.
 ///
 /// Reflects with probability `F` and refracts otherwise (always reflects under total internal
 /// reflection), so the weight is the texture multiplier alone, except that refraction scales
 /// radiance by `eta_ti² = (η_incident / η_transmitted)²` (Veach 1997, §5.2; Mitsuba 3 in
 /// radiance mode).
-pub(crate) fn sample_dielectric(
-    uv: Vec2,
-    wo: Vec3,
-    eta: f32,
-    reflectance: &Texture,
-    transmittance: &Texture,
-    u_lobe: f32,
-) -> Option<BsdfSample> {
-    if !is_positive_finite(eta) || !wo.is_finite() {
-        return None;
+#[derive(Clone, Debug)]
+pub struct Dielectric {
+    /// Interior over exterior index of refraction.
+    pub eta: f32,
+    /// Multiplier of the reflected part.
+    pub specular_reflectance: Texture,
+    /// Multiplier of the transmitted part.
+    pub specular_transmittance: Texture,
+}
+
+impl BsdfModel for Dielectric {
+    /// Zero: both components are deltas.
+    fn eval(&self, _uv: Vec2, _wo: Vec3, _wi: Vec3) -> Rgb {
+        Rgb::ZERO
     }
-    let f = fresnel_dielectric(wo.z, eta);
-    if u_lobe < f.r {
-        Some(BsdfSample {
-            wi: reflect(wo),
-            weight: reflectance.eval(uv),
-            pdf: f.r,
-            delta: true,
-            eta: 1.0,
-        })
-    } else {
-        let wi = refract(wo, f.cos_theta_t, f.eta_ti);
-        let weight = transmittance.eval(uv) * (f.eta_ti * f.eta_ti);
-        Some(BsdfSample {
-            wi,
-            weight,
-            pdf: 1.0 - f.r,
-            delta: true,
-            eta: f.eta_it,
-        })
+
+    /// Zero: both components are deltas.
+    fn pdf(&self, _uv: Vec2, _wo: Vec3, _wi: Vec3) -> f32 {
+        0.0
+    }
+
+    /// Reflection with probability `F`, refraction otherwise (chosen by `u_lobe`).
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
+        if !is_positive_finite(self.eta) || !wo.is_finite() {
+            return None;
+        }
+        let f = fresnel_dielectric(wo.z, self.eta);
+        if u_lobe < f.r {
+            Some(BsdfSample {
+                wi: reflect(wo),
+                weight: self.specular_reflectance.eval(uv),
+                pdf: f.r,
+                delta: true,
+                eta: 1.0,
+            })
+        } else {
+            let wi = refract(wo, f.cos_theta_t, f.eta_ti);
+            let weight = self.specular_transmittance.eval(uv) * (f.eta_ti * f.eta_ti);
+            Some(BsdfSample {
+                wi,
+                weight,
+                pdf: 1.0 - f.r,
+                delta: true,
+                eta: f.eta_it,
+            })
+        }
     }
 }
 
-/// Thin dielectric sheet: both faces of a slab, with all inter-reflections summed,
-/// `R' = R + T² R / (1 - R²) = 2R / (1 + R)` (Mitsuba 3 `thindielectric`), and transmission
+/// Thin glass sheet (Mitsuba 3's `thindielectric`): both faces of a slab, with all
+/// inter-reflections summed, `R' = R + T² R / (1 - R²) = 2R / (1 + R)`, and transmission
 /// straight through (`wi = -wo`, no refraction offset).
-pub(crate) fn sample_thin_dielectric(
-    uv: Vec2,
-    wo: Vec3,
-    eta: f32,
-    reflectance: &Texture,
-    transmittance: &Texture,
-    u_lobe: f32,
-) -> Option<BsdfSample> {
-    if !is_positive_finite(eta) || !wo.is_finite() {
-        return None;
+#[derive(Clone, Debug)]
+pub struct ThinDielectric {
+    /// Interior over exterior index of refraction.
+    pub eta: f32,
+    /// Multiplier of the reflected part.
+    pub specular_reflectance: Texture,
+    /// Multiplier of the transmitted part.
+    pub specular_transmittance: Texture,
+}
+
+impl BsdfModel for ThinDielectric {
+    /// Zero: both components are deltas.
+    fn eval(&self, _uv: Vec2, _wo: Vec3, _wi: Vec3) -> Rgb {
+        Rgb::ZERO
     }
-    let r = thin_reflectance(wo.z.abs(), eta);
-    if u_lobe < r {
-        Some(BsdfSample {
-            wi: reflect(wo),
-            weight: reflectance.eval(uv),
-            pdf: r,
-            delta: true,
-            eta: 1.0,
-        })
-    } else {
-        Some(BsdfSample {
-            wi: -wo,
-            weight: transmittance.eval(uv),
-            pdf: 1.0 - r,
-            delta: true,
-            eta: 1.0,
-        })
+
+    /// Zero: both components are deltas.
+    fn pdf(&self, _uv: Vec2, _wo: Vec3, _wi: Vec3) -> f32 {
+        0.0
+    }
+
+    /// Reflection with probability `R'`, straight transmission otherwise (chosen by `u_lobe`).
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
+        if !is_positive_finite(self.eta) || !wo.is_finite() {
+            return None;
+        }
+        let r = thin_reflectance(wo.z.abs(), self.eta);
+        if u_lobe < r {
+            Some(BsdfSample {
+                wi: reflect(wo),
+                weight: self.specular_reflectance.eval(uv),
+                pdf: r,
+                delta: true,
+                eta: 1.0,
+            })
+        } else {
+            Some(BsdfSample {
+                wi: -wo,
+                weight: self.specular_transmittance.eval(uv),
+                pdf: 1.0 - r,
+                delta: true,
+                eta: 1.0,
+            })
+        }
     }
 }
 
@@ -89,7 +123,6 @@ pub(crate) fn thin_reflectance(cos_theta: f32, eta: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Rgb;
 
     #[test]
     fn thin_sheet_series() {
@@ -104,20 +137,21 @@ mod tests {
     #[test]
     fn refraction_from_both_sides() {
         let one = Texture::Constant(Rgb::ONE);
+        let glass = Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one };
         let wo = Vec3::new(0.5, 0.0, 0.75_f32.sqrt());
         // u_lobe = 0.999: refraction (R is small at 30°).
-        let s = sample_dielectric(Vec2::ZERO, wo, 1.5, &one, &one, 0.999).unwrap();
+        let s = glass.sample(Vec2::ZERO, wo, 0.999, Vec2::ZERO).unwrap();
         assert!(s.wi.z < 0.0 && (s.wi.length() - 1.0).abs() < 1e-5);
         assert!((s.weight.x - 1.0 / 2.25).abs() < 1e-5);
         assert!((s.eta - 1.5).abs() < 1e-6);
         // Viewed from inside along the refracted direction, refraction leads back to `wo`.
-        let back = sample_dielectric(Vec2::ZERO, s.wi, 1.5, &one, &one, 0.999).unwrap();
+        let back = glass.sample(Vec2::ZERO, s.wi, 0.999, Vec2::ZERO).unwrap();
         assert!((back.wi - wo).length() < 1e-5);
         assert!((back.eta - 1.0 / 1.5).abs() < 1e-6);
         assert!((back.weight.x - 2.25).abs() < 1e-4);
         // Beyond the critical angle from inside: always reflects.
         let grazing_inside = Vec3::new(0.9, 0.0, -(1.0_f32 - 0.81).sqrt());
-        let r = sample_dielectric(Vec2::ZERO, grazing_inside, 1.5, &one, &one, 0.999_999).unwrap();
+        let r = glass.sample(Vec2::ZERO, grazing_inside, 0.999_999, Vec2::ZERO).unwrap();
         assert_eq!(r.pdf, 1.0);
         assert!(r.wi.z < 0.0);
     }

@@ -6,25 +6,27 @@
 //! sampled `wi` with the weight `f * |cos theta_i| / pdf`.
 //!
 //! Each BSDF follows the Mitsuba 3 plugin of the same name, one private module per family
-//! (Fresnel terms, microfacet distributions, conductors, dielectrics, coated "plastic"
-//! materials); this module dispatches and handles the two-sided logic.
+//! (Fresnel terms, microfacet distributions, diffuse, conductors, dielectrics, coated
+//! "plastic" materials). Every family is one owned struct with the same `eval` / `pdf` /
+//! `sample` shape (smooth and rough variants differ by an optional [`Microfacet`]
+//! distribution); [`Bsdf`] is the closed set of them, and this module dispatches and handles
+//! the two-sided logic.
 
 mod conductor;
 mod dielectric;
+mod diffuse;
 mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
 pub mod texture;
 
-
-use std::f32::consts::FRAC_1_PI;
-
 use glam::{Vec2, Vec3};
-use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 
 use crate::Rgb;
 pub use conductor::Conductor;
+pub use dielectric::{Dielectric, ThinDielectric};
+pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
 pub use texture::{Bitmap, Texture};
@@ -67,35 +69,19 @@ pub struct Microfacet {
     pub alpha_v: f32,
 }
 
-/// The scattering model of a surface (the Mitsuba plugins of the same names).
+/// The scattering model of a surface (the Mitsuba plugins of the same names), one owned model
+/// per BSDF family.
 #[derive(Clone, Debug)]
 pub enum Bsdf {
     /// Lambertian reflection (`diffuse`; also `roughdiffuse`, approximated).
-    Diffuse {
-        /// Albedo.
-        reflectance: Texture,
-    },
+    Diffuse(Diffuse),
     /// Metal (`conductor`, `roughconductor`): mirror or microfacet reflection with the
     /// conductor Fresnel term.
     Conductor(Conductor),
     /// Smooth glass interface (`dielectric`).
-    Dielectric {
-        /// Interior over exterior index of refraction.
-        eta: f32,
-        /// Multiplier of the reflected part.
-        specular_reflectance: Texture,
-        /// Multiplier of the transmitted part.
-        specular_transmittance: Texture,
-    },
+    Dielectric(Dielectric),
     /// Thin glass sheet (`thindielectric`): reflection and straight transmission.
-    ThinDielectric {
-        /// Interior over exterior index of refraction.
-        eta: f32,
-        /// Multiplier of the reflected part.
-        specular_reflectance: Texture,
-        /// Multiplier of the transmitted part.
-        specular_transmittance: Texture,
-    },
+    ThinDielectric(ThinDielectric),
     /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
     Plastic(Plastic),
 }
@@ -129,9 +115,9 @@ impl Material {
     /// A two-sided Lambertian material of constant albedo.
     pub fn diffuse(albedo: Rgb) -> Self {
         Self {
-            bsdf: Bsdf::Diffuse {
+            bsdf: Bsdf::Diffuse(Diffuse {
                 reflectance: Texture::Constant(albedo),
-            },
+            }),
             two_sided: true,
             opacity: None,
         }
@@ -193,10 +179,11 @@ impl Material {
 
     /// True when the material has a non-delta component, so that light sampling can help.
     pub fn has_smooth_component(&self) -> bool {
-        !matches!(
-            self.bsdf,
-            Bsdf::Conductor(Conductor { distribution: None, .. }) | Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
-        )
+        match &self.bsdf {
+            Bsdf::Conductor(m) => m.distribution.is_some(),
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+        }
     }
 
     /// True when the material can transmit light to the other side of the surface.
@@ -235,125 +222,42 @@ fn flip_z(v: Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, -v.z)
 }
 
-/// A [`Bsdf`] with its parameters borrowed into the model that evaluates it.
-enum Model<'a> {
-    /// Lambertian.
-    Diffuse(&'a Texture),
-    /// Metal.
-    Conductor(&'a Conductor),
-    /// Smooth glass interface.
-    Dielectric {
-        eta: f32,
-        reflectance: &'a Texture,
-        transmittance: &'a Texture,
-    },
-    /// Thin glass sheet.
-    ThinDielectric {
-        eta: f32,
-        reflectance: &'a Texture,
-        transmittance: &'a Texture,
-    },
-    /// Coating over a diffuse base.
-    Plastic(&'a Plastic),
-}
-
 impl Bsdf {
     /// Dielectrics scatter from both faces by construction and are never flipped.
     fn is_inherently_two_sided(&self) -> bool {
-        matches!(self, Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. })
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
     }
+}
 
-    /// The model of this BSDF.
-    fn model(&self) -> Model<'_> {
-        match self {
-            Bsdf::Diffuse { reflectance } => Model::Diffuse(reflectance),
-            Bsdf::Conductor(m) => Model::Conductor(m),
-            Bsdf::Dielectric {
-                eta,
-                specular_reflectance,
-                specular_transmittance,
-            } => Model::Dielectric {
-                eta: *eta,
-                reflectance: specular_reflectance,
-                transmittance: specular_transmittance,
-            },
-            Bsdf::ThinDielectric {
-                eta,
-                specular_reflectance,
-                specular_transmittance,
-            } => Model::ThinDielectric {
-                eta: *eta,
-                reflectance: specular_reflectance,
-                transmittance: specular_transmittance,
-            },
-            Bsdf::Plastic(m) => Model::Plastic(m),
-        }
-    }
-
-    /// `f cos θi` in the (oriented) local frame.
+/// Dispatch to the model of the family.
+impl BsdfModel for Bsdf {
     fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        match self.model() {
-            Model::Diffuse(reflectance) => {
-                if wo.z <= 0.0 || wi.z <= 0.0 {
-                    return Rgb::ZERO;
-                }
-                // Lambert: ρ / π · cos θi.
-                reflectance.eval(uv) * (wi.z * FRAC_1_PI)
-            }
-            Model::Conductor(m) => m.eval(uv, wo, wi),
-            Model::Plastic(m) => m.eval(uv, wo, wi),
-            Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
+        match self {
+            Bsdf::Diffuse(m) => m.eval(uv, wo, wi),
+            Bsdf::Conductor(m) => m.eval(uv, wo, wi),
+            Bsdf::Dielectric(m) => m.eval(uv, wo, wi),
+            Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
+            Bsdf::Plastic(m) => m.eval(uv, wo, wi),
         }
     }
 
-    /// Solid-angle pdf of the non-delta components in the (oriented) local frame.
     fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
-        match self.model() {
-            Model::Diffuse(_) => {
-                if wo.z <= 0.0 || wi.z <= 0.0 {
-                    return 0.0;
-                }
-                cosine_hemisphere_pdf(wi)
-            }
-            Model::Conductor(m) => m.pdf(uv, wo, wi),
-            Model::Plastic(m) => m.pdf(uv, wo, wi),
-            Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
+        match self {
+            Bsdf::Diffuse(m) => m.pdf(uv, wo, wi),
+            Bsdf::Conductor(m) => m.pdf(uv, wo, wi),
+            Bsdf::Dielectric(m) => m.pdf(uv, wo, wi),
+            Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
+            Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
         }
     }
 
-    /// Samples in the (oriented) local frame.
     fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        match self.model() {
-            Model::Diffuse(reflectance) => {
-                if wo.z <= 0.0 {
-                    return None;
-                }
-                // Cosine-weighted hemisphere (Malley's method): weight = ρ.
-                let wi = sample_cosine_hemisphere(u);
-                let pdf = cosine_hemisphere_pdf(wi);
-                if wi.z <= 0.0 || !is_positive_finite(pdf) {
-                    return None;
-                }
-                Some(BsdfSample {
-                    wi,
-                    weight: reflectance.eval(uv),
-                    pdf,
-                    delta: false,
-                    eta: 1.0,
-                })
-            }
-            Model::Conductor(m) => m.sample(uv, wo, u_lobe, u),
-            Model::Dielectric {
-                eta,
-                reflectance,
-                transmittance,
-            } => dielectric::sample_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
-            Model::ThinDielectric {
-                eta,
-                reflectance,
-                transmittance,
-            } => dielectric::sample_thin_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
-            Model::Plastic(m) => m.sample(uv, wo, u_lobe, u),
+        match self {
+            Bsdf::Diffuse(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Conductor(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Dielectric(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }

@@ -9,9 +9,9 @@
 //! | glTF | skyport |
 //! | --- | --- |
 //! | `KHR_materials_transmission` factor >= 0.5 | `Dielectric`, eta = `KHR_materials_ior` (1.5); rendered smooth |
-//! | metallic >= 0.5 | conductor with F0 = base colour: eta = 1, k = 2 sqrt(F0) / sqrt(1 - F0) (pbrt-v4's fit of a reflectance); `Conductor` if alpha < 1e-3, else `RoughConductor` (GGX) |
+//! | metallic >= 0.5 | conductor with F0 = base colour: eta = 1, k = 2 sqrt(F0) / sqrt(1 - F0) (pbrt-v4's fit of a reflectance); `Conductor`, smooth if alpha < 1e-3, else with a GGX distribution |
 //! | metallic < 0.5, roughness >= 0.99 or `KHR_materials_specular` factor 0 | `Diffuse` (base colour) |
-//! | metallic < 0.5, otherwise | `RoughPlastic` (GGX alpha, eta = ior, base colour diffuse), `Plastic` if alpha < 1e-3 |
+//! | metallic < 0.5, otherwise | `Plastic` (GGX alpha, eta = ior, base colour diffuse), smooth if alpha < 1e-3 |
 //!
 //! The base colour texture (sRGB, `TEXCOORD_0`) times the base colour factor is the diffuse
 //! albedo; a metal's F0 uses the factor only. `doubleSided` is the material's two-sidedness;
@@ -26,7 +26,7 @@ use glam::{Mat4, Vec2, Vec3};
 use ::gltf::mesh::Mode;
 
 use crate::image_io::ColorEncoding;
-use crate::materials::{Bitmap, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture};
 use crate::scene::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
 use crate::scene::load::common::{mesh_to_world, ImageRequests};
 use crate::scene::load::{frame_bounds, mesh_scene};
@@ -404,7 +404,7 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         if alpha >= 1e-3 {
             warn(warnings, "rough transmission is rendered smooth".into());
         }
-        Bsdf::Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() }
+        Bsdf::Dielectric(Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
     } else if metallic >= 0.5 {
         if base_texture.is_some() {
             warn(warnings, "a metal's base colour texture is not supported: F0 is the base colour factor".into());
@@ -415,7 +415,7 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         let distribution = if alpha < 1e-3 { None } else { Some(ggx) };
         Bsdf::Conductor(Conductor { distribution, eta: Rgb::ONE, k, specular_reflectance: one() })
     } else if roughness >= 0.99 || m.specular().is_some_and(|s| s.specular_factor() == 0.0) {
-        Bsdf::Diffuse { reflectance: albedo }
+        Bsdf::Diffuse(Diffuse { reflectance: albedo })
     } else {
         let distribution = if alpha < 1e-3 { None } else { Some(ggx) };
         Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: albedo, specular_reflectance: one(), nonlinear: false })

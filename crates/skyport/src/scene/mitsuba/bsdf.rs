@@ -8,7 +8,7 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use crate::image_io::ColorEncoding;
-use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture};
+use crate::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use crate::spectrum::luminance;
 use crate::{Rgb, SceneError};
 
@@ -18,10 +18,10 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
         f(o);
     }
     match &mut m.bsdf {
-        Bsdf::Diffuse { reflectance } => f(reflectance),
+        Bsdf::Diffuse(Diffuse { reflectance }) => f(reflectance),
         Bsdf::Conductor(c) => f(&mut c.specular_reflectance),
-        Bsdf::Dielectric { specular_reflectance, specular_transmittance, .. }
-        | Bsdf::ThinDielectric { specular_reflectance, specular_transmittance, .. } => {
+        Bsdf::Dielectric(Dielectric { specular_reflectance, specular_transmittance, .. })
+        | Bsdf::ThinDielectric(ThinDielectric { specular_reflectance, specular_transmittance, .. }) => {
             f(specular_reflectance);
             f(specular_transmittance);
         }
@@ -50,7 +50,7 @@ impl<'a> Builder<'a> {
     pub(super) fn default_material(&mut self) -> MaterialId {
         *self.default_material.get_or_insert_with(|| {
             self.materials.push(Material {
-                bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) },
+                bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) }),
                 two_sided: false,
                 opacity: None,
             });
@@ -102,13 +102,13 @@ impl<'a> Builder<'a> {
                 self.warnings.push(e.diag(format!("<bsdf type=\"{ty}\"> not supported: using the nested BSDF without it")));
                 self.material(inner)?
             }
-            "diffuse" => plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? }),
+            "diffuse" => plain(Bsdf::Diffuse(Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })),
             "roughdiffuse" => {
                 p.ignore(&["alpha", "use_fast_approx"]);
                 self.warnings.push(e.diag(
                     "<bsdf type=\"roughdiffuse\">: Oren–Nayar not implemented, using Lambertian".to_string(),
                 ));
-                plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })
+                plain(Bsdf::Diffuse(Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? }))
             }
             "conductor" | "roughconductor" => {
                 let (eta, k) = self.conductor_ior(&p)?;
@@ -126,9 +126,9 @@ impl<'a> Builder<'a> {
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
                 if ty == "dielectric" {
-                    plain(Bsdf::Dielectric { eta, specular_reflectance, specular_transmittance })
+                    plain(Bsdf::Dielectric(Dielectric { eta, specular_reflectance, specular_transmittance }))
                 } else {
-                    plain(Bsdf::ThinDielectric { eta, specular_reflectance, specular_transmittance })
+                    plain(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance, specular_transmittance }))
                 }
             }
             "plastic" | "roughplastic" => {

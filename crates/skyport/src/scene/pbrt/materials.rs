@@ -4,11 +4,11 @@
 //! | pbrt-v4 | skyport |
 //! | --- | --- |
 //! | `diffuse` (reflectance) | `Diffuse` |
-//! | `conductor` (eta, k or reflectance; roughness) | `Conductor` if alpha < 1e-3, else `RoughConductor` (GGX) |
+//! | `conductor` (eta, k or reflectance; roughness) | `Conductor`, smooth if alpha < 1e-3, else with a GGX distribution |
 //! | `dielectric` (eta; roughness) | `Dielectric` (rough glass rendered smooth, with a warning) |
 //! | `thindielectric` (eta) | `ThinDielectric` |
-//! | `coateddiffuse` (reflectance, roughness, eta) | `Plastic` / `RoughPlastic` (GGX, nonlinear), approximation |
-//! | `coatedconductor` | its conductor base (`RoughConductor`), approximation |
+//! | `coateddiffuse` (reflectance, roughness, eta) | `Plastic`, smooth or GGX (nonlinear), approximation |
+//! | `coatedconductor` | its conductor base (`Conductor`), approximation |
 //! | `interface`, `""`, `none` | invisible (opacity 0) |
 //!
 //! Roughness becomes alpha as pbrt-v4's `TrowbridgeReitzDistribution::RoughnessToAlpha`
@@ -22,7 +22,7 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use crate::materials::{Bitmap, Bsdf, Conductor, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture};
+use crate::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use crate::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
@@ -118,7 +118,7 @@ impl<'a> MaterialBuilder<'a> {
         }
         let two_sided = |bsdf| Material { bsdf, two_sided: true, opacity: None };
         let material = match rec.ty.as_str() {
-            "diffuse" => two_sided(Bsdf::Diffuse { reflectance: self.spectrum_texture(p, "reflectance", Rgb::splat(0.5), &rec.loc)? }),
+            "diffuse" => two_sided(Bsdf::Diffuse(Diffuse { reflectance: self.spectrum_texture(p, "reflectance", Rgb::splat(0.5), &rec.loc)? })),
             "conductor" => two_sided(self.conductor(p, &rec.loc, "")?),
             "coatedconductor" => {
                 self.warnings.push(rec.loc.diag(format!("{what}: approximated by its conductor base (the coating is left out)")));
@@ -129,13 +129,13 @@ impl<'a> MaterialBuilder<'a> {
                 let eta = self.eta(p, &rec.loc)?;
                 let one = || Texture::Constant(Rgb::ONE);
                 if rec.ty == "thindielectric" {
-                    two_sided(Bsdf::ThinDielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
+                    two_sided(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
                 } else {
                     let (au, av) = self.alpha(p)?;
                     if au.max(av) >= SMOOTH_ALPHA {
                         self.warnings.push(rec.loc.diag(format!("{what}: rough dielectrics are not supported, rendered smooth")));
                     }
-                    two_sided(Bsdf::Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
+                    two_sided(Bsdf::Dielectric(Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
                 }
             }
             "coateddiffuse" => {
@@ -160,7 +160,7 @@ impl<'a> MaterialBuilder<'a> {
                 two_sided(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }))
             }
             "interface" | "" | "none" => Material {
-                bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::ZERO) },
+                bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::ZERO) }),
                 two_sided: true,
                 opacity: Some(Texture::Constant(Rgb::ZERO)),
             },
