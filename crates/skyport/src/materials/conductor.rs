@@ -40,7 +40,7 @@ impl BsdfModel for Conductor {
         self.specular_reflectance.eval(uv) * f * (d * g / (4.0 * wo.z))
     }
 
-    /// Solid-angle pdf of [`Conductor::sample`]'s microfacet reflection; zero for the mirror.
+    /// Solid-angle pdf of the sampled microfacet reflection; zero for the mirror.
     #[inline]
     fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
         match &self.distribution {

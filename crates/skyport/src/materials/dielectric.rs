@@ -41,25 +41,17 @@ impl BsdfModel for Dielectric {
             return None;
         }
         let f = fresnel_dielectric(wo.z, self.eta);
-        if u_lobe < f.r {
-            Some(BsdfSample {
-                wi: reflect(wo),
-                weight: self.specular_reflectance.eval(uv),
-                pdf: f.r,
-                delta: true,
-                eta: 1.0,
-            })
-        } else {
+        reflect_or_transmit(uv, wo, &self.specular_reflectance, f.r, u_lobe, |pdf| {
             let wi = refract(wo, f.cos_theta_t, f.eta_ti);
             let weight = self.specular_transmittance.eval(uv) * (f.eta_ti * f.eta_ti);
-            Some(BsdfSample {
+            BsdfSample {
                 wi,
                 weight,
-                pdf: 1.0 - f.r,
+                pdf,
                 delta: true,
                 eta: f.eta_it,
-            })
-        }
+            }
+        })
     }
 }
 
@@ -93,24 +85,38 @@ impl BsdfModel for ThinDielectric {
             return None;
         }
         let r = thin_reflectance(wo.z.abs(), self.eta);
-        if u_lobe < r {
-            Some(BsdfSample {
-                wi: reflect(wo),
-                weight: self.specular_reflectance.eval(uv),
-                pdf: r,
-                delta: true,
-                eta: 1.0,
-            })
-        } else {
-            Some(BsdfSample {
-                wi: -wo,
-                weight: self.specular_transmittance.eval(uv),
-                pdf: 1.0 - r,
-                delta: true,
-                eta: 1.0,
-            })
-        }
+        reflect_or_transmit(uv, wo, &self.specular_reflectance, r, u_lobe, |pdf| BsdfSample {
+            wi: -wo,
+            weight: self.specular_transmittance.eval(uv),
+            pdf,
+            delta: true,
+            eta: 1.0,
+        })
     }
+}
+
+/// The lobe choice both glass models share: the mirror reflection, weighted by `reflectance`,
+/// with probability `r` (when `u_lobe < r`), else `transmit(1 - r)`, the transmitted delta
+/// sample given its probability.
+fn reflect_or_transmit(
+    uv: Vec2,
+    wo: Vec3,
+    reflectance: &Texture,
+    r: f32,
+    u_lobe: f32,
+    transmit: impl FnOnce(f32) -> BsdfSample,
+) -> Option<BsdfSample> {
+    Some(if u_lobe < r {
+        BsdfSample {
+            wi: reflect(wo),
+            weight: reflectance.eval(uv),
+            pdf: r,
+            delta: true,
+            eta: 1.0,
+        }
+    } else {
+        transmit(1.0 - r)
+    })
 }
 
 /// Total reflectance of a thin slab, `2R / (1 + R)` with `R` the single-interface Fresnel term.

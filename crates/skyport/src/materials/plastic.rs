@@ -77,7 +77,7 @@ fn smooth_internal_reflectance(eta: f32) -> f32 {
 /// Approximation for the rough coating: Mitsuba 3 tabulates the coating's external
 /// transmittance `t(cos θ)` and internal diffuse reflectance by integrating the rough
 /// dielectric BSDF; here they are the smooth-interface values `t(cos θ) = 1 - F(cos θ)` and
-/// [`smooth_internal_reflectance`], exact as α → 0. Since the rough specular albedo slightly
+/// `smooth_internal_reflectance`, exact as α → 0. Since the rough specular albedo slightly
 /// exceeds the smooth `F` where `F` is convex in the angle, the total albedo for white
 /// materials can exceed 1 by a few tenths of a percent.
 #[derive(Clone, Debug)]
