@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use skyport::image_io::write_png;
-use skyport::materials::{Bsdf, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
 use skyport::description::{DomeDesc, SceneDescription};
 use skyport_loaders::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport_loaders::mitsuba;
@@ -95,7 +95,7 @@ fn box_room_gltf_and_glb_render_as_the_mitsuba_version() {
     assert!(gltf.camera.to_world.abs_diff_eq(mitsuba.camera.to_world, 1e-5), "{} vs {}", gltf.camera.to_world, mitsuba.camera.to_world);
     assert!((gltf.camera.fov_degrees - 70.0).abs() < 1e-4);
     for m in &gltf.materials {
-        assert!(matches!(m.bsdf, Bsdf::Diffuse { .. }) && m.two_sided, "roughness 1, metallic 0: Lambertian");
+        assert!(matches!(m.bsdf, Bsdf::Diffuse(_)) && m.two_sided, "roughness 1, metallic 0: Lambertian");
     }
     // glTF carries no render settings: use the XML's filter and path length.
     let with_settings = |mut d: SceneDescription| {
@@ -187,7 +187,7 @@ fn gltf_materials_map_as_documented() {
     };
     let d = load(r#"{"pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.6, 0.3, 1], "metallicFactor": 1, "roughnessFactor": 0.5}}"#);
     match &d.materials[0].bsdf {
-        Bsdf::RoughConductor { distribution, eta, k, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, k, .. }) => {
             assert!((distribution.alpha_u - 0.25).abs() < 1e-6, "alpha = roughness^2");
             // Normal-incidence Fresnel reflectance ((eta-1)^2 + k^2) / ((eta+1)^2 + k^2) = F0.
             let f0 = ((*eta - 1.0) * (*eta - 1.0) + *k * *k) / ((*eta + 1.0) * (*eta + 1.0) + *k * *k);
@@ -197,7 +197,7 @@ fn gltf_materials_map_as_documented() {
     }
     assert!(!d.materials[0].two_sided, "glTF materials are single-sided unless doubleSided");
     let d = load(r#"{"pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0.3}, "emissiveFactor": [1, 0.5, 0]}"#);
-    assert!(matches!(&d.materials[0].bsdf, Bsdf::RoughPlastic { distribution, eta, .. } if (distribution.alpha_u - 0.09).abs() < 1e-6 && *eta == 1.5));
+    assert!(matches!(&d.materials[0].bsdf, Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, .. }) if (distribution.alpha_u - 0.09).abs() < 1e-6 && *eta == 1.5));
     assert_eq!(d.meshes[0].emission, Some(Rgb::new(1.0, 0.5, 0.0)));
 
     // A base colour texture file is read through image_io as sRGB; uv v is flipped to the
@@ -211,7 +211,7 @@ fn gltf_materials_map_as_documented() {
     );
     let d = load_scene(&p, &constant_env()).unwrap();
     match &d.materials[0].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } => assert!((b.texels[0] - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => assert!((b.texels[0] - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
         other => panic!("{other:?}"),
     }
     assert_eq!(d.meshes[0].uvs.as_ref().unwrap()[2], glam::Vec2::new(0.0, 0.0));

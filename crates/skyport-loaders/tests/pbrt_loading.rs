@@ -14,7 +14,7 @@ use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
-use skyport::materials::{Bsdf, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
 use skyport::description::{DomeDesc, SceneDescription};
 use skyport_loaders::mitsuba;
 use skyport_loaders::pbrt::envmap::equal_area_square_to_sphere;
@@ -228,14 +228,14 @@ Shape "disk" "float radius" 1
     assert!(d.spheres[0].flip_normals && (d.spheres[0].radius - 0.25).abs() < 1e-6, "Attribute radius");
     assert_eq!(d.spheres[0].center, Vec3::new(0.0, 0.0, 7.0));
     match &d.materials[patch.material as usize].bsdf {
-        Bsdf::RoughConductor { distribution, eta, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, .. }) => {
             assert!((distribution.alpha_u - 0.2).abs() < 1e-6, "alpha = sqrt(roughness)");
             assert_eq!(*eta, skyport::materials::conductor_ior("Au").unwrap().0);
         }
         other => panic!("gold: {other:?}"),
     }
     match &d.materials[inst[0].material as usize].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Constant(c) } => assert_eq!(*c, Rgb::new(0.1, 0.2, 0.3)),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(c) }) => assert_eq!(*c, Rgb::new(0.1, 0.2, 0.3)),
         other => panic!("textured diffuse: {other:?}"),
     }
     // The disk sits in the camera's coordinate system: centred on the eye, facing the view.
@@ -312,7 +312,7 @@ AttributeEnd
         other => panic!("{other:?}"),
     }
     match &d.materials[d.meshes[0].material as usize].bsdf {
-        Bsdf::RoughPlastic { distribution, eta, nonlinear, .. } => {
+        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, nonlinear, .. }) => {
             assert!((distribution.alpha_u - 0.3).abs() < 1e-6 && *eta == 1.5 && *nonlinear);
         }
         other => panic!("{other:?}"),

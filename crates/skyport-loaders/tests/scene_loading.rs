@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use skyport::image_io::{self, ColorEncoding, ImageError};
-use skyport::materials::{Bsdf, MicrofacetKind, Texture};
+use skyport::materials::{Bsdf, Conductor, Dielectric, Diffuse, MicrofacetKind, Plastic, Texture};
 use skyport::description::{DomeDesc, FilterDesc, FovAxis, SceneDescription};
 use skyport_loaders::mitsuba::{load, LoadOptions};
 use skyport_loaders::mesh::{obj, ply};
@@ -158,7 +158,7 @@ fn box_room_loads() {
     assert!(matches!(scene.dome, Some(DomeDesc::Constant { radiance }) if radiance == Rgb::ONE));
     assert!(scene.portals.is_empty());
     for m in &scene.materials {
-        assert!(m.two_sided && matches!(m.bsdf, Bsdf::Diffuse { .. }));
+        assert!(m.two_sided && matches!(m.bsdf, Bsdf::Diffuse(_)));
     }
     assert_warnings(&scene, &[]);
 }
@@ -223,7 +223,7 @@ fn sponza_textures_are_cached() {
     let scene = load_ok(&s.join("sponza/scene.xml"));
     let mut bitmaps = Vec::new();
     for m in &scene.materials {
-        if let Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } = &m.bsdf {
+        if let Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) = &m.bsdf {
             assert!(b.width > 0 && b.texels.len() == (b.width * b.height) as usize);
             bitmaps.push(b.clone());
         }
@@ -265,7 +265,7 @@ fn living_room_0_6_dialect() {
     }
     // BrushedStainlessSteel: roughconductor, ggx, alpha 0.02, extEta 1.
     assert!(scene.materials.iter().any(|m| matches!(&m.bsdf,
-        Bsdf::RoughConductor { distribution, eta, .. }
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, .. })
             if distribution.kind == MicrofacetKind::Ggx && distribution.alpha_u == 0.02
                 && (eta.x - 1.65746).abs() < 1e-5)));
     let src = std::fs::read_to_string(&path).unwrap();
@@ -328,7 +328,7 @@ fn classroom_needs_env_override() {
         other => panic!("expected the --env map, got {other:?}"),
     }
     // ChairStainless: a smooth conductor with explicit eta and k (extEta 1).
-    assert!(scene.materials.iter().any(|m| matches!(&m.bsdf, Bsdf::Conductor { eta, k, .. }
+    assert!(scene.materials.iter().any(|m| matches!(&m.bsdf, Bsdf::Conductor(Conductor { distribution: None, eta, k, .. })
         if (eta.x - 1.65746).abs() < 1e-5 && (k.z - 4.837).abs() < 1e-5)));
     assert_warnings(
         &scene,
@@ -386,7 +386,7 @@ fn legacy_names_map_to_mitsuba_3() {
     let mats = &scene.materials;
     let mesh_mat = |i: usize| &mats[scene.meshes[i].material as usize];
     match &mesh_mat(0).bsdf {
-        Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear } => {
+        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, diffuse_reflectance, specular_reflectance, nonlinear }) => {
             assert_eq!(distribution.kind, MicrofacetKind::Ggx);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.2, 0.2));
             assert!((eta - 1.5).abs() < 1e-6, "intIOR / extIOR (vacuum)");
@@ -405,9 +405,9 @@ fn legacy_names_map_to_mitsuba_3() {
     assert_close(scene.meshes[0].positions[2], Rgb::new(2.0, 2.0, 0.0), 1e-6);
     assert_eq!(scene.meshes[0].indices.len(), 2, "quad triangulated");
     // A 0.6 conductor without material is copper.
-    assert!(matches!(&mesh_mat(1).bsdf, Bsdf::Conductor { eta, .. } if (eta.x - 0.200_438).abs() < 1e-4));
+    assert!(matches!(&mesh_mat(1).bsdf, Bsdf::Conductor(Conductor { distribution: None, eta, .. }) if (eta.x - 0.200_438).abs() < 1e-4));
     match &mesh_mat(2).bsdf {
-        Bsdf::RoughConductor { distribution, eta, k, .. } => {
+        Bsdf::Conductor(Conductor { distribution: Some(distribution), eta, k, .. }) => {
             assert_eq!(distribution.kind, MicrofacetKind::Beckmann);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.1, 0.3));
             assert_close(*eta, Rgb::new(1.0, 2.0, 3.0), 1e-6);
@@ -415,7 +415,7 @@ fn legacy_names_map_to_mitsuba_3() {
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(&mesh_mat(3).bsdf, Bsdf::Dielectric { eta, .. } if (eta - 1.5046).abs() < 1e-6));
+    assert!(matches!(&mesh_mat(3).bsdf, Bsdf::Dielectric(Dielectric { eta, .. }) if (eta - 1.5046).abs() < 1e-6));
     assert!(matches!(scene.dome, Some(DomeDesc::Constant { radiance }) if radiance == Rgb::splat(2.0)));
     assert_warnings(&scene, &[("legacy-0.6.xml", line_of(&src, "name=\"specularReflectance\""), "wavelength list")]);
 }
@@ -439,12 +439,12 @@ fn v3_features_and_transform_order() {
     assert_eq!(light.emission, Some(Rgb::new(10.0, 9.0, 8.0)));
     assert_close(light.positions[0], Rgb::new(-0.5, 1.5, 0.0), 1e-6);
     let def = &scene.materials[light.material as usize];
-    assert!(!def.two_sided && matches!(def.bsdf, Bsdf::Diffuse { reflectance: Texture::Constant(c) } if c == Rgb::splat(0.5)));
+    assert!(!def.two_sided && matches!(def.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(c) }) if c == Rgb::splat(0.5)));
     // cube: 12 triangles, material from the included 0.6 file (diffuseReflectance upgraded).
     let cube = scene.meshes.iter().find(|m| m.name == "box").unwrap();
     assert_eq!(cube.indices.len(), 12);
     match &scene.materials[cube.material as usize].bsdf {
-        Bsdf::Plastic { diffuse_reflectance: Texture::Constant(c), eta, .. } => {
+        Bsdf::Plastic(Plastic { distribution: None, diffuse_reflectance: Texture::Constant(c), eta, .. }) => {
             assert_close(*c, Rgb::new(0.8, 0.1, 0.1), 1e-6);
             assert!((eta - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
         }
@@ -563,7 +563,7 @@ fn images_round_trip_and_are_cached() {
     <emitter type="envmap"><string name="filename" value="t.exr"/><float name="scale" value="3"/></emitter>"#;
     let scene = load_ok(&dir.write("scene.xml", scene_v3(FILM, body)));
     let tex = |i: usize| match &scene.materials[i].bsdf {
-        Bsdf::Diffuse { reflectance: Texture::Bitmap(b) } => b.clone(),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => b.clone(),
         other => panic!("{other:?}"),
     };
     assert!(Arc::ptr_eq(&tex(0), &tex(1)), "same file and encoding: one image");

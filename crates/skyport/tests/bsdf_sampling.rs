@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -143,9 +143,9 @@ fn material(bsdf: Bsdf, two_sided: bool) -> Material {
 
 fn diffuse(albedo: f32) -> Material {
     material(
-        Bsdf::Diffuse {
+        Bsdf::Diffuse(Diffuse {
             reflectance: Texture::Constant(Rgb::splat(albedo)),
-        },
+        }),
         true,
     )
 }
@@ -153,63 +153,64 @@ fn diffuse(albedo: f32) -> Material {
 fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str) -> Material {
     let (eta, k) = conductor_ior(metal).unwrap();
     material(
-        Bsdf::RoughConductor {
-            distribution: Microfacet { kind, alpha_u, alpha_v },
+        Bsdf::Conductor(Conductor {
+            distribution: Some(Microfacet { kind, alpha_u, alpha_v }),
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         true,
     )
 }
 
 fn plastic(diffuse: f32, nonlinear: bool) -> Material {
     material(
-        Bsdf::Plastic {
+        Bsdf::Plastic(Plastic {
+            distribution: None,
             eta: 1.49,
             diffuse_reflectance: Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)),
             specular_reflectance: white(),
             nonlinear,
-        },
+        }),
         false,
     )
 }
 
 fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
     material(
-        Bsdf::RoughPlastic {
-            distribution: Microfacet {
+        Bsdf::Plastic(Plastic {
+            distribution: Some(Microfacet {
                 kind,
                 alpha_u: alpha,
                 alpha_v: alpha,
-            },
+            }),
             eta: 1.49,
             diffuse_reflectance: Texture::Constant(Rgb::splat(diffuse)),
             specular_reflectance: white(),
             nonlinear: false,
-        },
+        }),
         false,
     )
 }
 
 fn dielectric(eta: f32) -> Material {
     material(
-        Bsdf::Dielectric {
+        Bsdf::Dielectric(Dielectric {
             eta,
             specular_reflectance: white(),
             specular_transmittance: white(),
-        },
+        }),
         false,
     )
 }
 
 fn thin_dielectric(eta: f32) -> Material {
     material(
-        Bsdf::ThinDielectric {
+        Bsdf::ThinDielectric(ThinDielectric {
             eta,
             specular_reflectance: white(),
             specular_transmittance: white(),
-        },
+        }),
         false,
     )
 }
@@ -337,11 +338,12 @@ fn one_sided_materials_are_black_from_behind() {
 fn component_flags() {
     let (eta, k) = conductor_ior("Ag").unwrap();
     let conductor = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     assert!(!conductor.has_smooth_component() && !conductor.has_transmission());
@@ -365,11 +367,12 @@ fn no_nan_or_inf_anywhere() {
     mats.push((
         "conductor".into(),
         material(
-            Bsdf::Conductor {
+            Bsdf::Conductor(Conductor {
+                distribution: None,
                 eta,
                 k,
                 specular_reflectance: white(),
-            },
+            }),
             true,
         ),
     ));
@@ -483,12 +486,13 @@ fn energy_bounded_with_unit_reflectance() {
     }
     for nonlinear in [false, true] {
         let m = material(
-            Bsdf::Plastic {
+            Bsdf::Plastic(Plastic {
+                distribution: None,
                 eta: 1.5,
                 diffuse_reflectance: white(),
                 specular_reflectance: white(),
                 nonlinear,
-            },
+            }),
             false,
         );
         mats.push((format!("plastic nonlinear={nonlinear}"), m, PLASTIC_FIT_EXCESS));
@@ -509,11 +513,12 @@ fn energy_conserved() {
     // Diffuse with albedo 1 and the perfect mirror reflect everything.
     let (eta, k) = conductor_ior("none").unwrap();
     let mirror = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     for (name, m) in [("diffuse", diffuse(1.0)), ("conductor none", mirror)] {
@@ -626,11 +631,12 @@ fn fresnel_known_values() {
     for metal in ["Au", "Cu", "Al", "Ag", "Cr", "W", "Ni", "Ti", "Pt", "Fe"] {
         let (eta, k) = conductor_ior(metal).unwrap();
         let m = material(
-            Bsdf::Conductor {
+            Bsdf::Conductor(Conductor {
+                distribution: None,
                 eta,
                 k,
                 specular_reflectance: white(),
-            },
+            }),
             false,
         );
         let s = m.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap();
@@ -647,11 +653,12 @@ fn fresnel_known_values() {
     // Gold is yellow, silver is neutral and bright.
     let (eta, k) = conductor_ior("Au").unwrap();
     let gold = material(
-        Bsdf::Conductor {
+        Bsdf::Conductor(Conductor {
+            distribution: None,
             eta,
             k,
             specular_reflectance: white(),
-        },
+        }),
         false,
     );
     let g = gold.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap().weight;

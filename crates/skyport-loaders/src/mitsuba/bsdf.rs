@@ -8,7 +8,7 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use skyport::image_io::ColorEncoding;
-use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::spectrum::luminance;
 use skyport::{Rgb, SceneError};
 
@@ -18,19 +18,16 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
         f(o);
     }
     match &mut m.bsdf {
-        Bsdf::Diffuse { reflectance } => f(reflectance),
-        Bsdf::Conductor { specular_reflectance, .. } | Bsdf::RoughConductor { specular_reflectance, .. } => {
-            f(specular_reflectance)
-        }
-        Bsdf::Dielectric { specular_reflectance, specular_transmittance, .. }
-        | Bsdf::ThinDielectric { specular_reflectance, specular_transmittance, .. } => {
+        Bsdf::Diffuse(Diffuse { reflectance }) => f(reflectance),
+        Bsdf::Conductor(c) => f(&mut c.specular_reflectance),
+        Bsdf::Dielectric(Dielectric { specular_reflectance, specular_transmittance, .. })
+        | Bsdf::ThinDielectric(ThinDielectric { specular_reflectance, specular_transmittance, .. }) => {
             f(specular_reflectance);
             f(specular_transmittance);
         }
-        Bsdf::Plastic { diffuse_reflectance, specular_reflectance, .. }
-        | Bsdf::RoughPlastic { diffuse_reflectance, specular_reflectance, .. } => {
-            f(diffuse_reflectance);
-            f(specular_reflectance);
+        Bsdf::Plastic(m) => {
+            f(&mut m.diffuse_reflectance);
+            f(&mut m.specular_reflectance);
         }
     }
 }
@@ -53,7 +50,7 @@ impl<'a> Builder<'a> {
     pub(super) fn default_material(&mut self) -> MaterialId {
         *self.default_material.get_or_insert_with(|| {
             self.materials.push(Material {
-                bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) },
+                bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) }),
                 two_sided: false,
                 opacity: None,
             });
@@ -105,33 +102,33 @@ impl<'a> Builder<'a> {
                 self.warnings.push(e.diag(format!("<bsdf type=\"{ty}\"> not supported: using the nested BSDF without it")));
                 self.material(inner)?
             }
-            "diffuse" => plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? }),
+            "diffuse" => plain(Bsdf::Diffuse(Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })),
             "roughdiffuse" => {
                 p.ignore(&["alpha", "use_fast_approx"]);
                 self.warnings.push(e.diag(
                     "<bsdf type=\"roughdiffuse\">: Oren–Nayar not implemented, using Lambertian".to_string(),
                 ));
-                plain(Bsdf::Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })
+                plain(Bsdf::Diffuse(Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? }))
             }
             "conductor" | "roughconductor" => {
                 let (eta, k) = self.conductor_ior(&p)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
-                if ty == "conductor" {
-                    plain(Bsdf::Conductor { eta, k, specular_reflectance })
+                let distribution = if ty == "conductor" {
+                    None
                 } else {
                     p.ignore(&["sample_visible"]);
-                    let distribution = microfacet(&p, true)?;
-                    plain(Bsdf::RoughConductor { distribution, eta, k, specular_reflectance })
-                }
+                    Some(microfacet(&p, true)?)
+                };
+                plain(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
             }
             "dielectric" | "thindielectric" => {
                 let eta = ior_ratio(&p)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
                 if ty == "dielectric" {
-                    plain(Bsdf::Dielectric { eta, specular_reflectance, specular_transmittance })
+                    plain(Bsdf::Dielectric(Dielectric { eta, specular_reflectance, specular_transmittance }))
                 } else {
-                    plain(Bsdf::ThinDielectric { eta, specular_reflectance, specular_transmittance })
+                    plain(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance, specular_transmittance }))
                 }
             }
             "plastic" | "roughplastic" => {
@@ -139,13 +136,13 @@ impl<'a> Builder<'a> {
                 let diffuse_reflectance = self.texture(&p, "diffuse_reflectance", TexMode::Rgb, 0.5)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let nonlinear = p.bool_or("nonlinear", false)?;
-                if ty == "plastic" {
-                    plain(Bsdf::Plastic { eta, diffuse_reflectance, specular_reflectance, nonlinear })
+                let distribution = if ty == "plastic" {
+                    None
                 } else {
                     p.ignore(&["sample_visible"]);
-                    let distribution = microfacet(&p, false)?;
-                    plain(Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear })
-                }
+                    Some(microfacet(&p, false)?)
+                };
+                plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
             }
             other => {
                 return Err(e.err(format!(

@@ -4,11 +4,11 @@
 //! | pbrt-v4 | skyport |
 //! | --- | --- |
 //! | `diffuse` (reflectance) | `Diffuse` |
-//! | `conductor` (eta, k or reflectance; roughness) | `Conductor` if alpha < 1e-3, else `RoughConductor` (GGX) |
+//! | `conductor` (eta, k or reflectance; roughness) | `Conductor`, smooth if alpha < 1e-3, else with a GGX distribution |
 //! | `dielectric` (eta; roughness) | `Dielectric` (rough glass rendered smooth, with a warning) |
 //! | `thindielectric` (eta) | `ThinDielectric` |
-//! | `coateddiffuse` (reflectance, roughness, eta) | `Plastic` / `RoughPlastic` (GGX, nonlinear), approximation |
-//! | `coatedconductor` | its conductor base (`RoughConductor`), approximation |
+//! | `coateddiffuse` (reflectance, roughness, eta) | `Plastic`, smooth or GGX (nonlinear), approximation |
+//! | `coatedconductor` | its conductor base (`Conductor`), approximation |
 //! | `interface`, `""`, `none` | invisible (opacity 0) |
 //!
 //! Roughness becomes alpha as pbrt-v4's `TrowbridgeReitzDistribution::RoughnessToAlpha`
@@ -22,12 +22,22 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use skyport::materials::{Bitmap, Bsdf, Material, MaterialId, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
 /// (`TrowbridgeReitzDistribution::EffectivelySmooth`).
 const SMOOTH_ALPHA: f32 = 1e-3;
+
+/// The GGX distribution of roughnesses `au`, `av`; `None` (a smooth surface) below
+/// [`SMOOTH_ALPHA`].
+fn ggx_unless_smooth(au: f32, av: f32) -> Option<Microfacet> {
+    if au.max(av) < SMOOTH_ALPHA {
+        None
+    } else {
+        Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av })
+    }
+}
 
 /// A shape's alpha, as a key for material variants.
 #[derive(Clone, Debug, PartialEq)]
@@ -108,7 +118,7 @@ impl<'a> MaterialBuilder<'a> {
         }
         let two_sided = |bsdf| Material { bsdf, two_sided: true, opacity: None };
         let material = match rec.ty.as_str() {
-            "diffuse" => two_sided(Bsdf::Diffuse { reflectance: self.spectrum_texture(p, "reflectance", Rgb::splat(0.5), &rec.loc)? }),
+            "diffuse" => two_sided(Bsdf::Diffuse(Diffuse { reflectance: self.spectrum_texture(p, "reflectance", Rgb::splat(0.5), &rec.loc)? })),
             "conductor" => two_sided(self.conductor(p, &rec.loc, "")?),
             "coatedconductor" => {
                 self.warnings.push(rec.loc.diag(format!("{what}: approximated by its conductor base (the coating is left out)")));
@@ -119,13 +129,13 @@ impl<'a> MaterialBuilder<'a> {
                 let eta = self.eta(p, &rec.loc)?;
                 let one = || Texture::Constant(Rgb::ONE);
                 if rec.ty == "thindielectric" {
-                    two_sided(Bsdf::ThinDielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
+                    two_sided(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
                 } else {
                     let (au, av) = self.alpha(p)?;
                     if au.max(av) >= SMOOTH_ALPHA {
                         self.warnings.push(rec.loc.diag(format!("{what}: rough dielectrics are not supported, rendered smooth")));
                     }
-                    two_sided(Bsdf::Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
+                    two_sided(Bsdf::Dielectric(Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
                 }
             }
             "coateddiffuse" => {
@@ -146,16 +156,11 @@ impl<'a> MaterialBuilder<'a> {
                 }
                 p.ignore(&["thickness", "albedo", "g", "maxdepth", "nsamples"]);
                 let specular = Texture::Constant(Rgb::ONE);
-                let bsdf = if au.max(av) < SMOOTH_ALPHA {
-                    Bsdf::Plastic { eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }
-                } else {
-                    let distribution = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av };
-                    Bsdf::RoughPlastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }
-                };
-                two_sided(bsdf)
+                let distribution = ggx_unless_smooth(au, av);
+                two_sided(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }))
             }
             "interface" | "" | "none" => Material {
-                bsdf: Bsdf::Diffuse { reflectance: Texture::Constant(Rgb::ZERO) },
+                bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::ZERO) }),
                 two_sided: true,
                 opacity: Some(Texture::Constant(Rgb::ZERO)),
             },
@@ -228,11 +233,8 @@ impl<'a> MaterialBuilder<'a> {
         if eta.min_element() < 0.0 || k.min_element() < 0.0 {
             return Err(at.err("conductor eta and k must not be negative"));
         }
-        Ok(if au.max(av) < SMOOTH_ALPHA {
-            Bsdf::Conductor { eta, k, specular_reflectance }
-        } else {
-            Bsdf::RoughConductor { distribution: Microfacet { kind: MicrofacetKind::Ggx, alpha_u: au, alpha_v: av }, eta, k, specular_reflectance }
-        })
+        let distribution = ggx_unless_smooth(au, av);
+        Ok(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
     }
 
     fn metal_spectrum(&self, p: &ParamList, at: &Loc, name: &str, default: &str) -> Result<Rgb, SceneError> {

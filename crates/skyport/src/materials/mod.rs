@@ -6,27 +6,29 @@
 //! sampled `wi` with the weight `f * |cos theta_i| / pdf`.
 //!
 //! Each BSDF follows the Mitsuba 3 plugin of the same name, one private module per family
-//! (Fresnel terms, microfacet distributions, conductors, dielectrics, coated "plastic"
-//! materials); this module dispatches and handles the two-sided logic.
+//! (Fresnel terms, microfacet distributions, diffuse, conductors, dielectrics, coated
+//! "plastic" materials). Every family is one owned struct with the same `eval` / `pdf` /
+//! `sample` shape (smooth and rough variants differ by an optional [`Microfacet`]
+//! distribution); [`Bsdf`] is the closed set of them, and this module dispatches and handles
+//! the two-sided logic.
 
 mod conductor;
 mod dielectric;
+mod diffuse;
 mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
 pub mod texture;
 
-
-use std::f32::consts::FRAC_1_PI;
-
 use glam::{Vec2, Vec3};
-use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 
 use crate::Rgb;
-use conductor::RoughConductor;
+pub use conductor::Conductor;
+pub use dielectric::{Dielectric, ThinDielectric};
+pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
-use plastic::{Plastic, RoughPlastic};
+pub use plastic::Plastic;
 pub use texture::{Bitmap, Texture};
 
 /// Index of a material in the scene's material list.
@@ -67,76 +69,33 @@ pub struct Microfacet {
     pub alpha_v: f32,
 }
 
-/// The scattering model of a surface (the Mitsuba plugins of the same names).
+/// The scattering model of a surface (the Mitsuba plugins of the same names), one owned model
+/// per BSDF family.
 #[derive(Clone, Debug)]
 pub enum Bsdf {
     /// Lambertian reflection (`diffuse`; also `roughdiffuse`, approximated).
-    Diffuse {
-        /// Albedo.
-        reflectance: Texture,
-    },
-    /// Smooth metal (`conductor`): mirror reflection with the conductor Fresnel term.
-    Conductor {
-        /// Real part of the complex index of refraction, relative to the exterior.
-        eta: Rgb,
-        /// Imaginary part (absorption).
-        k: Rgb,
-        /// Extra multiplier (not physical; Mitsuba's `specular_reflectance`).
-        specular_reflectance: Texture,
-    },
-    /// Rough metal (`roughconductor`).
-    RoughConductor {
-        /// Microfacet distribution.
-        distribution: Microfacet,
-        /// Real part of the complex index of refraction, relative to the exterior.
-        eta: Rgb,
-        /// Imaginary part (absorption).
-        k: Rgb,
-        /// Extra multiplier.
-        specular_reflectance: Texture,
-    },
+    Diffuse(Diffuse),
+    /// Metal (`conductor`, `roughconductor`): mirror or microfacet reflection with the
+    /// conductor Fresnel term.
+    Conductor(Conductor),
     /// Smooth glass interface (`dielectric`).
-    Dielectric {
-        /// Interior over exterior index of refraction.
-        eta: f32,
-        /// Multiplier of the reflected part.
-        specular_reflectance: Texture,
-        /// Multiplier of the transmitted part.
-        specular_transmittance: Texture,
-    },
+    Dielectric(Dielectric),
     /// Thin glass sheet (`thindielectric`): reflection and straight transmission.
-    ThinDielectric {
-        /// Interior over exterior index of refraction.
-        eta: f32,
-        /// Multiplier of the reflected part.
-        specular_reflectance: Texture,
-        /// Multiplier of the transmitted part.
-        specular_transmittance: Texture,
-    },
-    /// Diffuse base under a smooth dielectric coating (`plastic`).
-    Plastic {
-        /// Interior over exterior index of refraction of the coating.
-        eta: f32,
-        /// Albedo of the diffuse base.
-        diffuse_reflectance: Texture,
-        /// Multiplier of the specular reflection.
-        specular_reflectance: Texture,
-        /// Mitsuba's `nonlinear`: account for colour shifts from internal scattering.
-        nonlinear: bool,
-    },
-    /// Diffuse base under a rough dielectric coating (`roughplastic`).
-    RoughPlastic {
-        /// Microfacet distribution of the coating.
-        distribution: Microfacet,
-        /// Interior over exterior index of refraction of the coating.
-        eta: f32,
-        /// Albedo of the diffuse base.
-        diffuse_reflectance: Texture,
-        /// Multiplier of the specular reflection.
-        specular_reflectance: Texture,
-        /// Mitsuba's `nonlinear`.
-        nonlinear: bool,
-    },
+    ThinDielectric(ThinDielectric),
+    /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
+    Plastic(Plastic),
+}
+
+/// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
+/// frame (the two-sided logic is [`Material`]'s), with the semantics of [`Material::eval`],
+/// [`Material::pdf`] and [`Material::sample`].
+trait BsdfModel {
+    /// `f(wo, wi) · |cos θi|` of the non-delta components.
+    fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb;
+    /// Solid-angle pdf with which [`BsdfModel::sample`] produces `wi` through non-delta components.
+    fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32;
+    /// Samples `wi`: `u_lobe` chooses among components, `u` warps within one.
+    fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
 }
 
 /// A surface material: a BSDF plus how its back face and its alpha mask behave.
@@ -156,9 +115,9 @@ impl Material {
     /// A two-sided Lambertian material of constant albedo.
     pub fn diffuse(albedo: Rgb) -> Self {
         Self {
-            bsdf: Bsdf::Diffuse {
+            bsdf: Bsdf::Diffuse(Diffuse {
                 reflectance: Texture::Constant(albedo),
-            },
+            }),
             two_sided: true,
             opacity: None,
         }
@@ -181,9 +140,9 @@ impl Material {
     ///
     /// For a material mixing a delta and a smooth lobe (`plastic`) this is the probability of
     /// choosing the smooth lobe times its density, so it integrates to less than one.
-    pub fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
+    pub fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
         let pdf = match self.orient(wo, wi) {
-            Some((wo, wi)) => self.bsdf.pdf(wo, wi),
+            Some((wo, wi)) => self.bsdf.pdf(uv, wo, wi),
             None => 0.0,
         };
         if is_positive_finite(pdf) {
@@ -220,10 +179,11 @@ impl Material {
 
     /// True when the material has a non-delta component, so that light sampling can help.
     pub fn has_smooth_component(&self) -> bool {
-        !matches!(
-            self.bsdf,
-            Bsdf::Conductor { .. } | Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
-        )
+        match &self.bsdf {
+            Bsdf::Conductor(m) => m.distribution.is_some(),
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+        }
     }
 
     /// True when the material can transmit light to the other side of the surface.
@@ -262,175 +222,42 @@ fn flip_z(v: Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, -v.z)
 }
 
-/// A [`Bsdf`] with its parameters borrowed into the model that evaluates it.
-enum Model<'a> {
-    /// Lambertian.
-    Diffuse(&'a Texture),
-    /// Delta mirror with conductor Fresnel.
-    Conductor { eta: Rgb, k: Rgb, specular: &'a Texture },
-    /// Microfacet metal.
-    RoughConductor(RoughConductor<'a>),
-    /// Smooth glass interface.
-    Dielectric {
-        eta: f32,
-        reflectance: &'a Texture,
-        transmittance: &'a Texture,
-    },
-    /// Thin glass sheet.
-    ThinDielectric {
-        eta: f32,
-        reflectance: &'a Texture,
-        transmittance: &'a Texture,
-    },
-    /// Smooth coating over a diffuse base.
-    Plastic(Plastic<'a>),
-    /// Rough coating over a diffuse base.
-    RoughPlastic(RoughPlastic<'a>),
-}
-
 impl Bsdf {
     /// Dielectrics scatter from both faces by construction and are never flipped.
     fn is_inherently_two_sided(&self) -> bool {
-        matches!(self, Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. })
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
     }
+}
 
-    /// The model of this BSDF.
-    fn model(&self) -> Model<'_> {
-        match self {
-            Bsdf::Diffuse { reflectance } => Model::Diffuse(reflectance),
-            Bsdf::Conductor {
-                eta,
-                k,
-                specular_reflectance,
-            } => Model::Conductor {
-                eta: *eta,
-                k: *k,
-                specular: specular_reflectance,
-            },
-            Bsdf::RoughConductor {
-                distribution,
-                eta,
-                k,
-                specular_reflectance,
-            } => Model::RoughConductor(RoughConductor {
-                distribution,
-                eta: *eta,
-                k: *k,
-                specular: specular_reflectance,
-            }),
-            Bsdf::Dielectric {
-                eta,
-                specular_reflectance,
-                specular_transmittance,
-            } => Model::Dielectric {
-                eta: *eta,
-                reflectance: specular_reflectance,
-                transmittance: specular_transmittance,
-            },
-            Bsdf::ThinDielectric {
-                eta,
-                specular_reflectance,
-                specular_transmittance,
-            } => Model::ThinDielectric {
-                eta: *eta,
-                reflectance: specular_reflectance,
-                transmittance: specular_transmittance,
-            },
-            Bsdf::Plastic {
-                eta,
-                diffuse_reflectance,
-                specular_reflectance,
-                nonlinear,
-            } => Model::Plastic(Plastic {
-                eta: *eta,
-                diffuse: diffuse_reflectance,
-                specular: specular_reflectance,
-                nonlinear: *nonlinear,
-            }),
-            Bsdf::RoughPlastic {
-                distribution,
-                eta,
-                diffuse_reflectance,
-                specular_reflectance,
-                nonlinear,
-            } => Model::RoughPlastic(RoughPlastic {
-                distribution,
-                eta: *eta,
-                diffuse: diffuse_reflectance,
-                specular: specular_reflectance,
-                nonlinear: *nonlinear,
-            }),
-        }
-    }
-
-    /// `f cos θi` in the (oriented) local frame.
+/// Dispatch to the model of the family.
+impl BsdfModel for Bsdf {
     fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        match self.model() {
-            Model::Diffuse(reflectance) => {
-                if wo.z <= 0.0 || wi.z <= 0.0 {
-                    return Rgb::ZERO;
-                }
-                // Lambert: ρ / π · cos θi.
-                reflectance.eval(uv) * (wi.z * FRAC_1_PI)
-            }
-            Model::RoughConductor(m) => m.eval(uv, wo, wi),
-            Model::Plastic(m) => m.eval(uv, wo, wi),
-            Model::RoughPlastic(m) => m.eval(uv, wo, wi),
-            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => Rgb::ZERO,
+        match self {
+            Bsdf::Diffuse(m) => m.eval(uv, wo, wi),
+            Bsdf::Conductor(m) => m.eval(uv, wo, wi),
+            Bsdf::Dielectric(m) => m.eval(uv, wo, wi),
+            Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
+            Bsdf::Plastic(m) => m.eval(uv, wo, wi),
         }
     }
 
-    /// Solid-angle pdf of the non-delta components in the (oriented) local frame.
-    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        match self.model() {
-            Model::Diffuse(_) => {
-                if wo.z <= 0.0 || wi.z <= 0.0 {
-                    return 0.0;
-                }
-                cosine_hemisphere_pdf(wi)
-            }
-            Model::RoughConductor(m) => m.pdf(wo, wi),
-            Model::Plastic(m) => m.pdf(wo, wi),
-            Model::RoughPlastic(m) => m.pdf(wo, wi),
-            Model::Conductor { .. } | Model::Dielectric { .. } | Model::ThinDielectric { .. } => 0.0,
+    fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Bsdf::Diffuse(m) => m.pdf(uv, wo, wi),
+            Bsdf::Conductor(m) => m.pdf(uv, wo, wi),
+            Bsdf::Dielectric(m) => m.pdf(uv, wo, wi),
+            Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
+            Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
         }
     }
 
-    /// Samples in the (oriented) local frame.
     fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        match self.model() {
-            Model::Diffuse(reflectance) => {
-                if wo.z <= 0.0 {
-                    return None;
-                }
-                // Cosine-weighted hemisphere (Malley's method): weight = ρ.
-                let wi = sample_cosine_hemisphere(u);
-                let pdf = cosine_hemisphere_pdf(wi);
-                if wi.z <= 0.0 || !is_positive_finite(pdf) {
-                    return None;
-                }
-                Some(BsdfSample {
-                    wi,
-                    weight: reflectance.eval(uv),
-                    pdf,
-                    delta: false,
-                    eta: 1.0,
-                })
-            }
-            Model::Conductor { eta, k, specular } => conductor::sample_smooth(uv, wo, eta, k, specular),
-            Model::RoughConductor(m) => m.sample(uv, wo, u),
-            Model::Dielectric {
-                eta,
-                reflectance,
-                transmittance,
-            } => dielectric::sample_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
-            Model::ThinDielectric {
-                eta,
-                reflectance,
-                transmittance,
-            } => dielectric::sample_thin_dielectric(uv, wo, eta, reflectance, transmittance, u_lobe),
-            Model::Plastic(m) => m.sample(uv, wo, u_lobe, u),
-            Model::RoughPlastic(m) => m.sample(uv, wo, u_lobe, u),
+        match self {
+            Bsdf::Diffuse(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Conductor(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Dielectric(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }
