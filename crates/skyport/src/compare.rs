@@ -21,13 +21,29 @@ pub struct ErrorMetrics {
 /// The offset in the relative MSE's denominator, as in Rousselle et al. 2011 and the brief.
 pub const REL_MSE_EPSILON: f64 = 1e-2;
 
+/// Why two images cannot be compared.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CompareError {
+    /// The images have different pixel counts.
+    #[error("the images differ in size: {image} against {reference} pixels")]
+    Size {
+        /// Pixels of the image.
+        image: usize,
+        /// Pixels of the reference.
+        reference: usize,
+    },
+    /// Both images have no pixels.
+    #[error("the images are empty")]
+    Empty,
+}
+
 /// Compares `image` against `reference` (same length, row-major RGB).
-pub fn compare(image: &[Rgb], reference: &[Rgb]) -> Result<ErrorMetrics, String> {
+pub fn compare(image: &[Rgb], reference: &[Rgb]) -> Result<ErrorMetrics, CompareError> {
     if image.len() != reference.len() {
-        return Err(format!("the images differ in size: {} against {} pixels", image.len(), reference.len()));
+        return Err(CompareError::Size { image: image.len(), reference: reference.len() });
     }
     if image.is_empty() {
-        return Err("the images are empty".into());
+        return Err(CompareError::Empty);
     }
     let (mut se, mut rel, mut sum_a, mut sum_b, mut n, mut bad) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize, 0usize);
     for (a, b) in image.iter().zip(reference) {

@@ -5,11 +5,50 @@
 use std::fmt::Write as _;
 use std::time::Duration;
 
-use crate::compare::{compare, ErrorMetrics};
+use crate::compare::{compare, CompareError, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
-use crate::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
-use crate::render::{image_size, render, render_for, Progress, RenderSettings, RenderStats};
+use crate::integrator::{setup, DomeSamplingError, DomeStrategy, IntegratorOptions, PortalPick};
+use crate::render::{image_size, render, render_for, Progress, RenderError, RenderSettings, RenderStats};
 use crate::scene::Scene;
+
+/// Why a strategy run (set-up, render, measurement) failed: the error of the step that
+/// failed, or a reference of the wrong size.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The strategy could not be set up (including the pilot pass of `auto`).
+    #[error(transparent)]
+    Setup(#[from] DomeSamplingError),
+    /// The render could not run.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// The image could not be compared with the reference.
+    #[error(transparent)]
+    Compare(#[from] CompareError),
+    /// The image to measure and the reference differ in size.
+    #[error("image {width}x{height} and reference {reference_width}x{reference_height} differ in size")]
+    ImageSize {
+        /// Width of the image.
+        width: u32,
+        /// Height of the image.
+        height: u32,
+        /// Width of the reference.
+        reference_width: u32,
+        /// Height of the reference.
+        reference_height: u32,
+    },
+    /// The scene renders an image of another size than the reference.
+    #[error("the scene renders {width}x{height} but the reference is {reference_width}x{reference_height}")]
+    ReferenceSize {
+        /// Width the scene renders.
+        width: u32,
+        /// Height the scene renders.
+        height: u32,
+        /// Width of the reference.
+        reference_width: u32,
+        /// Height of the reference.
+        reference_height: u32,
+    },
+}
 
 /// One strategy's render and its error against the reference.
 #[derive(Clone, Debug)]
@@ -53,9 +92,9 @@ pub struct RunSettings {
 
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
 /// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
-pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, String> {
+pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
     let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
-    let integrator = setup(scene, &options).map_err(|e| e.to_string())?;
+    let integrator = setup(scene, &options)?;
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator })
 }
 
@@ -75,7 +114,7 @@ fn add_setup(settings: &RenderSettings, stats: &mut RenderStats) {
 
 /// Renders `scene` with `strategy` and the given settings. The time includes the pilot
 /// pass of `auto`.
-pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
+pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), ExperimentError> {
     let settings = render_settings(scene, strategy, run)?;
     let (image, mut stats) = render(scene, &settings, progress)?;
     add_setup(&settings, &mut stats);
@@ -92,7 +131,7 @@ pub fn render_strategy_for(
     run: &RunSettings,
     budget: Duration,
     progress: &dyn Progress,
-) -> Result<(Image, RenderStats, u32), String> {
+) -> Result<(Image, RenderStats, u32), ExperimentError> {
     let (width, height) = image_size(scene);
     let mut acc = AccumulationImage::new(width, height);
     let max_passes = u32::MAX / run.spp.max(1);
@@ -104,11 +143,16 @@ pub fn render_strategy_for(
 }
 
 /// Error metrics of `image` against `reference`, or a clear error if their sizes differ.
-pub fn measure(image: &Image, reference: &Image) -> Result<ErrorMetrics, String> {
+pub fn measure(image: &Image, reference: &Image) -> Result<ErrorMetrics, ExperimentError> {
     if (image.width, image.height) != (reference.width, reference.height) {
-        return Err(format!("image {}x{} and reference {}x{} differ in size", image.width, image.height, reference.width, reference.height));
+        return Err(ExperimentError::ImageSize {
+            width: image.width,
+            height: image.height,
+            reference_width: reference.width,
+            reference_height: reference.height,
+        });
     }
-    compare(&image.pixels, &reference.pixels)
+    Ok(compare(&image.pixels, &reference.pixels)?)
 }
 
 /// Renders `scene` with `strategy` and measures it against `reference`.
@@ -118,7 +162,7 @@ pub fn run_strategy(
     run: &RunSettings,
     reference: &Image,
     progress: &dyn Progress,
-) -> Result<StrategyRun, String> {
+) -> Result<StrategyRun, ExperimentError> {
     run_budget(scene, strategy, Budget::Spp(run.spp), run, reference, progress)
 }
 
@@ -132,10 +176,10 @@ pub fn run_budget(
     run: &RunSettings,
     reference: &Image,
     progress: &dyn Progress,
-) -> Result<StrategyRun, String> {
+) -> Result<StrategyRun, ExperimentError> {
     let (width, height) = image_size(scene);
     if (width, height) != (reference.width, reference.height) {
-        return Err(format!("the scene renders {width}x{height} but the reference is {}x{}", reference.width, reference.height));
+        return Err(ExperimentError::ReferenceSize { width, height, reference_width: reference.width, reference_height: reference.height });
     }
     let (image, stats, spp) = match budget {
         Budget::Spp(spp) => {

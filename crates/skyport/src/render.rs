@@ -37,6 +37,47 @@ pub struct RenderSettings {
     pub integrator: PathIntegrator,
 }
 
+/// Why a render cannot run. Nothing is rendered when one of these is returned.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// `settings.spp` is zero: a pass without samples.
+    #[error("a pass needs at least one sample per pixel")]
+    NoSamples,
+    /// The sample indices of the passes overflow a pixel's `u32` sample count.
+    #[error("passes {passes:?} of {spp} spp exceed the {} samples a pixel can have", u32::MAX)]
+    TooManySamples {
+        /// The passes asked for.
+        passes: Range<u32>,
+        /// Samples per pixel of each pass.
+        spp: u32,
+    },
+    /// The accumulation is not of the size the scene renders.
+    #[error("the accumulation is {acc_width}x{acc_height} but the scene renders {width}x{height}")]
+    AccumulationSize {
+        /// Width of the accumulation.
+        acc_width: u32,
+        /// Height of the accumulation.
+        acc_height: u32,
+        /// Width the scene renders.
+        width: u32,
+        /// Height the scene renders.
+        height: u32,
+    },
+    /// A pixel of the accumulation already holds more samples than the range asked for has.
+    #[error("a pixel already holds {held} samples, more than the {len} of samples {samples:?}")]
+    AlreadyHolds {
+        /// The most samples any pixel holds.
+        held: u32,
+        /// Samples in the range.
+        len: u32,
+        /// The sample indices asked for.
+        samples: Range<u32>,
+    },
+    /// The worker threads could not be started.
+    #[error("cannot start worker threads: {0}")]
+    Threads(rayon::ThreadPoolBuildError),
+}
+
 /// Counts and timings of a render.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RenderStats {
@@ -87,7 +128,7 @@ impl Progress for NoProgress {
 }
 
 /// Renders `scene` and returns the image (of the crop window's size if the film has one).
-pub fn render(scene: &Scene, settings: &RenderSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), String> {
+pub fn render(scene: &Scene, settings: &RenderSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), RenderError> {
     let (width, height) = image_size(scene);
     let mut acc = AccumulationImage::new(width, height);
     let stats = render_passes(scene, settings, 0..1, &mut acc, progress)?;
@@ -111,7 +152,7 @@ pub fn render_passes(
     passes: Range<u32>,
     acc: &mut AccumulationImage,
     progress: &dyn Progress,
-) -> Result<RenderStats, String> {
+) -> Result<RenderStats, RenderError> {
     let samples = pass_samples(settings.spp, passes)?;
     check_accumulation(scene, acc)?;
     let pool = thread_pool(settings.threads)?;
@@ -134,12 +175,12 @@ pub fn render_samples(
     acc: &mut AccumulationImage,
     cancel: &AtomicBool,
     progress: &dyn Progress,
-) -> Result<RenderStats, String> {
+) -> Result<RenderStats, RenderError> {
     check_accumulation(scene, acc)?;
     let len = samples.end.saturating_sub(samples.start);
     let (_, most) = acc.sample_counts();
     if most > len {
-        return Err(format!("a pixel already holds {most} samples, more than the {len} of samples {samples:?}"));
+        return Err(RenderError::AlreadyHolds { held: most, len, samples });
     }
     let pool = thread_pool(settings.threads)?;
     Ok(sweep(&pool, scene, settings, Sweep { samples, fill: true, cancel: Some(cancel) }, acc, progress))
@@ -157,7 +198,7 @@ pub fn render_for(
     budget: Duration,
     acc: &mut AccumulationImage,
     progress: &dyn Progress,
-) -> Result<(u32, RenderStats), String> {
+) -> Result<(u32, RenderStats), RenderError> {
     pass_samples(settings.spp, passes.clone())?;
     check_accumulation(scene, acc)?;
     let pool = thread_pool(settings.threads)?;
@@ -182,26 +223,26 @@ pub fn render_for(
 }
 
 /// The sample indices of `passes` of `spp` samples each, or an error if they overflow.
-fn pass_samples(spp: u32, passes: Range<u32>) -> Result<Range<u32>, String> {
+fn pass_samples(spp: u32, passes: Range<u32>) -> Result<Range<u32>, RenderError> {
     if spp == 0 {
-        return Err("a pass needs at least one sample per pixel".into());
+        return Err(RenderError::NoSamples);
     }
     match (passes.start.checked_mul(spp), passes.end.checked_mul(spp)) {
         (Some(a), Some(b)) => Ok(a..b),
-        _ => Err(format!("passes {passes:?} of {spp} spp exceed the {} samples a pixel can have", u32::MAX)),
+        _ => Err(RenderError::TooManySamples { passes, spp }),
     }
 }
 
-fn check_accumulation(scene: &Scene, acc: &AccumulationImage) -> Result<(), String> {
+fn check_accumulation(scene: &Scene, acc: &AccumulationImage) -> Result<(), RenderError> {
     let (width, height) = image_size(scene);
     if (acc.width, acc.height) != (width, height) || acc.pixels.len() != width as usize * height as usize {
-        return Err(format!("the accumulation is {}x{} but the scene renders {width}x{height}", acc.width, acc.height));
+        return Err(RenderError::AccumulationSize { acc_width: acc.width, acc_height: acc.height, width, height });
     }
     Ok(())
 }
 
-fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| format!("cannot start worker threads: {e}"))
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, RenderError> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(RenderError::Threads)
 }
 
 /// Which samples one sweep over the image adds.

@@ -28,9 +28,10 @@ use technique::{Technique, TechniqueView};
 /// Why a dome sampling strategy cannot be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum DomeSamplingError {
-    /// Portal-masked sampling's rectified tables could not be built.
+    /// Portal-masked sampling's rectified tables could not be built. The message includes
+    /// the cause, so it is not also given as `source()` (an error chain would repeat it).
     #[error("cannot build the portal-masked sampling tables: {0}")]
-    MaskedTables(#[source] MaskedEnvError),
+    MaskedTables(MaskedEnvError),
     /// A mixture names more techniques than a shading point keeps views of.
     #[error("a mixture of {0} techniques is more than the {MAX_MIXTURE} a shading point keeps")]
     TooManyTechniques(usize),
