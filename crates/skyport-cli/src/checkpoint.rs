@@ -117,7 +117,7 @@ impl State {
             }
         }
         let first = first.ok_or("no first sample index")?;
-        let acc = AccumulationImage::from_bytes(&bytes[end + HEADER_END.len()..])?;
+        let acc = AccumulationImage::from_bytes(&bytes[end + HEADER_END.len()..]).map_err(|e| e.to_string())?;
         let (_, most) = acc.sample_counts();
         if first.checked_add(most).is_none() {
             return Err(format!("samples {first}.. and {most} more exceed the sample indices"));

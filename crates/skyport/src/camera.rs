@@ -5,6 +5,17 @@ use glam::{Mat4, Vec2, Vec3};
 use crate::geometry::Ray;
 use crate::description::{CameraDesc, FilmDesc, FovAxis};
 
+/// Why a camera cannot be built from its description.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    /// The field of view is not strictly between 0 and 180 degrees.
+    #[error("field of view {0} degrees is outside (0, 180)")]
+    FieldOfView(f32),
+    /// The camera-to-world transform cannot be inverted or has non-finite entries.
+    #[error("camera transform is singular or not finite")]
+    Transform,
+}
+
 /// A pinhole camera generating primary rays for continuous positions on the full image.
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -19,12 +30,12 @@ pub struct Camera {
 impl Camera {
     /// Builds the camera for a film of the given size. Mitsuba's camera space: looking along
     /// +Z, +Y up, +X to the image's left (so that `lookat` gives the expected image).
-    pub fn new(desc: &CameraDesc, film: &FilmDesc) -> Result<Camera, String> {
+    pub fn new(desc: &CameraDesc, film: &FilmDesc) -> Result<Camera, CameraError> {
         if !(desc.fov_degrees > 0.0 && desc.fov_degrees < 180.0) {
-            return Err(format!("field of view {} degrees is outside (0, 180)", desc.fov_degrees));
+            return Err(CameraError::FieldOfView(desc.fov_degrees));
         }
         if !desc.to_world.is_finite() || desc.to_world.determinant().abs() < 1e-20 {
-            return Err("camera transform is singular or not finite".into());
+            return Err(CameraError::Transform);
         }
         let (w, h) = (film.width as f32, film.height as f32);
         let tan = (desc.fov_degrees.to_radians() * 0.5).tan();

@@ -153,6 +153,41 @@ const ACCUMULATION_MAGIC: &[u8; 8] = b"SKYACC02";
 /// squares and a u32 count.
 const ACCUMULATION_PIXEL_BYTES: usize = 3 * 16 + 3 * 8 + 4;
 
+/// Why accumulations cannot be merged, or accumulation data cannot be read.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum FilmError {
+    /// [`AccumulationImage::merge`] of accumulations of different sizes.
+    #[error("cannot merge a {other_width}x{other_height} accumulation into a {width}x{height} one")]
+    MergeSize {
+        /// Width of the accumulation merged into.
+        width: u32,
+        /// Height of the accumulation merged into.
+        height: u32,
+        /// Width of the accumulation merged.
+        other_width: u32,
+        /// Height of the accumulation merged.
+        other_height: u32,
+    },
+    /// The data is shorter than the header.
+    #[error("accumulation data is truncated (no header)")]
+    Truncated,
+    /// The data does not start with the accumulation magic bytes.
+    #[error("not skyport accumulation data (bad magic)")]
+    BadMagic,
+    /// The pixel data is not of the length the header's size needs.
+    #[error("accumulation data for {width}x{height} pixels has {len} bytes, expected {expected}")]
+    BodySize {
+        /// Width from the header.
+        width: u32,
+        /// Height from the header.
+        height: u32,
+        /// Bytes of pixel data present.
+        len: usize,
+        /// Bytes of pixel data the size needs.
+        expected: usize,
+    },
+}
+
 impl AccumulationImage {
     /// An image of `width` x `height` pixels with no samples.
     pub fn new(width: u32, height: u32) -> Self {
@@ -185,9 +220,9 @@ impl AccumulationImage {
 
     /// Adds the samples of `other`, an accumulation of the same image with other sample
     /// indices (another pass of a split render): see [`PixelAccumulator::merge`].
-    pub fn merge(&mut self, other: &AccumulationImage) -> Result<(), String> {
+    pub fn merge(&mut self, other: &AccumulationImage) -> Result<(), FilmError> {
         if (self.width, self.height) != (other.width, other.height) || self.pixels.len() != other.pixels.len() {
-            return Err(format!("cannot merge a {}x{} accumulation into a {}x{} one", other.width, other.height, self.width, self.height));
+            return Err(FilmError::MergeSize { width: self.width, height: self.height, other_width: other.width, other_height: other.height });
         }
         for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
             a.merge(b);
@@ -204,17 +239,17 @@ impl AccumulationImage {
     }
 
     /// Reads what [`AccumulationImage::to_bytes`] wrote; an error for anything else.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let header = bytes.get(..16).ok_or("accumulation data is truncated (no header)")?;
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, FilmError> {
+        let header = bytes.get(..16).ok_or(FilmError::Truncated)?;
         if &header[..8] != ACCUMULATION_MAGIC {
-            return Err("not skyport accumulation data (bad magic)".into());
+            return Err(FilmError::BadMagic);
         }
         let u32_at = |b: &[u8], i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
         let (width, height) = (u32_at(header, 8), u32_at(header, 12));
         let n = width as usize * height as usize;
         let body = &bytes[16..];
         if body.len() != n.saturating_mul(ACCUMULATION_PIXEL_BYTES) {
-            return Err(format!("accumulation data for {width}x{height} pixels has {} bytes, expected {}", body.len(), n * ACCUMULATION_PIXEL_BYTES));
+            return Err(FilmError::BodySize { width, height, len: body.len(), expected: n.saturating_mul(ACCUMULATION_PIXEL_BYTES) });
         }
         let pixels = body
             .chunks_exact(ACCUMULATION_PIXEL_BYTES)

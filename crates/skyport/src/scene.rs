@@ -69,7 +69,7 @@ impl Scene {
         if film.width == 0 || film.height == 0 {
             return Err(SceneError::new(&source, None, format!("zero image resolution {}x{}", film.width, film.height)));
         }
-        let camera = Camera::new(&camera, &film).map_err(|m| SceneError::new(&source, None, m))?;
+        let camera = Camera::new(&camera, &film).map_err(|e| SceneError::new(&source, None, e.to_string()))?;
         let mut triangles = TriangleSoup::default();
         let mut areas: Vec<AreaLight> = Vec::new();
         for mesh in &meshes {
@@ -113,14 +113,14 @@ impl Scene {
             scene_spheres.push(Sphere { center: s.center, radius: s.radius, flip_normals: s.flip_normals, material: s.material, emitter });
         }
         for (i, a) in areas.iter_mut().enumerate() {
-            a.finish(&scene_spheres).map_err(|m| SceneError::new(&source, None, format!("area light {i}: {m}")))?;
+            a.finish(&scene_spheres).map_err(|e| SceneError::new(&source, None, format!("area light {i}: {e}")))?;
         }
         let dome = dome.map(|d| Dome::new(&d)).transpose()?;
         if dome.is_none() && areas.is_empty() {
             warnings.push(Diagnostic::new(&source, None, "the scene has no emitters: the image will be black"));
         }
         let masked: Vec<bool> = triangles.materials.iter().map(|&m| materials[m as usize].opacity.is_some()).collect();
-        let accel = accel::try_build(options.accel, &triangles.positions, &masked).map_err(|m| SceneError::new(&source, None, m))?;
+        let accel = accel::try_build(options.accel, &triangles.positions, &masked).map_err(|e| SceneError::new(&source, None, e.to_string()))?;
         let mut valid_portals = Vec::new();
         for desc in &portals {
             match Portal::from_corners(desc.corners) {

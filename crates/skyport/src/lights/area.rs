@@ -12,6 +12,14 @@ use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, Sphere, SurfaceInteraction, TriangleSoup};
 use crate::Rgb;
 
+/// Why an area light cannot be completed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AreaLightError {
+    /// The emitting shape's area is zero, NaN or infinite, so it cannot be sampled.
+    #[error("emitting shape has zero or non-finite area")]
+    Area,
+}
+
 /// A point sampled on an area light.
 #[derive(Clone, Copy, Debug)]
 pub struct AreaSample {
@@ -58,12 +66,12 @@ impl AreaLight {
     }
 
     /// Completes the light once all shapes exist; fails for a light of zero area.
-    pub fn finish(&mut self, spheres: &[Sphere]) -> Result<(), String> {
+    pub fn finish(&mut self, spheres: &[Sphere]) -> Result<(), AreaLightError> {
         if let Emitting::Sphere { index } = self.shape {
             self.area = spheres.get(index as usize).map_or(0.0, Sphere::area);
         }
         if !(self.area > 0.0 && self.area.is_finite()) {
-            return Err("emitting shape has zero or non-finite area".into());
+            return Err(AreaLightError::Area);
         }
         Ok(())
     }

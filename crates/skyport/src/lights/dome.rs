@@ -5,7 +5,7 @@ use std::f32::consts::{FRAC_1_PI, PI};
 use std::sync::Arc;
 
 use glam::{Mat3, Vec2, Vec3};
-use portal_sampling::distribution::Distribution2D;
+use portal_sampling::distribution::{Distribution2D, DistributionError};
 use portal_sampling::warp;
 
 use crate::materials::Bitmap;
@@ -41,7 +41,7 @@ impl Dome {
         Ok(match desc {
             DomeDesc::Constant { radiance } => Dome::Constant { radiance: *radiance },
             DomeDesc::EnvMap { image, scale, to_world, source } => {
-                Dome::EnvMap(EnvMap::new(image.clone(), *scale, Mat3::from_mat4(*to_world)).map_err(|m| SceneError::new(source, None, m))?)
+                Dome::EnvMap(EnvMap::new(image.clone(), *scale, Mat3::from_mat4(*to_world)).map_err(|e| SceneError::new(source, None, e.to_string()))?)
             }
         })
     }
@@ -86,19 +86,36 @@ pub struct EnvMap {
     distribution: Distribution2D,
 }
 
+/// Why an environment map cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EnvMapError {
+    /// The image has no texels, or not width x height of them.
+    #[error("environment image is empty or inconsistent")]
+    Image,
+    /// The radiance scale is negative, NaN or infinite.
+    #[error("environment scale {0} is not a finite non-negative number")]
+    Scale(f32),
+    /// `to_world` is not a rotation (or not finite).
+    #[error("environment to_world must be a rotation")]
+    NotRotation,
+    /// The texel weights could not form a sampling distribution.
+    #[error("environment distribution: {0}")]
+    Distribution(DistributionError),
+}
+
 impl EnvMap {
     /// Builds the sampling distribution: texel luminance times sin(theta) of the texel row,
     /// so that sampling is proportional to radiance per solid angle (pbrt-v3, section 14.2.4).
-    pub fn new(image: Arc<Bitmap>, scale: f32, to_world: Mat3) -> Result<EnvMap, String> {
+    pub fn new(image: Arc<Bitmap>, scale: f32, to_world: Mat3) -> Result<EnvMap, EnvMapError> {
         let (w, h) = (image.width as usize, image.height as usize);
         if w == 0 || h == 0 || image.texels.len() != w * h {
-            return Err("environment image is empty or inconsistent".into());
+            return Err(EnvMapError::Image);
         }
         if !(scale.is_finite() && scale >= 0.0) {
-            return Err(format!("environment scale {scale} is not a finite non-negative number"));
+            return Err(EnvMapError::Scale(scale));
         }
         if !to_world.is_finite() || (to_world.determinant().abs() - 1.0).abs() > 1e-3 {
-            return Err("environment to_world must be a rotation".into());
+            return Err(EnvMapError::NotRotation);
         }
         let mut weights = Vec::with_capacity(w * h);
         for y in 0..h {
@@ -107,7 +124,7 @@ impl EnvMap {
                 weights.push(luminance(image.texels[y * w + x]).max(0.0) * sin_theta);
             }
         }
-        let distribution = Distribution2D::new(&weights, w, h).map_err(|e| format!("environment distribution: {e}"))?;
+        let distribution = Distribution2D::new(&weights, w, h).map_err(EnvMapError::Distribution)?;
         Ok(EnvMap { image, scale, to_world, to_local: to_world.inverse(), distribution })
     }
 

@@ -31,7 +31,7 @@ use std::time::{Duration, Instant};
 use embree::sys::*;
 use glam::Vec3;
 
-use super::{Accel, HitFilter, TriangleHit};
+use super::{Accel, AccelError, HitFilter, TriangleHit};
 use crate::geometry::Ray;
 
 const INVALID_ID: u32 = u32::MAX;
@@ -156,12 +156,12 @@ fn rtc_ray(ray: &Ray, t_max: f32) -> RTCRay {
 impl EmbreeAccel {
     /// Builds with Embree's robust (watertight) mode, the default: no ray slips through a
     /// shared edge, like our own triangle test.
-    pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Self, String> {
+    pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Self, AccelError> {
         Self::with_options(triangles, masked, true)
     }
 
     /// Builds with `RTC_SCENE_FLAG_ROBUST` on or off and `RTC_BUILD_QUALITY_MEDIUM`.
-    pub fn with_options(triangles: &[[Vec3; 3]], masked: &[bool], robust: bool) -> Result<Self, String> {
+    pub fn with_options(triangles: &[[Vec3; 3]], masked: &[bool], robust: bool) -> Result<Self, AccelError> {
         let start = Instant::now();
         let mut ids: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
         for i in 0..triangles.len() {
@@ -173,13 +173,13 @@ impl EmbreeAccel {
         unsafe {
             let device = rtcNewDevice(ptr::null());
             if device.is_null() {
-                return Err(format!("Embree: rtcNewDevice failed ({:?})", rtcGetDeviceError(ptr::null_mut())));
+                return Err(AccelError::Embree(format!("rtcNewDevice failed ({:?})", rtcGetDeviceError(ptr::null_mut()))));
             }
             let scene = rtcNewScene(device);
             // From here on `accel`'s Drop releases scene and device on every exit.
             let mut accel = EmbreeAccel { device, scene, ids, robust, build_time: Duration::ZERO };
             if scene.is_null() {
-                return Err(format!("Embree: rtcNewScene failed ({:?})", rtcGetDeviceError(device)));
+                return Err(AccelError::Embree(format!("rtcNewScene failed ({:?})", rtcGetDeviceError(device))));
             }
             let flags = if robust { RTCSceneFlags::ROBUST } else { RTCSceneFlags::NONE };
             rtcSetSceneFlags(scene, flags);
@@ -193,7 +193,7 @@ impl EmbreeAccel {
             rtcCommitScene(scene);
             match rtcGetDeviceError(device) {
                 RTCError::NONE => {}
-                e => return Err(format!("Embree: building the scene failed ({e:?})")),
+                e => return Err(AccelError::Embree(format!("building the scene failed ({e:?})"))),
             }
             accel.build_time = start.elapsed();
             Ok(accel)
@@ -204,10 +204,10 @@ impl EmbreeAccel {
     ///
     /// # Safety
     /// `self.device` and `self.scene` must be valid and the scene not yet committed.
-    unsafe fn attach_triangles(&self, geom_id: u32, list: &[u32], triangles: &[[Vec3; 3]]) -> Result<(), String> {
+    unsafe fn attach_triangles(&self, geom_id: u32, list: &[u32], triangles: &[[Vec3; 3]]) -> Result<(), AccelError> {
         let geom = rtcNewGeometry(self.device, RTCGeometryType::TRIANGLE);
         if geom.is_null() {
-            return Err(format!("Embree: rtcNewGeometry failed ({:?})", rtcGetDeviceError(self.device)));
+            return Err(AccelError::Embree(format!("rtcNewGeometry failed ({:?})", rtcGetDeviceError(self.device))));
         }
         let n = list.len();
         // Embree allocates (and pads for its 16-byte loads) buffers made this way and frees
@@ -216,7 +216,7 @@ impl EmbreeAccel {
         let index = rtcSetNewGeometryBuffer(geom, RTCBufferType::INDEX, 0, RTCFormat::UINT3, 12, n) as *mut [u32; 3];
         if verts.is_null() || index.is_null() {
             rtcReleaseGeometry(geom);
-            return Err(format!("Embree: buffer allocation failed ({:?})", rtcGetDeviceError(self.device)));
+            return Err(AccelError::Embree(format!("buffer allocation failed ({:?})", rtcGetDeviceError(self.device))));
         }
         let verts = std::slice::from_raw_parts_mut(verts, 3 * n);
         let index = std::slice::from_raw_parts_mut(index, n);
@@ -238,7 +238,7 @@ impl EmbreeAccel {
         rtcReleaseGeometry(geom);
         match rtcGetDeviceError(self.device) {
             RTCError::NONE => Ok(()),
-            e => Err(format!("Embree: creating geometry {geom_id} failed ({e:?})")),
+            e => Err(AccelError::Embree(format!("creating geometry {geom_id} failed ({e:?})"))),
         }
     }
 

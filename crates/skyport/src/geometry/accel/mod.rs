@@ -106,6 +106,24 @@ impl FromStr for AccelKind {
     }
 }
 
+/// Why an acceleration structure could not be built.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum AccelError {
+    /// The obvhs BVH came out deeper than its traversal can handle (typically many
+    /// coincident triangles).
+    #[error("the geometry makes a BVH {depth} levels deep, more than obvhs traverses ({max}): are many triangles coincident? (--accel embree may cope)")]
+    TooDeep {
+        /// Depth of the built BVH.
+        depth: u32,
+        /// The deepest BVH obvhs traverses.
+        max: u32,
+    },
+    /// Embree failed to create its device, scene or geometry (only with the `embree`
+    /// feature); the message names the call and Embree's error code.
+    #[error("Embree: {0}")]
+    Embree(String),
+}
+
 /// Closest-hit and occlusion queries over a fixed set of triangles.
 pub trait Accel: Send + Sync {
     /// Backend name for reports.
@@ -129,16 +147,13 @@ pub fn build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Box<d
 }
 
 /// [`build`], returning the backend's error instead of panicking (only Embree can fail).
-pub fn try_build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Box<dyn Accel>, String> {
+pub fn try_build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Box<dyn Accel>, AccelError> {
     Ok(match kind {
         AccelKind::Obvhs => {
             let accel = ObvhsAccel::new(triangles, masked);
             let depth = accel.depth();
             if depth > obvhs::MAX_DEPTH {
-                return Err(format!(
-                    "the geometry makes a BVH {depth} levels deep, more than obvhs traverses ({}): are many triangles coincident? (--accel embree may cope)",
-                    obvhs::MAX_DEPTH
-                ));
+                return Err(AccelError::TooDeep { depth, max: obvhs::MAX_DEPTH });
             }
             Box::new(accel)
         }
@@ -424,7 +439,7 @@ mod tests {
         assert_eq!(soup.len(), 1);
         let copies = vec![tri; 600];
         let e = try_build(AccelKind::Obvhs, &copies, &vec![false; 600]).err().expect("600 coincident triangles are refused");
-        assert!(e.contains("levels deep"), "{e}");
+        assert!(matches!(e, AccelError::TooDeep { .. }) && e.to_string().contains("levels deep"), "{e}");
         let accel = try_build(AccelKind::Obvhs, &floor(), &[false, false]).unwrap();
         assert!(accel.intersect(&Ray::new(Vec3::new(1.0, 1.0, 1.0), -Vec3::Y), f32::INFINITY, &accept_all).is_some());
     }
