@@ -14,4 +14,4 @@ pub mod mesh;
 pub mod mitsuba;
 pub mod pbrt;
 
-pub use load::{dome_from_env, load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
+pub use load::{dome_from_env, load_scene, CameraSpec, EnvSpec, SceneLoadOptions, SpecError};

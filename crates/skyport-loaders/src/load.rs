@@ -23,6 +23,38 @@ use crate::mesh::gltf;
 use crate::{mitsuba, pbrt};
 use skyport::{Diagnostic, Rgb, SceneError};
 
+/// Why an `--env` or `--camera` given as text (or a camera made to frame a mesh) is
+/// unusable. The messages quote the text as given.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    /// `constant:` is followed by something other than comma-separated numbers.
+    #[error("--env '{0}': expected constant:R or constant:R,G,B with numbers")]
+    EnvNotNumbers(String),
+    /// `constant:` is followed by neither one nor three numbers.
+    #[error("--env '{0}': expected one or three numbers after constant:")]
+    EnvCount(String),
+    /// The constant radiance is negative or not finite.
+    #[error("--env '{0}': the radiance must be finite and non-negative")]
+    EnvRadiance(String),
+    /// The camera text is not a comma-separated list of numbers.
+    #[error("--camera '{0}': not a list of numbers")]
+    CameraNotNumbers(String),
+    /// The camera text does not have ten finite numbers.
+    #[error("--camera '{text}': expected 10 finite numbers eye,target,up,fov; got {count}")]
+    CameraCount {
+        /// The text as given.
+        text: String,
+        /// How many numbers it has.
+        count: usize,
+    },
+    /// The field of view is not strictly between 0 and 180 degrees.
+    #[error("camera fov {0} must be between 0 and 180 degrees")]
+    FieldOfView(f32),
+    /// The eye equals the target, or up is parallel to the view direction.
+    #[error("camera: degenerate (eye equals target, or up is parallel to the view direction)")]
+    Degenerate,
+}
+
 /// The environment given on the command line: `FILE` (a lat-long image) or `constant:R`
 /// (`constant:R,G,B`), uniform radiance.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,20 +67,20 @@ pub enum EnvSpec {
 
 impl EnvSpec {
     /// Parses `constant:R`, `constant:R,G,B` or a file name.
-    pub fn parse(text: &str) -> Result<EnvSpec, String> {
+    pub fn parse(text: &str) -> Result<EnvSpec, SpecError> {
         let Some(values) = text.strip_prefix("constant:") else { return Ok(EnvSpec::File(PathBuf::from(text))) };
         let v: Vec<f32> = values
             .split(',')
             .map(|s| s.trim().parse::<f32>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("--env '{text}': expected constant:R or constant:R,G,B with numbers"))?;
+            .map_err(|_| SpecError::EnvNotNumbers(text.into()))?;
         let rgb = match v.as_slice() {
             [r] => Rgb::splat(*r),
             [r, g, b] => Rgb::new(*r, *g, *b),
-            _ => return Err(format!("--env '{text}': expected one or three numbers after constant:")),
+            _ => return Err(SpecError::EnvCount(text.into())),
         };
         if !rgb.is_finite() || rgb.min_element() < 0.0 {
-            return Err(format!("--env '{text}': the radiance must be finite and non-negative"));
+            return Err(SpecError::EnvRadiance(text.into()));
         }
         Ok(EnvSpec::Constant(rgb))
     }
@@ -70,14 +102,14 @@ pub struct CameraSpec {
 
 impl CameraSpec {
     /// Parses `ex,ey,ez,tx,ty,tz,ux,uy,uz,fov`.
-    pub fn parse(text: &str) -> Result<CameraSpec, String> {
+    pub fn parse(text: &str) -> Result<CameraSpec, SpecError> {
         let v: Vec<f32> = text
             .split(',')
             .map(|s| s.trim().parse::<f32>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("--camera '{text}': not a list of numbers"))?;
+            .map_err(|_| SpecError::CameraNotNumbers(text.into()))?;
         if v.len() != 10 || v.iter().any(|x| !x.is_finite()) {
-            return Err(format!("--camera '{text}': expected 10 finite numbers eye,target,up,fov; got {}", v.len()));
+            return Err(SpecError::CameraCount { text: text.into(), count: v.len() });
         }
         let spec = CameraSpec {
             eye: Vec3::new(v[0], v[1], v[2]),
@@ -90,14 +122,14 @@ impl CameraSpec {
     }
 
     /// The camera: Mitsuba's look-at (the image's left is up x dir), vertical field of view.
-    pub fn camera(&self) -> Result<CameraDesc, String> {
+    pub fn camera(&self) -> Result<CameraDesc, SpecError> {
         if !(self.fov_degrees > 0.0 && self.fov_degrees < 180.0) {
-            return Err(format!("camera fov {} must be between 0 and 180 degrees", self.fov_degrees));
+            return Err(SpecError::FieldOfView(self.fov_degrees));
         }
         // pbrt's LookAt world-from-camera has the columns normalize(up x dir), up', dir, eye:
         // exactly Mitsuba's look-at matrix.
         let t = pbrt::parser::look_at(self.eye, self.target, self.up)
-            .ok_or("camera: degenerate (eye equals target, or up is parallel to the view direction)")?;
+            .ok_or(SpecError::Degenerate)?;
         Ok(CameraDesc { to_world: t.inv, fov_degrees: self.fov_degrees, fov_axis: FovAxis::Y })
     }
 }
@@ -151,7 +183,7 @@ pub fn load_scene(path: &Path, options: &SceneLoadOptions) -> Result<SceneDescri
             }];
             let mut warnings = Vec::new();
             let dome = Some(mesh_dome(path, options, &mut warnings)?);
-            let camera = frame_bounds(&meshes, &[]).map_err(|e| SceneError::new(path, None, e))?;
+            let camera = frame_bounds(&meshes, &[]).map_err(|e| SceneError::new(path, None, e.to_string()))?;
             mesh_scene(path, camera, 640, 480, vec![Material::diffuse(Rgb::splat(0.5))], meshes, dome, warnings)
         }
         _ => {
@@ -207,7 +239,7 @@ pub fn dome_from_env(env: &EnvSpec) -> Result<DomeDesc, SceneError> {
 /// distance overflows, or so far from the origin that the eye rounds onto the centre), the
 /// camera frames the box [-1, 1]^3 instead: the scene still loads, and `--camera` can fix it.
 /// Errs only if even that box cannot be framed.
-pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> Result<CameraDesc, String> {
+pub fn frame_bounds(meshes: &[MeshDesc], spheres: &[SphereDesc]) -> Result<CameraDesc, SpecError> {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in meshes.iter().flat_map(|m| m.positions.iter()) {
         lo = lo.min(*p);

@@ -162,12 +162,12 @@ impl SceneOptions {
         }
         let env = match &self.env {
             Some(e) => Some(match e.to_str() {
-                Some(text) => EnvSpec::parse(text).map_err(anyhow::Error::msg)?,
+                Some(text) => EnvSpec::parse(text)?,
                 None => EnvSpec::File(e.clone()),
             }),
             None => None,
         };
-        let camera = self.camera.as_deref().map(CameraSpec::parse).transpose().map_err(anyhow::Error::msg)?;
+        let camera = self.camera.as_deref().map(CameraSpec::parse).transpose()?;
         Ok(SceneLoadOptions { defaults, env, camera })
     }
 

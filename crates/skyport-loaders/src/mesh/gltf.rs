@@ -168,7 +168,7 @@ pub fn load(path: &Path) -> Result<SceneDescription, SceneError> {
             let height = ((640.0 / aspect).round() as u32).clamp(1, 32768);
             (c, 640, height)
         }
-        None => (frame_bounds(&meshes, &[]).map_err(err)?, 640, 480),
+        None => (frame_bounds(&meshes, &[]).map_err(|e| err(e.to_string()))?, 640, 480),
     };
     Ok(mesh_scene(path, camera, width, height, materials, meshes, None, warnings))
 }
