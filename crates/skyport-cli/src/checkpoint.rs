@@ -200,8 +200,7 @@ pub fn render_checkpointed<'p>(
         // Pixels ahead of the others (an interrupted chunk) are caught up with first.
         let end = (done + n).max(state.acc.sample_counts().1);
         let bar = progress(end - done);
-        let s = render_samples(scene, settings, plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())
-            .map_err(anyhow::Error::msg)?;
+        let s = render_samples(scene, settings, plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())?;
         add_stats(&mut stats, &s, passes == 0);
         passes += end - done;
         done = state.acc.sample_counts().0;

@@ -100,7 +100,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
     for (k, &(budget, strategy)) in plan.iter().enumerate() {
         bar.start(k);
-        let r = run_budget(&scene, strategy, budget, &run, &reference, &bar).map_err(anyhow::Error::msg)?;
+        let r = run_budget(&scene, strategy, budget, &run, &reference, &bar)?;
         bar.end();
         let path = images.join(format!("{}-{}.exr", strategy.name(), budget.file_label()));
         image_io::write_exr(&path, r.image.width, r.image.height, &r.image.pixels)?;

@@ -28,7 +28,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     if (aw, ah) != (bw, bh) {
         bail!("{} is {aw}x{ah} but the reference {} is {bw}x{bh}", args.image.display(), args.reference.display());
     }
-    let m = compare(&a, &b).map_err(anyhow::Error::msg)?;
+    let m = compare(&a, &b)?;
     print_metrics(&m);
     if let Some(path) = &args.error_map {
         image_io::write_png(path, aw, ah, &error_map(&a, &b), 0.0)?;

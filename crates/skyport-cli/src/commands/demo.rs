@@ -70,7 +70,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     };
     eprintln!("demo: {what}, {width}x{height}; reference at {} spp", args.reference_spp);
     let bar = BarProgress::new(args.quiet, width as u64 * args.reference_spp as u64);
-    let (reference, ref_stats) = render_strategy(&scene, reference_strategy, &run, &bar).map_err(anyhow::Error::msg)?;
+    let (reference, ref_stats) = render_strategy(&scene, reference_strategy, &run, &bar)?;
     bar.finish();
     eprintln!("reference rendered in {:.1} s", ref_stats.time.as_secs_f64());
     run.spp = args.spp;
@@ -78,7 +78,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let mut runs: Vec<StrategyRun> = Vec::new();
     for strategy in strategies {
         let bar = BarProgress::new(args.quiet, width as u64 * args.spp as u64);
-        runs.push(run_strategy(&scene, strategy, &run, &reference, &bar).map_err(anyhow::Error::msg)?);
+        runs.push(run_strategy(&scene, strategy, &run, &reference, &bar)?);
         bar.finish();
     }
     let table = markdown_table(&runs);

@@ -74,7 +74,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         let mut acc = AccumulationImage::new(first.width, first.height);
         for input in &inputs {
             if let Data::Sums(a) = &input.data {
-                acc.merge(a).map_err(anyhow::Error::msg)?;
+                acc.merge(a)?;
             }
         }
         (acc.to_image(), acc.sample_counts())

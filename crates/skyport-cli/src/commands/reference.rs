@@ -111,7 +111,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         done,
         args.pass_spp
     );
-    let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
+    let settings = render_settings(&scene, strategy, &run)?;
     if let Some(tuning) = settings.integrator.dome_sampling.tuning() {
         eprintln!("{tuning}");
     }
@@ -127,7 +127,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
     let mut seconds = 0.0;
     for (k, &(a, b)) in passes.iter().enumerate() {
         bar.start(k);
-        let stats = render_passes(&scene, &settings, a..b, &mut state.acc, &bar).map_err(anyhow::Error::msg)?;
+        let stats = render_passes(&scene, &settings, a..b, &mut state.acc, &bar)?;
         bar.end();
         seconds += stats.time.as_secs_f64();
         let image = state.acc.to_image();

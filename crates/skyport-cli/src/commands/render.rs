@@ -102,7 +102,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let run = args.sampling.run_settings(&scene, spp, args.seed, args.threads)?;
     let (setup_start, setup_cpu) = (Instant::now(), skyport::cpu_time::process_cpu_time());
-    let settings = render_settings(&scene, strategy, &run).map_err(anyhow::Error::msg)?;
+    let settings = render_settings(&scene, strategy, &run)?;
     let ds = &settings.integrator.dome_sampling;
     if ds.table_count() > 0 || ds.tuning().is_some() {
         let cpu = setup_cpu.zip(skyport::cpu_time::process_cpu_time()).map_or(String::new(), |(a, b)| format!(", {:.2} CPU s", (b - a).as_secs_f64()));
@@ -210,7 +210,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         eprintln!("checkpoint {} ({} saved)", path.display(), outcome.checkpoints);
     }
     if let Some(reference) = &reference {
-        measure::print_metrics(&skyport::experiment::measure(&image, reference).map_err(anyhow::Error::msg)?);
+        measure::print_metrics(&skyport::experiment::measure(&image, reference)?);
     }
     if outcome.interrupted {
         let resume = checkpoint.as_ref().map_or(String::new(), |p| format!("; continue with --resume {}", p.display()));
