@@ -117,7 +117,7 @@ impl State {
             }
         }
         let first = first.ok_or("no first sample index")?;
-        let acc = AccumulationImage::from_bytes(&bytes[end + HEADER_END.len()..])?;
+        let acc = AccumulationImage::from_bytes(&bytes[end + HEADER_END.len()..]).map_err(|e| e.to_string())?;
         let (_, most) = acc.sample_counts();
         if first.checked_add(most).is_none() {
             return Err(format!("samples {first}.. and {most} more exceed the sample indices"));
@@ -200,8 +200,7 @@ pub fn render_checkpointed<'p>(
         // Pixels ahead of the others (an interrupted chunk) are caught up with first.
         let end = (done + n).max(state.acc.sample_counts().1);
         let bar = progress(end - done);
-        let s = render_samples(scene, settings, plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())
-            .map_err(anyhow::Error::msg)?;
+        let s = render_samples(scene, settings, plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())?;
         add_stats(&mut stats, &s, passes == 0);
         passes += end - done;
         done = state.acc.sample_counts().0;
