@@ -33,12 +33,13 @@ pub enum ColorEncoding {
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
     /// The file could not be opened, read or created.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a `source`: the CLI prints
+        /// the whole chain).
+        cause: std::io::Error,
     },
     /// The file is not an image in a supported format, or its data is corrupt.
     #[error("{}: cannot decode image: {message}", path.display())]
@@ -210,7 +211,7 @@ pub fn write_exr_with_attributes(
     let image = Image::from_layer(Layer::new((w, height as usize), layer_attributes, Encoding::default(), channels));
     write_atomically(path, |tmp| {
         image.write().to_file(tmp).map_err(|e| match e {
-            exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), source },
+            exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), cause: source },
             other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
         })
     })
@@ -220,7 +221,7 @@ pub fn write_exr_with_attributes(
 /// (values that are not text are left out). Reads only the header.
 pub fn read_exr_attributes(path: &Path) -> Result<Vec<(String, String)>, ImageError> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| match e {
-        exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), source },
+        exr::error::Error::Io(source) => ImageError::Io { path: path.to_path_buf(), cause: source },
         other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },
     })?;
     let header = meta.headers.first().ok_or_else(|| ImageError::Decode { path: path.to_path_buf(), message: "no header".into() })?;
@@ -248,7 +249,7 @@ pub fn write_atomically<E: From<ImageError>>(path: &Path, write: impl FnOnce(&Pa
     match write(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|source| {
             let _ = std::fs::remove_file(&tmp);
-            E::from(ImageError::Io { path: path.to_path_buf(), source })
+            E::from(ImageError::Io { path: path.to_path_buf(), cause: source })
         }),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
@@ -284,7 +285,7 @@ pub fn write_png(
     })?;
     write_atomically(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png).map_err(|e| match e {
-            image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
+            image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), cause: source },
             other => ImageError::Encode { path: path.to_path_buf(), message: other.to_string() },
         })
     })
@@ -309,7 +310,7 @@ pub const MAX_IMAGE_TEXELS: u64 = 1 << 27;
 pub const MAX_IMAGE_BYTES: u64 = 2 << 30;
 
 fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
-    let io_err = |source| ImageError::Io { path: path.to_path_buf(), source };
+    let io_err = |source| ImageError::Io { path: path.to_path_buf(), cause: source };
     let open = || image::ImageReader::open(path).map_err(io_err)?.with_guessed_format().map_err(io_err);
     let reader = open()?;
     if reader.format().is_none() {
@@ -319,7 +320,7 @@ fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
         });
     }
     let decode_err = |e: image::ImageError| match e {
-        image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), source },
+        image::ImageError::IoError(source) => ImageError::Io { path: path.to_path_buf(), cause: source },
         other => ImageError::Decode { path: path.to_path_buf(), message: other.to_string() },
     };
     // The header first: a header claiming a gigantic image is an error, not an attempt to
