@@ -96,6 +96,23 @@ fn empty_scene() {
 }
 
 #[test]
+fn compare_exact_checks_the_float_bits() {
+    let dir = scratch("exact");
+    let (a, b, c) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("c.exr"));
+    let mut pixels = vec![skyport::Rgb::ONE; 16];
+    skyport::image_io::write_exr(&a, 4, 4, &pixels).unwrap();
+    skyport::image_io::write_exr_with_attributes(&b, 4, 4, &pixels, &[("skyport.spp", "7".into())]).unwrap();
+    pixels[5].y = f32::from_bits(1.0f32.to_bits() + 1);
+    skyport::image_io::write_exr(&c, 4, 4, &pixels).unwrap();
+    let stdout = ok_stdout(&skyport(&["compare", "--exact", a.to_str().unwrap(), b.to_str().unwrap()]));
+    assert!(stdout.contains("bit-identical yes (16 pixels)"), "headers differ, pixels do not:\n{stdout}");
+    // One ulp in one channel: MSE rounds to zero in print, --exact does not.
+    let out = skyport(&["compare", "--exact", a.to_str().unwrap(), c.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("bit-identical no (1 of 16 pixels differ)"));
+    refused(&out, &["1 of 16 pixels"]);
+}
+
+#[test]
 fn compare_size_mismatch() {
     let dir = scratch("cmp");
     let a = dir.join("a.exr");

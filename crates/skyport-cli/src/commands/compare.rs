@@ -19,6 +19,11 @@ pub struct CompareArgs {
     /// Write a false-colour map of the per-pixel relative error (PNG).
     #[arg(long)]
     error_map: Option<PathBuf>,
+    /// Also compare the float bits of every channel: print `bit-identical yes` or how many
+    /// pixels differ, and fail (exit status 1) unless all are equal. EXR headers (sample counts,
+    /// pass ranges) are not compared, only the pixels.
+    #[arg(long)]
+    exact: bool,
 }
 
 /// Runs `skyport compare`.
@@ -30,9 +35,21 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     let m = compare(&a, &b).map_err(anyhow::Error::msg)?;
     print_metrics(&m);
+    let bits = |p: &skyport::Rgb| p.to_array().map(f32::to_bits);
+    let differ = if args.exact { a.iter().zip(&b).filter(|(p, q)| bits(p) != bits(q)).count() } else { 0 };
+    if args.exact {
+        if differ == 0 {
+            println!("bit-identical yes ({} pixels)", a.len());
+        } else {
+            println!("bit-identical no ({differ} of {} pixels differ)", a.len());
+        }
+    }
     if let Some(path) = &args.error_map {
         image_io::write_png(path, aw, ah, &error_map(&a, &b), 0.0)?;
         eprintln!("wrote {}", path.display());
+    }
+    if args.exact && differ != 0 {
+        bail!("{} and {} differ in {differ} of {} pixels", args.image.display(), args.reference.display(), a.len());
     }
     Ok(())
 }
