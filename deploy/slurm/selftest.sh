@@ -90,7 +90,7 @@ cleanup() {
         for e in /proc/[0-9]*/environ; do
             p=${e#/proc/} p=${p%/environ}
             [ "$p" = $$ ] || [ "$p" = "$BASHPID" ] && continue
-            if tr '\0' '\n' <"$e" 2>/dev/null | grep -qxF "SLURM_CONF=$SLURM_CONF"; then
+            if tr '\0' '\n' 2>/dev/null <"$e" | grep -qxF "SLURM_CONF=$SLURM_CONF"; then
                 echo "selftest: stopping leftover process $p: $(tr '\0' ' ' </proc/"$p"/cmdline 2>/dev/null)" >&2
                 kill -KILL "$p" 2>/dev/null
             fi
@@ -261,17 +261,20 @@ say "merged $n passes (one of them TERM'd, requeued and resumed) == single rende
 
 # --- timing: the same render as 1 pass and as 4 passes ---------------------------------------------
 if [ "$timing" = 1 ]; then
-    for n in 1 4; do
-        out="$dir/timing-$n"
+    # "N:threads per pass": one pass on one core, one pass on both, four passes of one thread.
+    for run in 1:1 1:2 4:1; do
+        n=${run%:*} cpus=${run#*:}
+        out="$dir/timing-$n-$cpus"
         t0=$(date +%s.%N)
-        sub=$("$here/submit.sh" "$scene" "$spp" "$n" "$out" "${opts[@]}")
+        sub=$(CPUS_PER_TASK=$cpus "$here/submit.sh" "$scene" "$spp" "$n" "$out" "${opts[@]}")
         passes=$(sed -n 's/^passes //p' <<<"$sub") merge=$(sed -n 's/^merge //p' <<<"$sub")
         jobs_submitted+=("$passes" "$merge")
         wait_done "$passes" "$merge"
         t1=$(date +%s.%N)
         [ "$(field "$merge" JobState)" = COMPLETED ] || fail "timing run N=$n: merge $(field "$merge" JobState)"
         "$SKYPORT" compare --exact "$out/final.exr" "$dir/single.exr" >/dev/null || fail "timing run N=$n differs"
-        say "timing: N=$n (1 thread per pass, 2 CPUs): submit to merged $(awk "BEGIN{printf \"%.1f\", $t1 - $t0}") s, bit-identical; jobs $passes, $merge"
+        render=$(sed -n 's/^rendered in \([0-9.]*\) s.*/\1/p' "$out"/logs/pass-*.log | paste -sd+ -)
+        say "timing: N=$n, $cpus thread(s) per pass, 2 CPUs: submit to merged $(awk "BEGIN{printf \"%.1f\", $t1 - $t0}") s (skyport's render times: $render s), bit-identical; jobs $passes, $merge"
     done
 fi
 
