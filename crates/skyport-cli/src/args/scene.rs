@@ -1,5 +1,5 @@
 //! Which scene to render and what to change in it: a scene file in any format `skyport`
-//! reads (Mitsuba XML, pbrt-v4, an OBJ/PLY/glTF mesh, see `skyport::scene::load`) or the
+//! reads (Mitsuba XML, pbrt-v4, an OBJ/PLY/glTF mesh, see `skyport_loaders::load_scene`) or the
 //! built-in demo, with `--env`, `--camera`, `-D`, `--width/--height`, `--max-depth`,
 //! `--portal` and `--accel`. `render`, `bench` and `reference` take [`SceneArgs`]; `demo`
 //! takes [`SceneOptions`] with its own optional scene file.
