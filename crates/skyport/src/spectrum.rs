@@ -15,7 +15,7 @@ pub fn is_finite(c: Rgb) -> bool {
     c.is_finite()
 }
 
-/// sRGB electro-optical transfer function: encoded [0,1] value to linear (IEC 61966-2-1).
+/// sRGB electro-optical transfer function: encoded \[0,1\] value to linear (IEC 61966-2-1).
 #[inline]
 pub fn srgb_to_linear(v: f32) -> f32 {
     if v <= 0.04045 {
@@ -25,7 +25,7 @@ pub fn srgb_to_linear(v: f32) -> f32 {
     }
 }
 
-/// Inverse of [`srgb_to_linear`]: linear value to the sRGB-encoded [0,1] value (clamped).
+/// Inverse of [`srgb_to_linear`]: linear value to the sRGB-encoded \[0,1\] value (clamped).
 #[inline]
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = v.clamp(0.0, 1.0);

@@ -12,7 +12,7 @@ use skyport::materials::Bitmap;
 use skyport::spectrum::luminance;
 use skyport::Rgb;
 
-/// pbrt-v4 `EqualAreaSquareToSphere`: a point of [0,1]^2 to a unit direction (+z at the centre
+/// pbrt-v4 `EqualAreaSquareToSphere`: a point of \[0,1\]^2 to a unit direction (+z at the centre
 /// of the square, -z at its corners).
 pub fn equal_area_square_to_sphere(p: Vec2) -> Vec3 {
     let (u, v) = (2.0 * p.x - 1.0, 2.0 * p.y - 1.0);

@@ -11,7 +11,7 @@
 //! `PixelFilter` `box`/`gaussian`, any `Sampler` (its sample count), `Integrator` `path` /
 //! `volpath` (`maxdepth`; pbrt's maxdepth + 1 is skyport's Mitsuba-style max_depth); shapes
 //! `trianglemesh`, `plymesh`, `bilinearmesh`, `sphere`, `disk` (with `alpha`); the materials
-//! and textures of [`materials`]; `LightSource "infinite"` (`L`, `filename` as an equal-area
+//! and textures of `materials`; `LightSource "infinite"` (`L`, `filename` as an equal-area
 //! square image, `scale`, `illuminance`, `portal`) and `AreaLightSource "diffuse"` (`L`,
 //! `scale`); `ObjectBegin/End/Instance` (flattened), `Include`, `Import`, `Attribute`,
 //! named coordinate systems, `ReverseOrientation`.

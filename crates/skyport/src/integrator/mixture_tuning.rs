@@ -1,4 +1,4 @@
-//! The mixture weights of [`DomeStrategy::Auto`](super::DomeStrategy::Auto), chosen per
+//! The mixture weights of [`DomeStrategy::Auto`], chosen per
 //! scene by a short pilot pass.
 //!
 //! At a vertex with next-event integrand `f` (BSDF × cosine × dome radiance × visibility),

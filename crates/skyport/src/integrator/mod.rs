@@ -1,6 +1,6 @@
 //! Integrators. The unidirectional path tracer is the one integrator; the dome's sampling
 //! strategy is a separate choice ([`DomeSampling`]) so that portals plug in as strategies;
-//! [`setup`] builds a ready integrator from options and a scene.
+//! [`setup()`](setup::setup) builds a ready integrator from options and a scene.
 
 pub mod dome_sampling;
 mod light_sampler;

@@ -5,7 +5,7 @@
 //!   test is ours (watertight, [`crate::geometry::triangle`]), so results do not depend on
 //!   the library's own triangle test. See [`ObvhsAccel`].
 //! * `embree` (cargo feature `embree`, needs the system Embree 3): Intel Embree 3 in robust
-//!   mode; 2-3x faster per core. See [`EmbreeAccel`].
+//!   mode; 2-3x faster per core. See `EmbreeAccel` (with the `embree` feature).
 //!
 //! `cargo bench -p skyport --bench accel [--features embree]` compares them on Sponza.
 

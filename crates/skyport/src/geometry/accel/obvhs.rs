@@ -89,7 +89,7 @@ impl ObvhsAccel {
     }
 
     /// Levels of inner nodes below the root. obvhs traverses with a stack of
-    /// [`MAX_DEPTH`] + 1 entries (and its debug builds assert the depth is below that).
+    /// `MAX_DEPTH` + 1 entries (and its debug builds assert the depth is below that).
     pub fn depth(&self) -> u32 {
         let mut deepest = 0;
         let mut stack = vec![(0usize, 0u32)];
