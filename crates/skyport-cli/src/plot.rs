@@ -142,7 +142,7 @@ where
         // Joined in order of samples in both panels: timings on a shared machine are noisy,
         // and a line through the runs as they gain samples shows that honestly.
         let mut own: Vec<&StrategyRun> = points.iter().copied().filter(|r| r.strategy == s).collect();
-        own.sort_by(|a, b| (a.spp, a.stats.time).cmp(&(b.spp, b.stats.time)));
+        own.sort_by_key(|a| (a.spp, a.stats.time));
         let line: Vec<(f64, f64)> = own.iter().map(|r| (x_axis.to_axis(x_of(r)), y_axis.to_axis(r.metrics.rel_mse))).collect();
         chart
             .draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))

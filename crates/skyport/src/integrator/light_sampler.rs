@@ -3,6 +3,9 @@
 //! light's own sampling for an area light; and the pdfs with which that would have produced
 //! a direction that BSDF sampling found, for the MIS weights.
 
+// `!(x > 0.0)` is meant: it is also true for NaN, which must drop the sample.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use glam::{Vec2, Vec3};
 
 use super::dome_sampling::PointMixture;

@@ -122,11 +122,9 @@ impl PilotRecord {
     /// probability `selection`.
     fn second_moment(&self, weights: &[f32; TECHNIQUE_COUNT], selection: f64) -> f64 {
         let (mut total, mut mixed) = (0.0f64, 0.0f64);
-        for t in 0..TECHNIQUE_COUNT {
-            if self.available[t] {
-                total += f64::from(weights[t]);
-                mixed += f64::from(weights[t]) * f64::from(self.pdfs[t]);
-            }
+        for ((&w, &pdf), _) in weights.iter().zip(&self.pdfs).zip(&self.available).filter(|(_, &available)| available) {
+            total += f64::from(w);
+            mixed += f64::from(w) * f64::from(pdf);
         }
         // As at the render's shading points: with no candidate available, the dome's own
         // sampling takes over.

@@ -1,6 +1,9 @@
 //! Area lights: shapes that emit a constant radiance from their front side (Mitsuba's `area`).
 //! Sampled uniformly by area, pdf converted to solid angle at the shading point.
 
+// `!(x > 0.0)` is meant: it is also true for NaN, which must drop the sample.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::ops::Range;
 
 use glam::{Vec2, Vec3};
