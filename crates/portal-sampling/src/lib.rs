@@ -1,7 +1,7 @@
 //! # portal-sampling
 //!
 //! Sampling maths for a physically based path tracer, independent of any renderer types:
-//! random numbers ([`Pcg32`]), shading frames ([`Frame`]), warps from the unit square
+//! random numbers ([`Pcg32`]), Owen-scrambled Sobol points ([`sobol`]), shading frames ([`Frame`]), warps from the unit square
 //! ([`warp`]), tabulated distributions ([`Distribution1D`], [`Distribution2D`]), MIS weights
 //! ([`mis`]), and sampling of environment light through rectangular portals
 //! ([`Portal`], [`SphericalRectangle`], [`PortalSet`]), and portal-masked environment
@@ -27,6 +27,7 @@ pub mod portal;
 pub mod portal_set;
 pub mod rectified;
 pub mod rng;
+pub mod sobol;
 pub mod spherical_rectangle;
 pub mod summed_area;
 pub mod warp;
