@@ -287,6 +287,7 @@ pub(crate) fn mesh_scene(
         dome,
         portals: Vec::new(),
         portal_weight: None,
+        sampler: None,
         warnings,
     }
 }

@@ -103,6 +103,7 @@ pub fn demo_scene(width: u32, height: u32) -> SceneDescription {
             origin: Diagnostic::new(&source, None, "skylight portal"),
         }],
         portal_weight: None,
+        sampler: None,
         warnings: Vec::new(),
     }
 }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use glam::{Mat4, Vec2, Vec3};
 
 use crate::materials::{Bitmap, Material, MaterialId};
+use crate::sampler::SamplerKind;
 use crate::{Diagnostic, Rgb};
 
 /// Which image axis the camera's field of view spans (Mitsuba's `fov_axis`).
@@ -194,6 +195,9 @@ pub struct SceneDescription {
     /// The scene's `portal_weight` (Mitsuba 3): probability of portal sampling in the
     /// mixture strategy.
     pub portal_weight: Option<f32>,
+    /// The sampler the scene names, if it names one the renderer has (else the renderer's
+    /// default, [`SamplerKind::Independent`]).
+    pub sampler: Option<SamplerKind>,
     /// Warnings collected while loading (unknown parameters, approximations).
     pub warnings: Vec<Diagnostic>,
 }

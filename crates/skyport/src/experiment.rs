@@ -9,6 +9,7 @@ use crate::compare::{compare, CompareError, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
 use crate::integrator::{setup, DomeSamplingError, DomeStrategy, IntegratorOptions, PortalPick};
 use crate::render::{image_size, render, render_for, Progress, RenderError, RenderSettings, RenderStats};
+use crate::sampler::SamplerKind;
 use crate::scene::Scene;
 
 /// Why a strategy run (set-up, render, measurement) failed: the error of the step that
@@ -88,6 +89,8 @@ pub struct RunSettings {
     pub pick: PortalPick,
     /// Portal probability for `mix`.
     pub portal_weight: f32,
+    /// Which random numbers the samples draw.
+    pub sampler: SamplerKind,
 }
 
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
@@ -95,7 +98,7 @@ pub struct RunSettings {
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
     let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
     let integrator = setup(scene, &options)?;
-    Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator })
+    Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator, sampler: run.sampler })
 }
 
 /// The time a strategy spends before rendering (the pilot pass of `auto`), which its

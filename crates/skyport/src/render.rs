@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use crate::cpu_time::process_cpu_time;
 use crate::film::{AccumulationImage, Image, PixelFilter};
 use crate::integrator::{PathCounters, PathIntegrator};
-use crate::sampler::Sampler;
+use crate::sampler::{Sampler, SamplerKind};
 use crate::scene::Scene;
 use crate::Rgb;
 
@@ -35,6 +35,8 @@ pub struct RenderSettings {
     pub threads: usize,
     /// The integrator.
     pub integrator: PathIntegrator,
+    /// Which random numbers the samples draw.
+    pub sampler: SamplerKind,
 }
 
 /// Why a render cannot run. Nothing is rendered when one of these is returned.
@@ -289,7 +291,7 @@ fn sweep(
                     let first = if fill { samples.start.saturating_add(acc.count()) } else { samples.start };
                     taken += samples.end.saturating_sub(first) as u64;
                     for s in first..samples.end {
-                        let mut sampler = Sampler::new(settings.seed, x, y, s);
+                        let mut sampler = Sampler::new(settings.sampler, settings.seed, x, y, s);
                         let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
                         let ray = scene.camera.generate_ray(pos);
                         let l = settings.integrator.li(scene, ray, &mut sampler, &mut counters);
@@ -332,9 +334,15 @@ mod tests {
 
     #[test]
     fn passes_add_up_to_one_render_bit_for_bit() {
+        for sampler in SamplerKind::ALL {
+            passes_add_up_with(sampler);
+        }
+    }
+
+    fn passes_add_up_with(sampler: SamplerKind) {
         let scene = Scene::build(demo_scene(12, 8), &BuildOptions::default()).unwrap();
         let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-        let whole = RenderSettings { spp: 6, seed: 3, threads: 2, integrator };
+        let whole = RenderSettings { spp: 6, seed: 3, threads: 2, integrator, sampler };
         let (expected, _) = render(&scene, &whole, &NoProgress).unwrap();
         let passes = RenderSettings { spp: 2, ..whole.clone() };
         let mut acc = AccumulationImage::new(12, 8);
@@ -355,7 +363,7 @@ mod tests {
     fn cancelled_and_continued_render_equals_one_render_bit_for_bit() {
         let scene = Scene::build(demo_scene(10, 6), &BuildOptions::default()).unwrap();
         let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-        let settings = RenderSettings { spp: 1, seed: 9, threads: 2, integrator };
+        let settings = RenderSettings { spp: 1, seed: 9, threads: 2, integrator, sampler: SamplerKind::Independent };
         let mut expected = AccumulationImage::new(10, 6);
         render_samples(&scene, &settings, 2..7, &mut expected, &AtomicBool::new(false), &NoProgress).unwrap();
         // Cancel after the third row: only the rows already started are finished.

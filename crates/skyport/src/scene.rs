@@ -56,12 +56,14 @@ pub struct SceneSettings {
     pub portals: Vec<description::PortalDesc>,
     /// The scene's portal probability for the mixture strategy, if it sets one.
     pub portal_weight: Option<f32>,
+    /// The sampler the scene names, if any.
+    pub sampler: Option<crate::sampler::SamplerKind>,
 }
 
 impl Scene {
     /// Builds geometry, acceleration structure and light distributions from a description.
     pub fn build(desc: SceneDescription, options: &BuildOptions) -> Result<Scene, SceneError> {
-        let SceneDescription { source, camera, film, spp, integrator, materials, meshes, spheres, dome, portals, portal_weight, mut warnings } =
+        let SceneDescription { source, camera, film, spp, integrator, materials, meshes, spheres, dome, portals, portal_weight, sampler, mut warnings } =
             desc;
         if meshes.is_empty() && spheres.is_empty() && dome.is_none() {
             return Err(SceneError::new(&source, None, "the scene is empty: it has no shapes and no emitters"));
@@ -132,7 +134,7 @@ impl Scene {
             warnings.push(Diagnostic::new(&source, None, "the scene has portals but no dome light: they have no effect"));
         }
         let mut scene = Scene {
-            settings: SceneSettings { source, film, spp, integrator, portals, portal_weight },
+            settings: SceneSettings { source, film, spp, integrator, portals, portal_weight, sampler },
             camera,
             materials,
             triangles,

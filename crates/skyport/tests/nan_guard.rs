@@ -21,7 +21,7 @@ fn with_materials(material: Material) -> SceneDescription {
 }
 
 fn settings(scene: &Scene, spp: u32) -> RenderSettings {
-    RenderSettings { spp, seed: 5, threads: 2, integrator: PathIntegrator::from_desc(&scene.settings.integrator) }
+    RenderSettings { spp, seed: 5, threads: 2, integrator: PathIntegrator::from_desc(&scene.settings.integrator), sampler: Default::default() }
 }
 
 /// The demo room with every mesh emitting `radiance` (materials sanitise their own values,

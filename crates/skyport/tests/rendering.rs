@@ -18,7 +18,7 @@ use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 
 fn settings(scene: &Scene, spp: u32, seed: u64, threads: usize) -> RenderSettings {
-    RenderSettings { spp, seed, threads, integrator: PathIntegrator::from_desc(&scene.settings.integrator) }
+    RenderSettings { spp, seed, threads, integrator: PathIntegrator::from_desc(&scene.settings.integrator), sampler: Default::default() }
 }
 
 fn furnace_scene(material: Material) -> Scene {
@@ -34,6 +34,7 @@ fn furnace_scene(material: Material) -> Scene {
         dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
         portals: vec![],
         portal_weight: None,
+        sampler: None,
         warnings: vec![],
     };
     Scene::build(desc, &BuildOptions::default()).expect("furnace scene builds")
@@ -136,6 +137,7 @@ fn env_map_and_camera_orientation_match_mitsuba() {
         dome: Some(DomeDesc::EnvMap { image, scale: 1.0, to_world: Mat4::IDENTITY, source: "test".into() }),
         portals: vec![],
         portal_weight: None,
+        sampler: None,
         warnings: vec![],
     };
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();

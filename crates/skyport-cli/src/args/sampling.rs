@@ -1,5 +1,6 @@
 //! How next-event estimation samples the dome: `--dome-sampling`, `--portal-weight` and
-//! `--portal-pick`, the same in every command. `bench` and `demo` compare several strategies
+//! `--portal-pick`, and which random numbers the samples draw: `--sampler`; the same in every
+//! command. `bench` and `demo` compare several strategies
 //! (a comma-separated list); `render` and `reference` take one (see [`one_strategy`]).
 
 use anyhow::{bail, Result};
@@ -7,6 +8,7 @@ use clap::Args;
 use skyport::experiment::RunSettings;
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
 use skyport::integrator::{DomeStrategy, PortalPick};
+use skyport::sampler::SamplerKind;
 use skyport::scene::Scene;
 
 /// The dome sampling options.
@@ -24,6 +26,10 @@ pub struct SamplingArgs {
     /// times the dome radiance seen through the portal).
     #[arg(long, default_value = "radiance", value_parser = parse_pick)]
     pub portal_pick: PortalPick,
+    /// Random numbers of the samples: independent or sobol (Owen-scrambled Sobol, one
+    /// dimension group per decision) (default: the scene's sampler, else independent).
+    #[arg(long, value_parser = parse_sampler)]
+    pub sampler: Option<SamplerKind>,
 }
 
 /// `--dome-sampling` of a command that renders with one strategy: one name, not a list, and
@@ -64,9 +70,15 @@ impl SamplingArgs {
         Ok(w)
     }
 
+    /// The sampler: `--sampler`, else the scene's, else independent.
+    pub fn sampler(&self, scene: &Scene) -> SamplerKind {
+        self.sampler.or(scene.settings.sampler).unwrap_or_default()
+    }
+
     /// The settings of renders of `scene` with these options.
     pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
-        Ok(RunSettings { spp, seed, threads, pick: self.portal_pick, portal_weight: self.portal_weight(scene)? })
+        let (pick, sampler) = (self.portal_pick, self.sampler(scene));
+        Ok(RunSettings { spp, seed, threads, pick, portal_weight: self.portal_weight(scene)?, sampler })
     }
 }
 
@@ -76,6 +88,12 @@ pub fn parse_strategy(s: &str) -> Result<DomeStrategy, String> {
         let names: Vec<_> = DomeStrategy::ALL.iter().map(|s| s.name()).collect();
         format!("unknown dome sampling '{s}' (one of: {})", names.join(", "))
     })
+}
+
+/// Parses a `--sampler` name.
+pub fn parse_sampler(s: &str) -> Result<SamplerKind, String> {
+    let names: Vec<&str> = SamplerKind::ALL.iter().map(|k| k.name()).collect();
+    SamplerKind::from_name(s.trim()).ok_or_else(|| format!("unknown sampler '{s}' (one of: {})", names.join(", ")))
 }
 
 /// Parses a `--portal-pick` name.

@@ -76,6 +76,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         ("portal_pick".into(), run.pick.name().into()),
         ("portal_weight".into(), run.portal_weight.to_string()),
     ]);
+    super::render::sampler_identity(&mut identity, run.sampler);
     let (width, height) = image_size(&scene);
     let state_file = state_path(&output);
     let fresh = || State::new(identity.clone(), 0, width, height);

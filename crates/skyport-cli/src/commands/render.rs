@@ -9,6 +9,7 @@ use clap::Args;
 use skyport::experiment::render_settings;
 use skyport::integrator::DomeStrategy;
 use skyport::render::{Progress, RenderSettings};
+use skyport::sampler::SamplerKind;
 
 use crate::args::sampling::{one_strategy, SamplingArgs};
 use crate::args::scene::SceneArgs;
@@ -249,7 +250,17 @@ fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32)
         ("spp_total".into(), total_spp.to_string()),
         ("pass".into(), args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
     ]);
+    sampler_identity(&mut pairs, settings.sampler);
     pairs
+}
+
+/// Names a sampler other than the default in an identity, so that passes and checkpoints of
+/// different samplers never merge; the independent sampler's identity is as it was before
+/// samplers had kinds, so its older passes, checkpoints and reference states still fit.
+pub fn sampler_identity(pairs: &mut Vec<(String, String)>, sampler: SamplerKind) {
+    if sampler != SamplerKind::Independent {
+        pairs.push(("sampler".into(), sampler.name().into()));
+    }
 }
 
 /// Maps the rows of one chunk of passes onto the render's bar.

@@ -6,7 +6,8 @@
 //! encoding; (3) the description is assembled. Every error and warning names the file and line.
 //!
 //! Supported: sensor `perspective` (`thinlens` as a pinhole), film `hdrfilm`, rfilter `box` and
-//! `gaussian`, sampler `independent` (others: their sample count), integrator `path` (others:
+//! `gaussian`, sampler `independent` (stratified and low-discrepancy ones as the Owen-scrambled
+//! Sobol sampler, others as independent; all with their sample count), integrator `path` (others:
 //! their `max_depth`); shapes `obj`, `ply`, `rectangle`, `cube`, `sphere`; BSDFs `diffuse`,
 //! `roughdiffuse` (as Lambertian), `conductor`, `roughconductor`, `dielectric`,
 //! `thindielectric`, `plastic`, `roughplastic`, `twosided`, `mask` (`bumpmap`/`normalmap`
@@ -181,6 +182,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Scen
         dome,
         portals: b.portals,
         portal_weight,
+        sampler: sensor.sampler,
         warnings: b.warnings,
     };
     Ok(scene)

@@ -6,6 +6,7 @@ use super::values::Props;
 use super::xml::Elem;
 use super::Builder;
 use skyport::description::{CameraDesc, CropWindow, FilmDesc, FilterDesc, FovAxis, IntegratorDesc};
+use skyport::sampler::SamplerKind;
 use skyport::SceneError;
 
 /// Largest accepted film side, and pixel count.
@@ -17,6 +18,7 @@ pub(super) struct SensorPlan {
     pub camera: CameraDesc,
     pub film: FilmDesc,
     pub spp: u32,
+    pub sampler: Option<SamplerKind>,
 }
 
 impl<'a> Builder<'a> {
@@ -102,15 +104,15 @@ impl<'a> Builder<'a> {
             return Err(films[1].err("a sensor can have only one film"));
         }
         let samplers = p.objects("sampler");
-        let spp = match samplers.first() {
+        let (spp, sampler) = match samplers.first() {
             Some(s) => self.sampler(s)?,
-            None => 4,
+            None => (4, None),
         };
         if samplers.len() > 1 {
             return Err(samplers[1].err("a sensor can have only one sampler"));
         }
         p.finish(&mut self.warnings)?;
-        Ok(SensorPlan { camera: CameraDesc { to_world, fov_degrees, fov_axis }, film, spp })
+        Ok(SensorPlan { camera: CameraDesc { to_world, fov_degrees, fov_axis }, film, spp, sampler })
     }
 
     fn film(&mut self, e: &'a Elem) -> Result<FilmDesc, SceneError> {
@@ -169,22 +171,38 @@ impl<'a> Builder<'a> {
         Ok(f)
     }
 
-    fn sampler(&mut self, e: &'a Elem) -> Result<u32, SceneError> {
+    /// The sample count and the sampler: `independent` as it is; Mitsuba's stratified and
+    /// low-discrepancy samplers (`stratified`, `multijitter`, `orthogonal`, `ldsampler`,
+    /// `sobol`, `halton`, `hammersley`) as the Owen-scrambled Sobol sampler, with a warning
+    /// (each is a stratified or QMC design; the points differ, the estimate converges to the
+    /// same image); others as independent, with a warning.
+    fn sampler(&mut self, e: &'a Elem) -> Result<(u32, Option<SamplerKind>), SceneError> {
         let ty = e.req_attr("type")?;
         let p = Props::new(e, &self.ids, &mut self.warnings)?;
         let spp = p.int("sample_count")?.unwrap_or(4);
         if !(1..=(1 << 24)).contains(&spp) {
             return Err(e.err(format!("sample_count {spp} is invalid (1 ..= 16777216)")));
         }
-        if ty != "independent" {
-            p.ignore_all();
-            self.warnings.push(e.diag(format!(
-                "sampler \"{ty}\" not supported: using independent random sampling with its sample_count {spp}"
-            )));
-        }
+        let kind = match ty {
+            "independent" => SamplerKind::Independent,
+            "stratified" | "multijitter" | "orthogonal" | "ldsampler" | "sobol" | "halton" | "hammersley" => {
+                p.ignore_all();
+                self.warnings.push(e.diag(format!(
+                    "sampler \"{ty}\" approximated by the Owen-scrambled Sobol sampler with its sample_count {spp}"
+                )));
+                SamplerKind::Sobol
+            }
+            _ => {
+                p.ignore_all();
+                self.warnings.push(e.diag(format!(
+                    "sampler \"{ty}\" not supported: using independent random sampling with its sample_count {spp}"
+                )));
+                SamplerKind::Independent
+            }
+        };
         p.ignore(&["seed"]);
         p.finish(&mut self.warnings)?;
-        Ok(spp as u32)
+        Ok((spp as u32, Some(kind)))
     }
 }
 

@@ -192,6 +192,7 @@ fn build(mut scene: ParsedScene, path: &Path, options: &LoadOptions) -> Result<S
         dome,
         portals,
         portal_weight: None,
+        sampler: None,
         warnings,
     })
 }

@@ -28,7 +28,7 @@ use crate::cpu_time::process_cpu_time;
 use crate::film::PixelFilter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
-use crate::sampler::Sampler;
+use crate::sampler::{Sampler, SamplerKind};
 use crate::scene::Scene;
 use crate::spectrum::luminance;
 
@@ -228,8 +228,10 @@ pub fn tune(scene: &Scene, integrator: &PathIntegrator) -> MixtureTuning {
                 let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(pilot_paths));
                 let (col, row) = ((index % u64::from(width.max(1))) as u32, (index / u64::from(width.max(1))) as u32);
                 let (x, y) = (x0 + col, y0 + row);
-                let mut sampler = Sampler::new(PILOT_SEED, x, y, path);
-                let mut pilot = Pilot { sampling, sampler: Sampler::new(hash_u64s(&[PILOT_SEED, 1]), x, y, path), records: Vec::new(), vertices };
+                // The pilot stays on the independent sampler whatever the render uses, so
+                // its choice of mixture does not depend on the sampler.
+                let mut sampler = Sampler::new(SamplerKind::Independent, PILOT_SEED, x, y, path);
+                let mut pilot = Pilot { sampling, sampler: Sampler::new(SamplerKind::Independent, hash_u64s(&[PILOT_SEED, 1]), x, y, path), records: Vec::new(), vertices };
                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
                 let l = luminance(integrator.li_observed(scene, scene.camera.generate_ray(pos), &mut sampler, &mut counters, &mut pilot));
                 let block = (row as usize / WEIGHT_BLOCK) * blocks_x + col as usize / WEIGHT_BLOCK;

@@ -69,6 +69,7 @@ pub fn box_room(width: u32, height: u32) -> SceneDescription {
         dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
         portals: vec![portal(WINDOW, "window"), portal(SKYLIGHT, "skylight")],
         portal_weight: None,
+        sampler: None,
         warnings: Vec::new(),
     }
 }

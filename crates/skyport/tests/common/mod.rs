@@ -9,7 +9,7 @@ use skyport::film::Image;
 use skyport::geometry::Ray;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PathCounters, PathIntegrator, PortalPick};
 use skyport::render::{render, NoProgress, RenderSettings};
-use skyport::sampler::Sampler;
+use skyport::sampler::{Sampler, SamplerKind};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::description::SceneDescription;
 
@@ -30,7 +30,7 @@ pub fn estimate_radiance(scene: &Scene, integrator: &PathIntegrator, o: Vec3, d:
     let mut counters = PathCounters::default();
     let (mut sum, mut sum_sq) = (0.0f64, 0.0f64);
     for i in 0..n {
-        let mut sampler = Sampler::new(seed, 0, 0, i);
+        let mut sampler = Sampler::new(SamplerKind::Independent, seed, 0, 0, i);
         let l = integrator.li(scene, Ray::new(o, d.normalize()), &mut sampler, &mut counters).x as f64;
         sum += l;
         sum_sq += l * l;
@@ -48,7 +48,7 @@ pub fn render_at(mut desc: SceneDescription, w: u32, h: u32, spp: u32, seed: u64
     desc.film.crop = None;
     let scene = Scene::build(desc, &BuildOptions::default()).expect("scene builds");
     let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
-    render(&scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).expect("renders").0
+    render(&scene, &RenderSettings { spp, seed, threads: 0, integrator, sampler: SamplerKind::Independent }, &NoProgress).expect("renders").0
 }
 
 /// relMSE of `a` against `b`, and the relMSE two independent renders with these standard
@@ -77,7 +77,7 @@ pub fn integrator_with_strategy(scene: &Scene, strategy: DomeStrategy) -> PathIn
 pub fn render_with_strategy(scene: &Scene, strategy: DomeStrategy, spp: u32, seed: u64) -> Image {
     let integrator = integrator_with_strategy(scene, strategy);
     assert_eq!(integrator.dome_sampling.strategy(), strategy, "strategy must be in effect");
-    render(scene, &RenderSettings { spp, seed, threads: 0, integrator }, &NoProgress).unwrap().0
+    render(scene, &RenderSettings { spp, seed, threads: 0, integrator, sampler: SamplerKind::Independent }, &NoProgress).unwrap().0
 }
 
 /// Means and standard errors of channel `channel` over a grid of `blocks` x `blocks` image
