@@ -859,3 +859,44 @@ fn transform_value_forms() {
     assert!((scene.spheres[0].radius - 2.0).abs() < 1e-6);
     assert_warnings(&scene, &[]);
 }
+
+/// `<sampler type=...>` is read as what it names: `independent` as independent, stratified
+/// and low-discrepancy samplers as the Owen-scrambled Sobol sampler (with a warning), others
+/// as independent (with a warning); no sampler leaves the choice to the renderer.
+#[test]
+fn sampler_types_map_to_sampler_kinds() {
+    use skyport::sampler::SamplerKind;
+    let dir = TempDir::new("sampler");
+    dir.write("quad.obj", QUAD_OBJ);
+    for (ty, expected, warning) in [
+        ("independent", Some(SamplerKind::Independent), None),
+        ("stratified", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("ldsampler", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("multijitter", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("fancy", Some(SamplerKind::Independent), Some("not supported: using independent")),
+        ("", None, None),
+    ] {
+        let sampler = if ty.is_empty() { String::new() } else { format!(r#"<sampler type="{ty}"><integer name="sample_count" value="16"/></sampler>"#) };
+        let xml = format!(
+            r#"<?xml version="1.0"?>
+<scene version="3.0.0">
+    <sensor type="perspective">
+        <float name="fov" value="40"/>
+        <film type="hdrfilm">
+{FILM}
+        </film>
+        {sampler}
+    </sensor>
+{SHAPE}
+</scene>
+"#
+        );
+        let scene = load_ok(&dir.write("scene.xml", xml));
+        assert_eq!(scene.sampler, expected, "sampler \"{ty}\"");
+        let warned = scene.warnings.iter().find(|w| w.message.contains("sampler \""));
+        match warning {
+            Some(w) => assert!(warned.is_some_and(|d| d.message.contains(w)), "sampler \"{ty}\": {:?}", scene.warnings),
+            None => assert!(warned.is_none(), "sampler \"{ty}\": {warned:?}"),
+        }
+    }
+}

@@ -11,7 +11,7 @@
 //! sample index per group (Burley's padding). [`Sampler::next_u64`] stays hashed.
 
 use glam::Vec2;
-use portal_sampling::rng::{hash_u64s, Pcg32};
+use portal_sampling::rng::{hash_u64s, splitmix64, Pcg32};
 use portal_sampling::sobol;
 
 /// Which random numbers a render draws.
@@ -60,7 +60,7 @@ enum Stream {
 }
 
 /// Tells the pixel seeds of the Sobol sampler from the independent sampler's keys.
-const SOBOL_TAG: u64 = 0x50b0_1_5ca7;
+const SOBOL_TAG: u64 = 0x50b0_15ca_7e5e_ed00;
 
 impl Sampler {
     /// The stream of sample `index` of pixel (`x`, `y`) for render `seed`.
@@ -77,12 +77,13 @@ impl Sampler {
         Self { stream }
     }
 
-    /// The seed of the next dimension group, and the sample index.
+    /// The seed of the next dimension group (one SplitMix64 of the pixel's hash and the
+    /// group number: the pixel seed is already a hash).
     #[inline]
     fn next_group(pixel: u64, group: &mut u64) -> u32 {
         let g = *group;
         *group += 1;
-        hash_u64s(&[pixel, g]) as u32
+        (splitmix64(pixel ^ g) >> 32) as u32
     }
 
     /// A uniform number in [0, 1).
