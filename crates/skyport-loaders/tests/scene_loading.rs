@@ -56,6 +56,11 @@ const QUAD_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
 
 /// A valid Mitsuba 3 scene with `body` inserted after the sensor.
 fn scene_v3(film: &str, body: &str) -> String {
+    scene_v3_sensor(film, "", body)
+}
+
+/// [`scene_v3`] with `sensor` (a sampler, say) inserted in the sensor after the film.
+fn scene_v3_sensor(film: &str, sensor: &str, body: &str) -> String {
     format!(
         r#"<?xml version="1.0"?>
 <scene version="3.0.0">
@@ -64,6 +69,7 @@ fn scene_v3(film: &str, body: &str) -> String {
         <film type="hdrfilm">
 {film}
         </film>
+{sensor}
     </sensor>
 {body}
 </scene>
@@ -877,21 +883,7 @@ fn sampler_types_map_to_sampler_kinds() {
         ("", None, None),
     ] {
         let sampler = if ty.is_empty() { String::new() } else { format!(r#"<sampler type="{ty}"><integer name="sample_count" value="16"/></sampler>"#) };
-        let xml = format!(
-            r#"<?xml version="1.0"?>
-<scene version="3.0.0">
-    <sensor type="perspective">
-        <float name="fov" value="40"/>
-        <film type="hdrfilm">
-{FILM}
-        </film>
-        {sampler}
-    </sensor>
-{SHAPE}
-</scene>
-"#
-        );
-        let scene = load_ok(&dir.write("scene.xml", xml));
+        let scene = load_ok(&dir.write("scene.xml", scene_v3_sensor(FILM, &sampler, SHAPE)));
         assert_eq!(scene.sampler, expected, "sampler \"{ty}\"");
         let warned = scene.warnings.iter().find(|w| w.message.contains("sampler \""));
         match warning {
