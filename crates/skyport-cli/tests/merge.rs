@@ -72,3 +72,24 @@ fn merge_refuses_renders_that_do_not_belong_together() {
     }
     refused(&render(("24", "16"), "7", &["--pass", "1/11", "-o", &p("bad.exr")]), &["has no samples", "at most 10 passes"]);
 }
+
+/// `--sampler sobol` passes merge into the single sobol render bit for bit, and never with
+/// passes of the independent sampler (the sampler is in the render identity).
+#[test]
+fn sobol_passes_merge_exactly_and_not_with_independent_ones() {
+    let dir = scratch("sobol");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let sobol = ["--sampler", "sobol"];
+    ok(&render(("24", "16"), "7", &[&sobol[..], &["-o", &p("full.exr")]].concat()));
+    for i in 1..=2 {
+        ok(&render(("24", "16"), "7", &[&sobol[..], &["--pass", &format!("{i}/2"), "-o", &p(&format!("p{i}.exr"))]].concat()));
+    }
+    ok(&skyport(&["merge", &p("p2.exr"), &p("p1.exr"), "-o", &p("merged.exr")]));
+    assert_eq!(pixels(&dir.join("merged.exr")), pixels(&dir.join("full.exr")), "merged sobol passes != single render");
+    ok(&render(("24", "16"), "7", &["--pass", "2/2", "-o", &p("independent.exr")]));
+    assert_ne!(pixels(&dir.join("independent.exr")), pixels(&dir.join("p2.exr")), "--sampler is in effect");
+    refused(&skyport(&["merge", &p("p1.exr"), &p("independent.exr"), "-o", &p("m.exr")]), &["different settings", "sampler"]);
+    let out = render(("24", "16"), "7", &["--sampler", "halton", "-o", &p("bad.exr")]);
+    assert_eq!(out.status.code(), Some(2), "clap rejects an unknown sampler");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("one of: independent, sobol"));
+}
