@@ -67,6 +67,28 @@ const fn directions(dim: usize) -> [u32; 32] {
 /// Generator matrices of dimensions 1 ..= 3 (dimension 0 is the bit reversal).
 const MATRICES: [[u32; 32]; SOBOL_DIMENSIONS - 1] = [directions(1), directions(2), directions(3)];
 
+/// The matrix-vector product by bytes: `table[j][b]` is the XOR of the directions of the bits
+/// of byte value `b` at byte `j` of the index, so a point is 4 look-ups (shuffled indices use
+/// all 32 bits, and a bit loop with its branches costs several times as much).
+const fn byte_tables(matrix: &[u32; 32]) -> [[u32; 256]; 4] {
+    let mut t = [[0u32; 256]; 4];
+    let mut j = 0;
+    while j < 4 {
+        let mut b = 1usize;
+        while b < 256 {
+            // Lowest set bit of b, and b without it (already filled in).
+            let low = b.trailing_zeros() as usize;
+            t[j][b] = t[j][b & (b - 1)] ^ matrix[8 * j + low];
+            b += 1;
+        }
+        j += 1;
+    }
+    t
+}
+
+/// [`byte_tables`] of dimensions 1 ..= 3 (12 KiB, built at compile time).
+static TABLES: [[[u32; 256]; 4]; SOBOL_DIMENSIONS - 1] = [byte_tables(&MATRICES[0]), byte_tables(&MATRICES[1]), byte_tables(&MATRICES[2])];
+
 /// Point `index` of Sobol dimension `dim` as a 32-bit fixed-point number (value `/ 2^32`).
 /// `dim` must be below [`SOBOL_DIMENSIONS`]; larger ones are taken modulo it.
 #[inline]
@@ -75,16 +97,16 @@ pub fn sobol_u32(index: u32, dim: usize) -> u32 {
     if dim == 0 {
         return index.reverse_bits();
     }
+    let t = &TABLES[dim - 1];
+    let [b0, b1, b2, b3] = index.to_le_bytes();
+    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
+}
+
+/// [`sobol_u32`] the slow way, bit by bit (the tests check the tables against it).
+#[cfg(test)]
+fn sobol_u32_by_bits(index: u32, dim: usize) -> u32 {
     let matrix = &MATRICES[dim - 1];
-    let (mut i, mut x, mut bit) = (index, 0u32, 0usize);
-    while i != 0 {
-        if i & 1 == 1 {
-            x ^= matrix[bit];
-        }
-        i >>= 1;
-        bit += 1;
-    }
-    x
+    (0..32).filter(|&bit| (index >> bit) & 1 == 1).fold(0, |x, bit| x ^ matrix[bit])
 }
 
 /// Burley's (2020, sec. 4) improved Laine-Karras permutation of `x` under `seed`: each bit is
@@ -177,6 +199,16 @@ mod tests {
         for matrix in &MATRICES {
             for (k, &v) in matrix.iter().enumerate() {
                 assert_eq!(v.trailing_zeros(), 31 - k as u32, "direction {k} of {matrix:x?}");
+            }
+        }
+    }
+
+    #[test]
+    fn byte_tables_equal_the_bit_by_bit_product() {
+        let mut rng = crate::rng::SplitMix64(3);
+        for dim in 1..SOBOL_DIMENSIONS {
+            for i in (0..4096u32).chain((0..4096).map(|_| rng.next_u64() as u32)).chain([u32::MAX]) {
+                assert_eq!(sobol_u32(i, dim), sobol_u32_by_bits(i, dim), "index {i:#x}, dimension {dim}");
             }
         }
     }
