@@ -56,6 +56,11 @@ const QUAD_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
 
 /// A valid Mitsuba 3 scene with `body` inserted after the sensor.
 fn scene_v3(film: &str, body: &str) -> String {
+    scene_v3_sensor(film, "", body)
+}
+
+/// [`scene_v3`] with `sensor` (a sampler, say) inserted in the sensor after the film.
+fn scene_v3_sensor(film: &str, sensor: &str, body: &str) -> String {
     format!(
         r#"<?xml version="1.0"?>
 <scene version="3.0.0">
@@ -64,6 +69,7 @@ fn scene_v3(film: &str, body: &str) -> String {
         <film type="hdrfilm">
 {film}
         </film>
+{sensor}
     </sensor>
 {body}
 </scene>
@@ -858,4 +864,31 @@ fn transform_value_forms() {
     assert_close(scene.spheres[0].center, Rgb::new(1.0, 4.0, 3.0), 1e-5);
     assert!((scene.spheres[0].radius - 2.0).abs() < 1e-6);
     assert_warnings(&scene, &[]);
+}
+
+/// `<sampler type=...>` is read as what it names: `independent` as independent, stratified
+/// and low-discrepancy samplers as the Owen-scrambled Sobol sampler (with a warning), others
+/// as independent (with a warning); no sampler leaves the choice to the renderer.
+#[test]
+fn sampler_types_map_to_sampler_kinds() {
+    use skyport::sampler::SamplerKind;
+    let dir = TempDir::new("sampler");
+    dir.write("quad.obj", QUAD_OBJ);
+    for (ty, expected, warning) in [
+        ("independent", Some(SamplerKind::Independent), None),
+        ("stratified", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("ldsampler", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("multijitter", Some(SamplerKind::Sobol), Some("approximated by the Owen-scrambled Sobol sampler")),
+        ("fancy", Some(SamplerKind::Independent), Some("not supported: using independent")),
+        ("", None, None),
+    ] {
+        let sampler = if ty.is_empty() { String::new() } else { format!(r#"<sampler type="{ty}"><integer name="sample_count" value="16"/></sampler>"#) };
+        let scene = load_ok(&dir.write("scene.xml", scene_v3_sensor(FILM, &sampler, SHAPE)));
+        assert_eq!(scene.sampler, expected, "sampler \"{ty}\"");
+        let warned = scene.warnings.iter().find(|w| w.message.contains("sampler \""));
+        match warning {
+            Some(w) => assert!(warned.is_some_and(|d| d.message.contains(w)), "sampler \"{ty}\": {:?}", scene.warnings),
+            None => assert!(warned.is_none(), "sampler \"{ty}\": {warned:?}"),
+        }
+    }
 }
