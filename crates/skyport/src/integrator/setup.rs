@@ -2,7 +2,7 @@
 //! its dome sampling strategy built over the scene's portals and, for
 //! [`DomeStrategy::Auto`], its mixture chosen by the pilot pass ([`mixture_tuning::tune`]).
 
-use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, DEFAULT_PORTAL_WEIGHT};
+use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick};
 use super::{mixture_tuning, PathIntegrator};
 use crate::scene::Scene;
 
@@ -17,19 +17,6 @@ pub struct IntegratorOptions {
     pub portal_weight: f32,
     /// Worker threads of the auto pilot pass (0 = all cores); the choice does not depend on it.
     pub threads: usize,
-}
-
-impl IntegratorOptions {
-    /// The options for `strategy` with the defaults: portals picked by solid angle times
-    /// radiance, the scene's portal weight or [`DEFAULT_PORTAL_WEIGHT`], all cores.
-    pub fn new(scene: &Scene, strategy: DomeStrategy) -> Self {
-        Self {
-            dome_sampling: strategy,
-            portal_pick: PortalPick::default(),
-            portal_weight: scene.settings.portal_weight.unwrap_or(DEFAULT_PORTAL_WEIGHT),
-            threads: 0,
-        }
-    }
 }
 
 /// The path integrator `scene` asks for, sampling the dome as `options` say. For

@@ -260,13 +260,14 @@ impl DomeSampling {
         }
         let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
         let weights = strategy.preset(dome, portal_weight).normalized();
-        let members = build_members(weights, &TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution })?;
+        let members = build_members(weights, &TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution }, &mut |_| None)?;
         Ok(Self { strategy, portals, pick, members, tuning: None })
     }
 
     /// This strategy with the weights a pilot pass chose (only techniques this strategy
-    /// has; see [`super::mixture_tuning::tune`]), its techniques built again at full
-    /// resolution.
+    /// has; see [`super::mixture_tuning::tune`]). The chosen techniques that tabulated
+    /// something are built again at full resolution; the others are kept as the pilot built
+    /// them (they do not depend on the resolution).
     pub fn with_tuning(mut self, tuning: MixtureTuning, dome: &Dome) -> Result<Self, DomeSamplingError> {
         let mut weights = tuning.weights.normalized();
         for kind in TechniqueKind::ALL {
@@ -274,8 +275,10 @@ impl DomeSampling {
                 weights.0[kind.index()] = 0.0;
             }
         }
+        let mut pilot: Vec<Option<Technique>> = std::mem::take(&mut self.members).into_iter().map(|(t, _)| Some(t)).collect();
+        let mut reuse = |kind: TechniqueKind| pilot.iter_mut().find(|t| t.as_ref().is_some_and(|t| t.kind() == kind && t.table_count() == 0))?.take();
         let context = TechniqueContext { portals: &self.portals, dome, pick: self.pick, table_resolution: MASKED_TABLE_RESOLUTION };
-        self.members = build_members(weights.normalized(), &context)?;
+        self.members = build_members(weights.normalized(), &context, &mut reuse)?;
         self.tuning = Some(tuning);
         Ok(self)
     }
@@ -418,9 +421,13 @@ impl PointMixture<'_> {
     }
 }
 
-/// The techniques of `weights` (normalised) built for `context`, in mixture order; none for
-/// the dome's own sampling alone.
-fn build_members(weights: TechniqueWeights, context: &TechniqueContext<'_>) -> Result<Vec<(Technique, f32)>, DomeSamplingError> {
+/// The techniques of `weights` (normalised) built for `context`, in mixture order, taking
+/// those `reuse` gives instead of building them; none for the dome's own sampling alone.
+fn build_members(
+    weights: TechniqueWeights,
+    context: &TechniqueContext<'_>,
+    reuse: &mut dyn FnMut(TechniqueKind) -> Option<Technique>,
+) -> Result<Vec<(Technique, f32)>, DomeSamplingError> {
     let members: Vec<(TechniqueKind, f32)> = weights.members().collect();
     if members.len() > MAX_MIXTURE {
         return Err(DomeSamplingError::TooManyTechniques(members.len()));
@@ -428,5 +435,5 @@ fn build_members(weights: TechniqueWeights, context: &TechniqueContext<'_>) -> R
     if members == [(TechniqueKind::Dome, 1.0)] {
         return Ok(Vec::new());
     }
-    members.into_iter().map(|(kind, w)| Ok((Technique::build(kind, context)?, w))).collect()
+    members.into_iter().map(|(kind, w)| Ok((reuse(kind).map_or_else(|| Technique::build(kind, context), Ok)?, w))).collect()
 }
