@@ -209,8 +209,18 @@ impl Scene {
         if let Some(i) = best_sphere {
             let s = &self.spheres[i];
             let p = ray.at(best_t);
-            let (n, uv) = s.normal_uv(p);
-            return Some(SurfaceInteraction { t: best_t, p, ng: n, ns: n, uv, material: s.material, emitter: s.emitter });
+            let g = s.surface(p);
+            return Some(SurfaceInteraction {
+                t: best_t,
+                p,
+                ng: g.n,
+                ns: g.n,
+                uv: g.uv,
+                dp_du: g.dp_du,
+                dp_dv: g.dp_dv,
+                material: s.material,
+                emitter: s.emitter,
+            });
         }
         tri.map(|h| self.triangle_interaction(&h))
     }
@@ -228,8 +238,7 @@ impl Scene {
     /// the hit, decided by a hash of `mask_seed` and the triangle.
     pub fn mask_accepts(&self, h: &TriangleHit, mask_seed: u64) -> bool {
         let i = h.prim as usize;
-        let [uv0, uv1, uv2] = self.triangles.uvs[i];
-        let uv = uv0 * (1.0 - h.b1 - h.b2) + uv1 * h.b1 + uv2 * h.b2;
+        let uv = self.triangles.uv(i, h.b1, h.b2);
         let opacity = self.materials[self.triangles.materials[i] as usize].opacity(uv);
         if opacity >= 1.0 {
             return true;
@@ -259,9 +268,19 @@ impl Scene {
             }
             None => ng,
         };
-        let [uv0, uv1, uv2] = self.triangles.uvs[i];
-        let uv: Vec2 = uv0 * b0 + uv1 * h.b1 + uv2 * h.b2;
-        SurfaceInteraction { t: h.t, p, ng, ns, uv, material: self.triangles.materials[i], emitter: self.triangles.emitters[i] }
+        let uv = self.triangles.uv(i, h.b1, h.b2);
+        let (dp_du, dp_dv) = self.triangles.partials(i);
+        SurfaceInteraction {
+            t: h.t,
+            p,
+            ng,
+            ns,
+            uv,
+            dp_du,
+            dp_dv,
+            material: self.triangles.materials[i],
+            emitter: self.triangles.emitters[i],
+        }
     }
 
     /// Radiance leaving an area-light surface point towards `wo` (zero on the back side).

@@ -2,9 +2,13 @@
 //! a hit (shading normals, texture coordinates) and the per-triangle material and emitter.
 
 use glam::{Vec2, Vec3};
+use portal_sampling::frame::Frame;
 
 use crate::materials::MaterialId;
 use crate::description::MeshDesc;
+
+/// Texture coordinates of the vertices of a triangle whose mesh has none.
+const DEFAULT_UVS: [Vec2; 3] = [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0)];
 
 /// Marks a triangle that belongs to no area light.
 pub const NO_EMITTER: u32 = u32::MAX;
@@ -16,8 +20,8 @@ pub struct TriangleSoup {
     pub positions: Vec<[Vec3; 3]>,
     /// Shading normals of each triangle's vertices (`None` where the mesh has none).
     pub normals: Vec<Option<[Vec3; 3]>>,
-    /// Texture coordinates of each triangle's vertices (zero where the mesh has none).
-    pub uvs: Vec<[Vec2; 3]>,
+    /// Texture coordinates of each triangle's vertices (`None` where the mesh has none).
+    pub uvs: Vec<Option<[Vec2; 3]>>,
     /// Material of each triangle.
     pub materials: Vec<MaterialId>,
     /// Area light of each triangle, or [`NO_EMITTER`].
@@ -94,11 +98,7 @@ impl TriangleSoup {
                 let n = [*ns.get(a)?, *ns.get(b)?, *ns.get(c)?];
                 n.iter().all(|v| v.is_finite() && v.length_squared() > 0.0).then_some(n)
             });
-            let uv = mesh
-                .uvs
-                .as_ref()
-                .and_then(|uv| Some([*uv.get(a)?, *uv.get(b)?, *uv.get(c)?]))
-                .unwrap_or([Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0)]);
+            let uv = mesh.uvs.as_ref().and_then(|uv| Some([*uv.get(a)?, *uv.get(b)?, *uv.get(c)?]));
             self.positions.push(p);
             self.normals.push(n);
             self.uvs.push(uv);
@@ -108,9 +108,99 @@ impl TriangleSoup {
         skipped
     }
 
+    /// Texture coordinates at barycentric weights `(b1, b2)` of triangle `i`'s vertices 1
+    /// and 2. Without UVs the vertices get (0, 0), (1, 0), (1, 1) (pbrt-v4's default).
+    #[inline]
+    pub fn uv(&self, i: usize, b1: f32, b2: f32) -> Vec2 {
+        let [uv0, uv1, uv2] = self.uvs[i].unwrap_or(DEFAULT_UVS);
+        uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2
+    }
+
+    /// The position's partial derivatives `(dp_du, dp_dv)` on triangle `i` (constant over
+    /// it), as Mitsuba 3's mesh computes them: from the vertex UVs by solving
+    /// `[p1 - p0, p2 - p0] = [dp_du, dp_dv] [uv1 - uv0, uv2 - uv0]` (pbrt-v4, eq. 6.7); where
+    /// the mesh has no UVs or they are degenerate (zero determinant), the orthonormal
+    /// basis of the face normal (Mitsuba's `coordinate_system`).
+    #[inline]
+    pub fn partials(&self, i: usize) -> (Vec3, Vec3) {
+        let [p0, p1, p2] = self.positions[i];
+        let (dp0, dp1) = (p1 - p0, p2 - p0);
+        if let Some([uv0, uv1, uv2]) = self.uvs[i] {
+            let (duv0, duv1) = (uv1 - uv0, uv2 - uv0);
+            let det = duv0.x * duv1.y - duv0.y * duv1.x;
+            if det != 0.0 {
+                let inv = 1.0 / det;
+                let dp_du = (dp0 * duv1.y - dp1 * duv0.y) * inv;
+                let dp_dv = (dp1 * duv0.x - dp0 * duv1.x) * inv;
+                if dp_du.is_finite() && dp_dv.is_finite() {
+                    return (dp_du, dp_dv);
+                }
+            }
+        }
+        let f = Frame::from_normal(dp0.cross(dp1).normalize_or(Vec3::Z));
+        (f.s, f.t)
+    }
+
     /// Surface area of triangle `i`.
     pub fn area(&self, i: usize) -> f32 {
         let [a, b, c] = self.positions[i];
         0.5 * (b - a).cross(c - a).length()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::SurfaceInteraction;
+
+    fn soup(uvs: Option<Vec<Vec2>>) -> TriangleSoup {
+        // A triangle in the plane x + z = 1 (tilted), UVs running along +x' and +y.
+        let mesh = MeshDesc {
+            name: "t".into(),
+            positions: vec![Vec3::new(0.0, 0.0, 1.0), Vec3::new(2.0, 0.0, -1.0), Vec3::new(0.0, 3.0, 1.0)],
+            normals: None,
+            uvs,
+            indices: vec![[0, 1, 2]],
+            material: 0,
+            emission: None,
+        };
+        let mut s = TriangleSoup::default();
+        s.push_mesh(&mesh, NO_EMITTER);
+        s
+    }
+
+    fn frame_at(s: &TriangleSoup) -> Frame {
+        let [p0, p1, p2] = s.positions[0];
+        let n = (p1 - p0).cross(p2 - p0).normalize();
+        let (dp_du, dp_dv) = s.partials(0);
+        let si = SurfaceInteraction { t: 1.0, p: p0, ng: n, ns: n, uv: s.uv(0, 0.2, 0.3), dp_du, dp_dv, material: 0, emitter: NO_EMITTER };
+        si.shading_frame()
+    }
+
+    #[test]
+    fn the_tangent_follows_plus_u() {
+        // u grows from vertex 0 to vertex 1 (by 0.5), v from vertex 0 to vertex 2 (by 1.5).
+        let s = soup(Some(vec![Vec2::new(0.1, 0.2), Vec2::new(0.6, 0.2), Vec2::new(0.1, 1.7)]));
+        let (dp_du, dp_dv) = s.partials(0);
+        assert!((dp_du - Vec3::new(4.0, 0.0, -4.0)).length() < 1e-5, "{dp_du}");
+        assert!((dp_dv - Vec3::new(0.0, 2.0, 0.0)).length() < 1e-5, "{dp_dv}");
+        let f = frame_at(&s);
+        assert!((f.s - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6, "{f:?}");
+        // Mirrored UVs (u decreasing along the edge) turn the tangent around.
+        let s = soup(Some(vec![Vec2::new(0.6, 0.2), Vec2::new(0.1, 0.2), Vec2::new(0.6, 1.7)]));
+        assert!((frame_at(&s).s + Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6);
+    }
+
+    #[test]
+    fn missing_or_degenerate_uvs_use_the_face_normals_coordinate_system() {
+        let n = Vec3::new(1.0, 0.0, 1.0).normalize();
+        let expected = Frame::from_normal(n);
+        for uvs in [None, Some(vec![Vec2::ZERO; 3]), Some(vec![Vec2::ZERO, Vec2::X, Vec2::X * 2.0])] {
+            let s = soup(uvs.clone());
+            let f = frame_at(&s);
+            assert!((f.s - expected.s).length() < 1e-6 && (f.t - expected.t).length() < 1e-6, "{uvs:?}: {f:?}");
+        }
+        // Without UVs the texture coordinates are pbrt's default.
+        assert_eq!(soup(None).uv(0, 0.25, 0.5), Vec2::new(0.75, 0.5));
     }
 }

@@ -151,7 +151,7 @@ impl PathIntegrator {
                 break;
             }
             let material = &scene.materials[si.material as usize];
-            let frame = Frame::from_normal(si.ns);
+            let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);
 
             // Next-event estimation. The random numbers are drawn whether or not they are
