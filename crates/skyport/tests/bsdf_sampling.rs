@@ -42,7 +42,7 @@ fn flip(v: Vec3) -> Vec3 {
 /// Family-wise significance level; each test uses the Šidák-corrected level.
 const SIGNIFICANCE: f64 = 0.01;
 /// Number of chi-square tests in this file (for the Šidák correction).
-const CHI2_TESTS: usize = 48;
+const CHI2_TESTS: usize = 60;
 /// Non-delta samples per chi-square test.
 const CHI2_SAMPLES: usize = 1_000_000;
 
@@ -56,6 +56,16 @@ const CHI2_SAMPLES: usize = 1_000_000;
 /// standard error is `P sqrt((1 - P) / N)`; tolerance 4 standard errors plus 1e-4 (the
 /// quadrature error bound of `integrate_over_sphere` is 1e-6).
 fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
+    check_sampling_with(name, m, wo, seed, 0.0);
+}
+
+/// Mitsuba's Beckmann masking is a rational fit of `1 / (1 + Λ)` (relative error below 0.35%,
+/// Walter et al. 2007, eq. 27) used by `pdf()`, while visible-normal sampling draws from the
+/// exact distribution: `∫ pdf` differs from the sampled mass by up to that much.
+const BECKMANN_G1_FIT: f64 = 3.5e-3;
+
+/// [`check_sampling`] with `mass_allowance` added to the tolerance of the mass test.
+fn check_sampling_with(name: &str, m: &Material, wo: Vec3, seed: u64, mass_allowance: f64) {
     let uv = Vec2::new(0.3, 0.7);
     let pdf = |w: Vec3| f64::from(m.pdf(uv, wo, w));
     let integral = integrate_over_sphere(pdf, 16);
@@ -83,7 +93,7 @@ fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
     );
 
     let p_smooth = CHI2_SAMPLES as f64 / draws as f64;
-    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4;
+    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4 + mass_allowance;
     assert!(
         (integral - p_smooth).abs() <= tol,
         "{name}, wo = {wo}: ∫pdf = {integral:.5} but P(non-delta sample) = {p_smooth:.5} (tol {tol:.1e})"
@@ -268,11 +278,71 @@ fn chi2_rough_conductor_beckmann() {
     for (j, (au, av)) in ROUGHNESS.into_iter().enumerate() {
         let m = rough_conductor(MicrofacetKind::Beckmann, au, av, "Al");
         for (i, wo) in front_directions().into_iter().enumerate() {
-            check_sampling(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64);
+            check_sampling_with(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64, BECKMANN_G1_FIT);
         }
     }
     let m = rough_conductor(MicrofacetKind::Beckmann, 0.3, 0.3, "Al");
-    check_sampling("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250);
+    check_sampling_with("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250, BECKMANN_G1_FIT);
+}
+
+/// Strongly anisotropic roughness (the issue's `alpha_u` 0.05 / `alpha_v` 0.4, and the
+/// transposed kind), both distributions.
+const ANISOTROPIC: [(f32, f32); 2] = [(0.05, 0.4), (0.5, 0.08)];
+
+#[test]
+fn chi2_rough_conductor_anisotropic() {
+    for (k, kind) in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann].into_iter().enumerate() {
+        let allowance = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
+        for (j, (au, av)) in ANISOTROPIC.into_iter().enumerate() {
+            let m = rough_conductor(kind, au, av, "Cu");
+            for (i, wo) in front_directions().into_iter().enumerate() {
+                let seed = 2600 + 100 * k as u64 + 10 * j as u64 + i as u64;
+                check_sampling_with(&format!("{kind:?} {au}/{av}"), &m, wo, seed, allowance);
+            }
+        }
+    }
+}
+
+/// White furnace for anisotropic lobes: the directional albedo of a perfect rough mirror by
+/// quadrature of `eval` equals the mean sample weight (4 standard errors plus the quadrature
+/// bound), and stays at most 1.
+#[test]
+fn anisotropic_furnace() {
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        for (au, av) in ANISOTROPIC {
+            let m = rough_conductor(kind, au, av, "none");
+            for (j, wo) in front_directions().into_iter().enumerate() {
+                let uv = Vec2::new(0.3, 0.7);
+                let quadrature = integrate_over_sphere(|w| f64::from(m.eval(uv, wo, w).x), 16);
+                let (a, se) = albedo(&m, wo, 200_000, 9100 + j as u64, weight);
+                let (a, se) = (f64::from(a.x), f64::from(se.x));
+                assert!(
+                    (a - quadrature).abs() <= 4.0 * se + 1e-4,
+                    "{kind:?} {au}/{av}, wo = {wo}: sampled albedo {a} ± {se}, quadrature {quadrature}"
+                );
+                assert!(quadrature <= 1.0 + 1e-4, "{kind:?} {au}/{av}, wo = {wo}: albedo {quadrature} > 1");
+            }
+        }
+    }
+}
+
+/// The anisotropy has an orientation: `alpha_u` acts along the frame's first tangent (local
+/// x), so turning both directions by 90° about the normal swaps the roles of the roughnesses.
+#[test]
+fn alpha_u_acts_along_the_first_tangent() {
+    let quarter = |v: Vec3| Vec3::new(-v.y, v.x, v.z);
+    let uv = Vec2::new(0.3, 0.7);
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        let (a, b) = (rough_conductor(kind, 0.05, 0.4, "Cu"), rough_conductor(kind, 0.4, 0.05, "Cu"));
+        let (wo, wi) = (dir(40.0, 0.3), dir(50.0, 3.0));
+        let (fa, fb) = (a.eval(uv, quarter(wo), quarter(wi)), b.eval(uv, wo, wi));
+        assert!((fa - fb).abs().max_element() <= 1e-5 * fb.max_element(), "{kind:?}: {fa} vs {fb}");
+        assert!((a.pdf(uv, quarter(wo), quarter(wi)) - b.pdf(uv, wo, wi)).abs() <= 1e-5 * b.pdf(uv, wo, wi));
+        // ... and the lobe is elongated across the smooth direction: a highlight displaced
+        // along y (alpha_v = 0.4) is much brighter than the same displacement along x.
+        let (along_x, along_y) = (a.eval(uv, dir(30.0, 0.0), dir(40.0, std::f32::consts::PI)), a.eval(uv, dir(30.0, 0.0), dir(30.0, 2.97)));
+        assert!(along_y.x > 10.0 * along_x.x, "{kind:?}: {along_x} vs {along_y}");
+    }
 }
 
 #[test]
@@ -293,7 +363,8 @@ fn chi2_rough_plastic() {
         for alpha in [0.1_f32, 0.4] {
             let m = rough_plastic(kind, alpha, 0.5);
             for (i, wo) in front_directions().into_iter().enumerate() {
-                check_sampling(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64);
+                let allowance = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
+                check_sampling_with(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64, allowance);
             }
         }
     }

@@ -1,5 +1,7 @@
 //! Microfacet distributions (Mitsuba 3's `MicrofacetDistribution`): GGX and Beckmann normal
-//! distributions with anisotropic roughness, Smith masking, and normal sampling.
+//! distributions with anisotropic roughness (`alpha_u` along the local x axis, the shading
+//! frame's first tangent `dp_du`; `alpha_v` along y), Smith masking, and visible-normal
+//! sampling for both (Mitsuba's default `sample_visible = true`).
 //!
 //! All vectors are in the local shading frame (z = macro-surface normal).
 
@@ -81,8 +83,8 @@ impl Microfacet {
         self.smith_g1(wo, m) * self.smith_g1(wi, m)
     }
 
-    /// Samples a microfacet normal seen from `wo` (`wo.z > 0`); returns it with its density
-    /// [`Microfacet::pdf_normal`]. GGX: visible normals; Beckmann: `D(m) cos θm`.
+    /// Samples a microfacet normal seen from `wo` (`wo.z > 0`) from the distribution of
+    /// visible normals; returns it with its density [`Microfacet::pdf_normal`].
     pub(crate) fn sample_normal(&self, wo: Vec3, u: Vec2) -> Option<(Vec3, f32)> {
         if wo.z <= 0.0 {
             return None;
@@ -90,7 +92,7 @@ impl Microfacet {
         let (au, av) = self.alphas();
         let m = match self.kind {
             MicrofacetKind::Ggx => sample_ggx_vndf(wo, au, av, u),
-            MicrofacetKind::Beckmann => sample_beckmann_slopes(au, av, u),
+            MicrofacetKind::Beckmann => sample_beckmann_vndf(wo, au, av, u),
         }?;
         let pdf = self.pdf_normal(wo, m);
         is_positive_finite(pdf).then_some((m, pdf))
@@ -101,12 +103,8 @@ impl Microfacet {
         if wo.z <= 0.0 {
             return 0.0;
         }
-        match self.kind {
-            // D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2018, eq. 1).
-            MicrofacetKind::Ggx => self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z,
-            // D(m) cos θm (Walter et al. 2007, eq. 24).
-            MicrofacetKind::Beckmann => self.d(m) * m.z.max(0.0),
-        }
+        // D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2018, eq. 1).
+        self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z
     }
 
     /// Solid-angle density of the reflected direction `wi` when `wi` is the mirror image of `wo`
@@ -165,14 +163,92 @@ fn sample_ggx_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
         .filter(|m| m.z > 0.0)
 }
 
-/// Beckmann normal with density `D(m) cos θm`: the slope distribution
-/// `exp(-(x²/α_u² + y²/α_v²)) / (π α_u α_v)` is a scaled Gaussian, sampled by Box–Muller
-/// (Walter et al. 2007, eq. 28, anisotropic through slope space as in Heitz 2014, §5.3).
-fn sample_beckmann_slopes(au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    let r = (-(1.0 - u.x).max(f32::MIN_POSITIVE).ln()).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let (sx, sy) = (au * r * phi.cos(), av * r * phi.sin());
-    Vec3::new(-sx, -sy, 1.0).try_normalize().filter(|m| m.z > 0.0)
+/// Visible-normal sampling of Beckmann (Heitz and d'Eon 2014, "Importance Sampling
+/// Microfacet-Based BSDFs using the Distribution of Visible Normals", section 4: stretch to
+/// alpha = 1, sample the slopes, rotate and unstretch), with the slope sampler of Jakob 2014
+/// ("An Improved Visible Normal Sampling Routine for the Beckmann Distribution", the one
+/// Mitsuba 3 uses).
+fn sample_beckmann_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
+    let wi = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
+    let sin_theta = (wi.x * wi.x + wi.y * wi.y).sqrt();
+    let (cos_phi, sin_phi) = if sin_theta > 0.0 { (wi.x / sin_theta, wi.y / sin_theta) } else { (1.0, 0.0) };
+    let (sx, sy) = beckmann_visible_slopes(wi.z, u);
+    let slope_x = (cos_phi * sx - sin_phi * sy) * au;
+    let slope_y = (sin_phi * sx + cos_phi * sy) * av;
+    Vec3::new(-slope_x, -slope_y, 1.0).try_normalize().filter(|m| m.z > 0.0)
+}
+
+/// Slopes of the alpha = 1 Beckmann distribution of normals visible from a direction at
+/// `cos θ` in the xz plane (x towards it): Jakob 2014, the CDF of the x slope inverted by
+/// Newton's method in the erf domain from the analytic solution at grazing angles; the y
+/// slope is an independent Gaussian.
+fn beckmann_visible_slopes(cos_theta: f32, u: Vec2) -> (f32, f32) {
+    const INV_SQRT_PI: f64 = 0.564_189_583_547_756_3;
+    let c = cos_theta.clamp(1e-7, 1.0) as f64;
+    let tan_theta = (1.0 - c * c).max(0.0).sqrt() / c;
+    let cot_theta = 1.0 / tan_theta;
+    let max_val = erf(cot_theta);
+    let ux = (u.x as f64).clamp(1e-6, 1.0 - 1e-6);
+    let uy = (u.y as f64).clamp(1e-6, 1.0 - 1e-6);
+    let mut x = max_val - (max_val + 1.0) * erf((-ux.ln()).sqrt());
+    // The unnormalised CDF 1 + x + tan θ e^{-erfinv(x)²} / √π spans [0, this].
+    let target = ux * (1.0 + max_val + INV_SQRT_PI * tan_theta * (-cot_theta * cot_theta).exp());
+    for _ in 0..3 {
+        let slope = erfinv(x);
+        let value = 1.0 + x + INV_SQRT_PI * tan_theta * (-slope * slope).exp() - target;
+        let derivative = 1.0 - slope * tan_theta;
+        let step = value / derivative;
+        if !step.is_finite() {
+            break;
+        }
+        x = (x - step).clamp(-1.0 + 1e-12, 1.0 - 1e-12);
+    }
+    (erfinv(x) as f32, erfinv(2.0 * uy - 1.0) as f32)
+}
+
+/// The error function, from `erfc` by the Chebyshev fit of Press et al. 2007 (Numerical
+/// Recipes, 3rd ed., section 6.2.2; relative error below 1.2e-7).
+fn erf(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07 + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        1.0 - erfc
+    } else {
+        erfc - 1.0
+    }
+}
+
+/// The inverse error function on (-1, 1): Giles 2012 ("Approximating the erfinv function",
+/// GPU Computing Gems Jade, the single-precision polynomials), refined by one Newton step
+/// on [`erf`].
+fn erfinv(x: f64) -> f64 {
+    let w = -((1.0 - x) * (1.0 + x)).max(1e-300).ln();
+    let p = if w < 5.0 {
+        let w = w - 2.5;
+        [3.432_739_39e-7, -3.523_387_7e-6, -4.391_506_54e-6, 2.185_808_7e-4, -1.253_725_03e-3, -4.177_681_64e-3, 0.246_640_727, 1.501_409_41]
+            .iter()
+            .fold(2.810_226_36e-8, |p, &c| c + p * w)
+    } else {
+        let w = w.sqrt() - 3.0;
+        [1.009_505_58e-4, 1.349_343_22e-3, -3.673_428_44e-3, 5.739_507_73e-3, -7.622_461_3e-3, 9.438_870_47e-3, 1.001_674_06, 2.832_976_82]
+            .iter()
+            .fold(-2.002_142_57e-4, |p, &c| c + p * w)
+    };
+    let y = p * x;
+    // Newton: erf'(y) = 2/√π e^{-y²}.
+    let step = (erf(y) - x) / (1.128_379_167_095_512_6 * (-y * y).exp());
+    if step.is_finite() {
+        y - step
+    } else {
+        y
+    }
 }
 
 #[cfg(test)]
@@ -236,6 +312,17 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn erf_and_its_inverse() {
+        // erf(0.5) = 0.520499877813047, erf(2) = 0.995322265018953 (Abramowitz & Stegun, table 7.1).
+        assert!((erf(0.5) - 0.520_499_877_813_047).abs() < 2e-7);
+        assert!((erf(2.0) - 0.995_322_265_018_953).abs() < 2e-7);
+        assert!((erf(-2.0) + 0.995_322_265_018_953).abs() < 2e-7);
+        for x in [-0.999_99, -0.9, -0.3, 0.0, 0.1, 0.7, 0.99, 0.999_999] {
+            assert!((erf(erfinv(x)) - x).abs() < 1e-7, "{x}");
         }
     }
 
