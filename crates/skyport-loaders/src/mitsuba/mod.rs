@@ -151,15 +151,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Scen
 
     // Step 3: assemble.
     let mut materials = std::mem::take(&mut b.materials);
-    for m in &mut materials {
-        bsdf::for_each_texture(m, &mut |t| {
-            if let Texture::Bitmap(placeholder) = t {
-                if let Some(real) = images.get(&(Arc::as_ptr(placeholder) as usize)) {
-                    *placeholder = real.clone();
-                }
-            }
-        });
-    }
+    resolve_textures(&mut materials, &images);
     let dome = dome.map(|d| match d {
         DomeDesc::EnvMap { image, scale, to_world, source } => DomeDesc::EnvMap {
             image: images.get(&(Arc::as_ptr(&image) as usize)).cloned().unwrap_or(image),
@@ -186,6 +178,57 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Scen
         warnings: b.warnings,
     };
     Ok(scene)
+}
+
+/// One BSDF read from a file of its own, with the loader's warnings.
+#[derive(Clone, Debug)]
+pub struct LoadedBsdf {
+    /// The material, its textures read.
+    pub material: Material,
+    /// What the loader approximated or ignored.
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Loads a file whose root is one `<bsdf version="...">` element (either dialect), as Mitsuba
+/// 3's `load_file` loads a single plugin; texture files are relative to it.
+pub fn load_bsdf(path: &Path) -> Result<LoadedBsdf, SceneError> {
+    let mut ctx = xml::ParseContext::new(&[]);
+    let root = xml::parse_bsdf_file(path, &mut ctx)?;
+    let mut ids = Ids::new();
+    values::collect_ids(&root, &mut ids)?;
+    let options = LoadOptions::default();
+    let mut b = Builder {
+        ids,
+        warnings: std::mem::take(&mut ctx.warnings),
+        materials: Vec::new(),
+        material_memo: HashMap::new(),
+        building: Vec::new(),
+        default_material: None,
+        textures: TextureRequests::default(),
+        options: &options,
+        scene_dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        dome: None,
+        portals: Vec::new(),
+    };
+    let id = b.material_id(&root.children[0])?;
+    let (images, image_warnings) = std::mem::take(&mut b.textures).load()?;
+    b.warnings.extend(image_warnings);
+    let mut materials = std::mem::take(&mut b.materials);
+    resolve_textures(&mut materials, &images);
+    Ok(LoadedBsdf { material: materials.swap_remove(id as usize), warnings: b.warnings })
+}
+
+/// Replaces every image placeholder of `materials` with the image read for it.
+fn resolve_textures(materials: &mut [Material], images: &HashMap<usize, Arc<Bitmap>>) {
+    for m in materials {
+        bsdf::for_each_texture(m, &mut |t| {
+            if let Texture::Bitmap(placeholder) = t {
+                if let Some(real) = images.get(&(Arc::as_ptr(placeholder) as usize)) {
+                    *placeholder = real.clone();
+                }
+            }
+        });
+    }
 }
 
 /// How a bitmap's channels become a texture.

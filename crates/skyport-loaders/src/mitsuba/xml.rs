@@ -95,10 +95,18 @@ impl ParseContext {
 
 /// Reads `path` (a file with a `<scene>` root) into an element tree.
 pub(super) fn parse_scene_file(path: &Path, ctx: &mut ParseContext) -> Result<Elem, SceneError> {
-    parse_file(path, ctx, None)
+    parse_file(path, ctx, None, "scene")
 }
 
-fn parse_file(path: &Path, ctx: &mut ParseContext, included_from: Option<&Elem>) -> Result<Elem, SceneError> {
+/// Reads `path`, a file whose root is one `<bsdf>` element (as Mitsuba 3's `load_file` takes a
+/// single plugin), into a `<scene>` tree holding that element.
+pub(super) fn parse_bsdf_file(path: &Path, ctx: &mut ParseContext) -> Result<Elem, SceneError> {
+    parse_file(path, ctx, None, "bsdf")
+}
+
+/// Reads a file whose root element is `<root_tag>`; a `<bsdf>` root comes back wrapped in a
+/// `<scene>` of the same version.
+fn parse_file(path: &Path, ctx: &mut ParseContext, included_from: Option<&Elem>, root_tag: &str) -> Result<Elem, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         let what = if included_from.is_some() { "included file" } else { "scene file" };
         match included_from {
@@ -122,15 +130,15 @@ fn parse_file(path: &Path, ctx: &mut ParseContext, included_from: Option<&Elem>)
     let file = Arc::new(path.to_path_buf());
     let root = doc.root_element();
     let root_line = lines.line_of(root.range().start);
-    if root.tag_name().name() != "scene" {
+    if root.tag_name().name() != root_tag {
         return Err(SceneError::new(
             path,
             Some(root_line),
-            format!("root element is <{}>, expected <scene>", root.tag_name().name()),
+            format!("root element is <{}>, expected <{root_tag}>", root.tag_name().name()),
         ));
     }
     let version = root.attribute("version").ok_or_else(|| {
-        SceneError::new(path, Some(root_line), "<scene> is missing the required attribute \"version\"")
+        SceneError::new(path, Some(root_line), format!("<{root_tag}> is missing the required attribute \"version\""))
     })?;
     let legacy = parse_major(version)
         .ok_or_else(|| SceneError::new(path, Some(root_line), format!("invalid scene version \"{version}\"")))?
@@ -138,7 +146,8 @@ fn parse_file(path: &Path, ctx: &mut ParseContext, included_from: Option<&Elem>)
 
     ctx.stack.push(canonical);
     let mut fc = FileCtx { file: file.clone(), lines: &lines, legacy };
-    let children = convert_children(root, &mut fc, ctx, true);
+    // A plugin root is converted as the only child of a scene (its own attributes included).
+    let children = if root_tag == "scene" { convert_children(root, &mut fc, ctx, true) } else { convert_children(doc.root(), &mut fc, ctx, false) };
     ctx.stack.pop();
     let children = children?;
     Ok(Elem {
@@ -200,7 +209,7 @@ fn convert_children(
             "include" => {
                 let filename = elem.req_attr("filename")?;
                 let target = elem.dir().join(filename);
-                let included = parse_file(&target, ctx, Some(&elem))?;
+                let included = parse_file(&target, ctx, Some(&elem), "scene")?;
                 out.extend(included.children);
             }
             _ => {

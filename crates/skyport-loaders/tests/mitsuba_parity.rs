@@ -1,0 +1,150 @@
+//! Parity with Mitsuba 3, BSDF by BSDF, with no Mitsuba at test time.
+//!
+//! Each case `tools/mitsuba-parity/cases/NAME.xml` is one `<bsdf>` element; `tools/mitsuba-parity/run.sh`
+//! tabulated Mitsuba 3's value (`f * |cos|`) and pdf on a grid of direction pairs and its
+//! directional albedo into `tests/fixtures/mitsuba-parity/NAME.tsv`. Here each case is read
+//! through our Mitsuba loader and compared: value and pdf within 1e-3 relative (1e-6 absolute
+//! near zero), albedo within 0.5% (plus four combined standard errors of the two Monte Carlo
+//! estimates, which at 2^20 samples are a few hundredths of a percent).
+
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec2, Vec3};
+use portal_sampling::rng::Pcg32;
+use skyport::materials::Material;
+use skyport_loaders::mitsuba::load_bsdf;
+
+/// Relative tolerance of value and pdf.
+const REL_TOL: f64 = 1e-3;
+/// Absolute tolerance near zero (f32 round-off of small values).
+const ABS_TOL: f64 = 1e-6;
+/// Relative tolerance of the directional albedo.
+const ALBEDO_TOL: f64 = 5e-3;
+/// Samples of our albedo estimate per viewer direction.
+const ALBEDO_SAMPLES: usize = 1 << 20;
+
+fn fixtures_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/mitsuba-parity")
+}
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/mitsuba-parity/cases")
+}
+
+/// One tabulated case.
+struct Fixture {
+    uv: Vec2,
+    /// (wo, wi, value, pdf)
+    evals: Vec<(Vec3, Vec3, DVec3, f64)>,
+    /// (wo, albedo, standard error)
+    albedos: Vec<(Vec3, DVec3, DVec3)>,
+}
+
+fn parse_fixture(path: &Path) -> Fixture {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut f = Fixture { uv: Vec2::new(0.3, 0.6), evals: Vec::new(), albedos: Vec::new() };
+    for (i, line) in text.lines().enumerate() {
+        let fields: Vec<&str> = line.split('\t').collect();
+        let num = |k: usize| -> f64 {
+            fields.get(k).and_then(|s| s.parse().ok()).unwrap_or_else(|| panic!("{}:{}: bad field {k}", path.display(), i + 1))
+        };
+        let v3 = |k: usize| DVec3::new(num(k), num(k + 1), num(k + 2));
+        match fields[0] {
+            "# uv" => f.uv = Vec2::new(num(1) as f32, num(2) as f32),
+            "eval" => f.evals.push((v3(1).as_vec3(), v3(4).as_vec3(), v3(7), num(10))),
+            "albedo" => f.albedos.push((v3(1).as_vec3(), v3(4), v3(7))),
+            s if s.starts_with('#') => {}
+            other => panic!("{}:{}: unknown row kind {other:?}", path.display(), i + 1),
+        }
+    }
+    assert!(!f.evals.is_empty() && !f.albedos.is_empty(), "{}: empty fixture", path.display());
+    f
+}
+
+/// Our albedo: the mean sample weight (delta lobes included) and its standard error.
+fn albedo(m: &Material, uv: Vec2, wo: Vec3, seed: u64) -> (DVec3, DVec3) {
+    let mut rng = Pcg32::new(seed, 0x5eed);
+    let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
+    for _ in 0..ALBEDO_SAMPLES {
+        let w = m.sample(uv, wo, rng.next_f32(), rng.next_vec2()).map_or(DVec3::ZERO, |s| s.weight.as_dvec3());
+        sum += w;
+        sum2 += w * w;
+    }
+    let n = ALBEDO_SAMPLES as f64;
+    let mean = sum / n;
+    (mean, ((sum2 / n - mean * mean).max(DVec3::ZERO) / n).map(f64::sqrt))
+}
+
+fn close(ours: f64, theirs: f64) -> bool {
+    (ours - theirs).abs() <= REL_TOL * ours.abs().max(theirs.abs()) + ABS_TOL
+}
+
+/// Compares one case; returns its failures (empty when it agrees) and prints its worst errors.
+fn check_case(name: &str) -> Vec<String> {
+    let fixture = parse_fixture(&fixtures_dir().join(format!("{name}.tsv")));
+    let case = cases_dir().join(format!("{name}.xml"));
+    let material = match load_bsdf(&case) {
+        Ok(b) => b.material,
+        Err(e) => return vec![format!("{name}: our loader refuses the case: {e}")],
+    };
+    let mut failures = Vec::new();
+    let (mut worst_value, mut worst_pdf, mut worst_albedo) = (0.0f64, 0.0f64, 0.0f64);
+    let rel = |a: f64, b: f64| if a.max(b).abs() > 1e-4 { (a - b).abs() / a.abs().max(b.abs()) } else { 0.0 };
+    for &(wo, wi, value, pdf) in &fixture.evals {
+        let ours = material.eval(fixture.uv, wo, wi).as_dvec3();
+        let ours_pdf = f64::from(material.pdf(fixture.uv, wo, wi));
+        for c in 0..3 {
+            worst_value = worst_value.max(rel(ours[c], value[c]));
+            if value[c].is_finite() && !close(ours[c], value[c]) {
+                failures.push(format!("{name}: eval wo {wo} wi {wi} channel {c}: ours {} Mitsuba {}", ours[c], value[c]));
+            }
+        }
+        worst_pdf = worst_pdf.max(rel(ours_pdf, pdf));
+        if pdf.is_finite() && !close(ours_pdf, pdf) {
+            failures.push(format!("{name}: pdf wo {wo} wi {wi}: ours {ours_pdf} Mitsuba {pdf}"));
+        }
+    }
+    for (k, &(wo, theirs, se)) in fixture.albedos.iter().enumerate() {
+        let (ours, our_se) = albedo(&material, fixture.uv, wo, 1000 + k as u64);
+        for c in 0..3 {
+            let tol = ALBEDO_TOL * theirs[c] + 4.0 * (se[c] * se[c] + our_se[c] * our_se[c]).sqrt() + 1e-6;
+            worst_albedo = worst_albedo.max(rel(ours[c], theirs[c]));
+            if (ours[c] - theirs[c]).abs() > tol {
+                failures.push(format!("{name}: albedo wo {wo} channel {c}: ours {} Mitsuba {} (tolerance {tol})", ours[c], theirs[c]));
+            }
+        }
+    }
+    println!(
+        "{name}: worst relative error value {worst_value:.2e}, pdf {worst_pdf:.2e}, albedo {worst_albedo:.2e} ({} pairs, {} albedos)",
+        fixture.evals.len(),
+        fixture.albedos.len()
+    );
+    failures
+}
+
+/// Every tabulated case agrees with Mitsuba 3, and every case file has its table.
+#[test]
+fn every_case_matches_mitsuba() {
+    let mut names: Vec<String> = std::fs::read_dir(cases_dir())
+        .expect("tools/mitsuba-parity/cases")
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            (p.extension()? == "xml").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    assert!(!names.is_empty(), "no parity cases");
+    let mut failures = Vec::new();
+    for name in &names {
+        if !fixtures_dir().join(format!("{name}.tsv")).is_file() {
+            failures.push(format!("{name}: no table; run tools/mitsuba-parity/run.sh {name}"));
+            continue;
+        }
+        let f = check_case(name);
+        if !f.is_empty() {
+            println!("{name}: {} failures, first: {}", f.len(), f[0]);
+        }
+        failures.extend(f);
+    }
+    assert!(failures.is_empty(), "{} disagreements with Mitsuba 3:\n{}", failures.len(), failures.iter().take(40).cloned().collect::<Vec<_>>().join("\n"));
+}
