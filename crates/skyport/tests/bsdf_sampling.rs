@@ -7,7 +7,10 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use portal_sampling::frame::Frame;
+use skyport::materials::{
+    conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Perturbation, Plastic, ShadingMap, Texture, ThinDielectric,
+};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -42,7 +45,7 @@ fn flip(v: Vec3) -> Vec3 {
 /// Family-wise significance level; each test uses the Šidák-corrected level.
 const SIGNIFICANCE: f64 = 0.01;
 /// Number of chi-square tests in this file (for the Šidák correction).
-const CHI2_TESTS: usize = 60;
+const CHI2_TESTS: usize = 66;
 /// Non-delta samples per chi-square test.
 const CHI2_SAMPLES: usize = 1_000_000;
 
@@ -148,6 +151,7 @@ fn material(bsdf: Bsdf, two_sided: bool) -> Material {
         bsdf,
         two_sided,
         opacity: None,
+        shading: None,
     }
 }
 
@@ -244,7 +248,28 @@ fn smooth_materials() -> Vec<(String, Material)> {
     for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
         out.push((format!("roughplastic {kind:?}"), rough_plastic(kind, 0.3, 0.5)));
     }
+    out.push(("normalmap roughconductor".into(), normal_mapped(rough_conductor(MicrofacetKind::Ggx, 0.05, 0.4, "Au"), TILT, true)));
+    out.push(("twosided normalmap diffuse".into(), inside_two_sided(normal_mapped(diffuse(0.7), TILT, true))));
     out
+}
+
+/// A normal map's colour for a normal tilted by 26° (x and y components).
+const TILT: Rgb = Rgb::new(0.7, 0.4, 0.9);
+
+/// `m` under a constant normal map of colour `c` (Mitsuba's `normalmap` with its defaults,
+/// the shadowing term switched by `shadowing`).
+fn normal_mapped(m: Material, c: Rgb, shadowing: bool) -> Material {
+    let map = ShadingMap::NormalMap(Texture::Constant(c));
+    Material { shading: Some(Perturbation { map, flip_invalid_normals: true, shadowing, inside_two_sided: false }), ..m }
+}
+
+/// A normal-mapped two-sided material as `twosided(normalmap(X))` (`m`'s map inside).
+fn inside_two_sided(mut m: Material) -> Material {
+    m.two_sided = true;
+    if let Some(p) = &mut m.shading {
+        p.inside_two_sided = true;
+    }
+    m
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -343,6 +368,100 @@ fn alpha_u_acts_along_the_first_tangent() {
         let (along_x, along_y) = (a.eval(uv, dir(30.0, 0.0), dir(40.0, std::f32::consts::PI)), a.eval(uv, dir(30.0, 0.0), dir(30.0, 2.97)));
         assert!(along_y.x > 10.0 * along_x.x, "{kind:?}: {along_x} vs {along_y}");
     }
+}
+
+#[test]
+fn chi2_normal_mapped() {
+    let cases = [
+        ("normalmap roughconductor", normal_mapped(rough_conductor(MicrofacetKind::Ggx, 0.05, 0.4, "Cu"), TILT, true)),
+        ("normalmap diffuse", normal_mapped(diffuse(0.8), TILT, true)),
+    ];
+    for (j, (name, m)) in cases.iter().enumerate() {
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(name, m, wo, 2900 + 10 * j as u64 + i as u64);
+        }
+    }
+}
+
+/// Direction pairs over both hemispheres.
+fn direction_pairs() -> Vec<(Vec3, Vec3)> {
+    let mut rng = seeded(31);
+    let sphere = |u: Vec2| {
+        let z = 1.0 - 2.0 * u.x;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(r * (6.283_185 * u.y).cos(), r * (6.283_185 * u.y).sin(), z)
+    };
+    (0..2000).map(|_| (sphere(rng.next_vec2()), sphere(rng.next_vec2()))).collect()
+}
+
+#[test]
+fn a_flat_normal_map_gives_the_unperturbed_bsdf_exactly() {
+    let uv = Vec2::new(0.3, 0.7);
+    let flat = Rgb::new(0.5, 0.5, 1.0);
+    for (name, m) in smooth_materials().into_iter().filter(|(_, m)| m.shading.is_none()).chain([("dielectric".to_string(), dielectric(1.5))]) {
+        for two_sided_inside in [false, true] {
+            let mapped = normal_mapped(m.clone(), flat, true);
+            let mapped = if two_sided_inside { inside_two_sided(mapped) } else { mapped };
+            let base = if two_sided_inside { Material { two_sided: true, ..m.clone() } } else { m.clone() };
+            for (wo, wi) in direction_pairs() {
+                assert_eq!(mapped.eval(uv, wo, wi), base.eval(uv, wo, wi), "{name}: {wo} {wi}");
+                assert_eq!(mapped.pdf(uv, wo, wi), base.pdf(uv, wo, wi), "{name}: {wo} {wi}");
+            }
+            let mut rng = seeded(5);
+            for (wo, _) in direction_pairs().into_iter().take(500) {
+                let (ul, u) = (rng.next_f32(), rng.next_vec2());
+                let (a, b) = (mapped.sample(uv, wo, ul, u), base.sample(uv, wo, ul, u));
+                assert_eq!(a.map(|s| (s.wi, s.weight, s.pdf)), b.map(|s| (s.wi, s.weight, s.pdf)), "{name}: {wo}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_tilted_normal_map_is_the_bsdf_in_the_tilted_frame() {
+    let uv = Vec2::new(0.3, 0.7);
+    let n = (TILT * 2.0 - Rgb::ONE).normalize();
+    // The tilted frame: the unperturbed tangent x made orthogonal to n.
+    let s = (Vec3::X - n * n.x).normalize();
+    let frame = Frame { s, t: n.cross(s), n };
+    for (name, m) in [("roughconductor", rough_conductor(MicrofacetKind::Ggx, 0.05, 0.4, "Cu")), ("roughplastic", rough_plastic(MicrofacetKind::Beckmann, 0.3, 0.5))] {
+        let mapped = normal_mapped(m.clone(), TILT, false);
+        let (mut compared, mut rejected) = (0, 0);
+        for (wo, wi) in direction_pairs() {
+            // Viewers the map faces (no flip); lights on the same side of both frames.
+            if wo.z <= 0.0 || wo.dot(n) <= 0.0 {
+                continue;
+            }
+            let (wo_p, wi_p) = (frame.to_local(wo), frame.to_local(wi));
+            let (ours, expected) = (mapped.eval(uv, wo, wi), m.eval(uv, wo_p, wi_p));
+            if wi.z * wi_p.z > 0.0 {
+                assert!((ours - expected).abs().max_element() <= 1e-5 * expected.max_element().max(1e-3), "{name}: {ours} vs {expected}");
+                let (p, q) = (mapped.pdf(uv, wo, wi), m.pdf(uv, wo_p, wi_p));
+                assert!((p - q).abs() <= 1e-5 * q.max(1e-3), "{name}: pdf {p} vs {q}");
+                compared += 1;
+            } else {
+                assert_eq!(ours, Rgb::ZERO, "{name}: a light below one of the two surfaces");
+                rejected += usize::from(expected != Rgb::ZERO);
+            }
+        }
+        assert!(compared > 100 && rejected > 0, "{name}: {compared} compared, {rejected} rejected");
+    }
+}
+
+/// `twosided(normalmap(X))` sees the map mirrored on the back; `normalmap(twosided(X))` does
+/// not (the back side sees the same tilted normal, from behind).
+#[test]
+fn two_sided_order_of_a_normal_map() {
+    let uv = Vec2::new(0.3, 0.7);
+    let inner = inside_two_sided(normal_mapped(diffuse(0.8), TILT, true));
+    let outer = normal_mapped(diffuse(0.8), TILT, true);
+    let outer = Material { two_sided: true, ..outer };
+    let mut differ = 0;
+    for (wo, wi) in direction_pairs() {
+        assert_eq!(inner.eval(uv, flip(wo), flip(wi)), inner.eval(uv, wo, wi));
+        differ += usize::from(outer.eval(uv, flip(wo), flip(wi)) != outer.eval(uv, wo, wi));
+    }
+    assert!(differ > 100, "{differ}");
 }
 
 #[test]

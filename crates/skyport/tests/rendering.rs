@@ -74,21 +74,21 @@ fn white_furnace_diffuse() {
 fn white_furnace_mirror() {
     let (eta, k) = skyport::materials::conductor_ior("none").unwrap();
     let bsdf = Bsdf::Conductor(Conductor { distribution: None, eta, k, specular_reflectance: Texture::Constant(Rgb::ONE) });
-    assert_furnace("conductor none", Material { bsdf, two_sided: false, opacity: None });
+    assert_furnace("conductor none", Material { bsdf, two_sided: false, opacity: None, shading: None });
 }
 
 #[test]
 fn white_furnace_dielectric() {
     let one = Texture::Constant(Rgb::ONE);
     let bsdf = Bsdf::Dielectric(Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
-    assert_furnace("dielectric", Material { bsdf, two_sided: false, opacity: None });
+    assert_furnace("dielectric", Material { bsdf, two_sided: false, opacity: None, shading: None });
 }
 
 #[test]
 fn white_furnace_thin_dielectric() {
     let one = Texture::Constant(Rgb::ONE);
     let bsdf = Bsdf::ThinDielectric(ThinDielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
-    assert_furnace("thindielectric", Material { bsdf, two_sided: false, opacity: None });
+    assert_furnace("thindielectric", Material { bsdf, two_sided: false, opacity: None, shading: None });
 }
 
 /// box-room/SOURCE.md: exact irradiance on the floor under a uniform dome of radiance 1,

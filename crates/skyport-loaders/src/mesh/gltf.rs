@@ -430,5 +430,5 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
     if emission.is_some() && m.double_sided() {
         warn(warnings, "emission is from the front side only".into());
     }
-    (Material { bsdf, two_sided: m.double_sided(), opacity }, emission)
+    (Material { bsdf, two_sided: m.double_sided(), opacity, shading: None }, emission)
 }

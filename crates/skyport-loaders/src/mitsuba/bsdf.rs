@@ -1,6 +1,6 @@
 //! BSDF and texture plugins: `diffuse`, `roughdiffuse` (approximated), `conductor`,
 //! `roughconductor`, `dielectric`, `thindielectric`, `plastic`, `roughplastic`, and the
-//! wrappers `twosided` and `mask`; `bitmap` textures.
+//! wrappers `twosided`, `mask`, `normalmap` and `bumpmap`; `bitmap` textures.
 
 use std::sync::Arc;
 
@@ -8,7 +8,10 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use skyport::image_io::ColorEncoding;
-use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{
+    conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Perturbation, Plastic, ShadingMap,
+    Texture, ThinDielectric,
+};
 use skyport::spectrum::luminance;
 use skyport::{Rgb, SceneError};
 
@@ -16,6 +19,10 @@ use skyport::{Rgb, SceneError};
 pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture)) {
     if let Some(o) = &mut m.opacity {
         f(o);
+    }
+    match &mut m.shading {
+        Some(Perturbation { map: ShadingMap::NormalMap(t), .. }) | Some(Perturbation { map: ShadingMap::BumpMap { height: t, .. }, .. }) => f(t),
+        None => {}
     }
     match &mut m.bsdf {
         Bsdf::Diffuse(Diffuse { reflectance }) => f(reflectance),
@@ -53,6 +60,7 @@ impl<'a> Builder<'a> {
                 bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) }),
                 two_sided: false,
                 opacity: None,
+                shading: None,
             });
             (self.materials.len() - 1) as MaterialId
         })
@@ -72,11 +80,15 @@ impl<'a> Builder<'a> {
     fn material_inner(&mut self, e: &'a Elem) -> Result<Material, SceneError> {
         let ty = e.req_attr("type")?;
         let p = Props::new(e, &self.ids, &mut self.warnings)?;
-        let plain = |bsdf| Material { bsdf, two_sided: false, opacity: None };
+        let plain = |bsdf| Material { bsdf, two_sided: false, opacity: None, shading: None };
         let m = match ty {
             "twosided" => {
                 let inner = self.single_nested_bsdf(&p, 1)?;
                 let mut m = self.material(inner)?;
+                if let (Some(s), false) = (&mut m.shading, m.two_sided) {
+                    // twosided(normalmap(X)): the back side sees the map mirrored.
+                    s.inside_two_sided = true;
+                }
                 m.two_sided = true;
                 m
             }
@@ -98,9 +110,38 @@ impl<'a> Builder<'a> {
             }
             "bumpmap" | "normalmap" => {
                 let inner = self.single_nested_bsdf(&p, 1)?;
-                p.ignore_all();
-                self.warnings.push(e.diag(format!("<bsdf type=\"{ty}\"> not supported: using the nested BSDF without it")));
-                self.material(inner)?
+                let map = if ty == "normalmap" {
+                    match p.get("normalmap") {
+                        Some(_) => ShadingMap::NormalMap(self.texture(&p, "normalmap", TexMode::Rgb, 0.5)?),
+                        // Mitsuba 0.6 takes the map as an unnamed nested texture.
+                        None => ShadingMap::NormalMap(self.bitmap_texture(single_nested_texture(&p)?, TexMode::Rgb)?),
+                    }
+                } else {
+                    // Mitsuba 0.6 files scale the height by a nested `scale` texture.
+                    let t = single_nested_texture(&p)?;
+                    let (t, inner_scale) = if t.attr("type") == Some("scale") {
+                        let q = Props::new(t, &self.ids, &mut self.warnings)?;
+                        let k = q.float_or("scale", 1.0)?;
+                        let nested = single_nested_texture(&q)?;
+                        q.finish(&mut self.warnings)?;
+                        (nested, k)
+                    } else {
+                        (t, 1.0)
+                    };
+                    let scale = p.float_or("scale", 1.0)? * inner_scale;
+                    if !scale.is_finite() {
+                        return Err(e.err("<bsdf type=\"bumpmap\">: \"scale\" must be finite"));
+                    }
+                    ShadingMap::BumpMap { height: self.bitmap_texture(t, TexMode::Luminance)?, scale }
+                };
+                let flip_invalid_normals = p.bool_or("flip_invalid_normals", true)?;
+                let shadowing = p.bool_or("use_shadowing_function", true)?;
+                let mut m = self.material(inner)?;
+                if m.shading.is_some() {
+                    return Err(e.err(format!("<bsdf type=\"{ty}\">: a normal or bump map inside another is not supported")));
+                }
+                m.shading = Some(Perturbation { map, flip_invalid_normals, shadowing, inside_two_sided: false });
+                m
             }
             "diffuse" => plain(Bsdf::Diffuse(Diffuse { reflectance: self.texture(&p, "reflectance", TexMode::Rgb, 0.5)? })),
             "roughdiffuse" => {
@@ -147,7 +188,7 @@ impl<'a> Builder<'a> {
             other => {
                 return Err(e.err(format!(
                     "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
-                     roughconductor, dielectric, thindielectric, plastic, roughplastic, twosided, mask)"
+                     roughconductor, dielectric, thindielectric, plastic, roughplastic, twosided, mask, normalmap, bumpmap)"
                 )))
             }
         };
@@ -246,6 +287,15 @@ impl<'a> Builder<'a> {
         p.finish(&mut self.warnings)?;
         let placeholder: Arc<Bitmap> = self.textures.request(path, encoding, mode, t.diag(""));
         Ok(Texture::Bitmap(placeholder))
+    }
+}
+
+/// The one nested `<texture>` of a plugin (named or not).
+fn single_nested_texture<'a>(p: &Props<'a>) -> Result<&'a Elem, SceneError> {
+    let nested = p.objects("texture");
+    match nested.len() {
+        1 => Ok(nested[0]),
+        k => Err(p.plugin.err(format!("{} needs exactly one nested <texture> (found {k})", p.plugin.describe()))),
     }
 }
 

@@ -116,7 +116,7 @@ impl<'a> MaterialBuilder<'a> {
                 p.ignore(&[unsupported]);
             }
         }
-        let two_sided = |bsdf| Material { bsdf, two_sided: true, opacity: None };
+        let two_sided = |bsdf| Material { bsdf, two_sided: true, opacity: None, shading: None };
         let material = match rec.ty.as_str() {
             "diffuse" => two_sided(Bsdf::Diffuse(Diffuse { reflectance: self.spectrum_texture(p, "reflectance", Rgb::splat(0.5), &rec.loc)? })),
             "conductor" => two_sided(self.conductor(p, &rec.loc, "")?),
@@ -163,6 +163,7 @@ impl<'a> MaterialBuilder<'a> {
                 bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::ZERO) }),
                 two_sided: true,
                 opacity: Some(Texture::Constant(Rgb::ZERO)),
+                shading: None,
             },
             other => {
                 return Err(rec.loc.err(format!(

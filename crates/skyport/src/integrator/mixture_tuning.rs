@@ -171,7 +171,7 @@ impl VertexObserver for Pilot<'_> {
             }
         }
         let (u_lobe, u) = (self.sampler.next_1d(), self.sampler.next_2d());
-        if let Some(bs) = v.material.sample(v.si.uv, v.wo, u_lobe, u).filter(|bs| !bs.delta) {
+        if let Some(bs) = v.material.sample_at(&v.sp, v.wo, u_lobe, u).filter(|bs| !bs.delta) {
             directions[AUTO_CANDIDATES.len()] = Some(v.frame.to_world(bs.wi));
         }
         for d in directions.into_iter().flatten() {
@@ -180,12 +180,12 @@ impl VertexObserver for Pilot<'_> {
             if !same_side_consistent(v.si, v.wo_world, d, v.wo, wi) {
                 continue;
             }
-            let y = luminance(v.beta * v.material.eval(v.si.uv, v.wo, wi) * dome.radiance(d));
+            let y = luminance(v.beta * v.material.eval_at(&v.sp, v.wo, wi) * dome.radiance(d));
             if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
                 continue;
             }
             let pdfs = slot.map(|s| s.map_or(0.0, |i| self.sampling.member_pdf(dome, point, i, d)));
-            let bsdf_pdf = v.material.pdf(v.si.uv, v.wo, wi);
+            let bsdf_pdf = v.material.pdf_at(&v.sp, v.wo, wi);
             let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
             if balance > 0.0 {
                 self.records.push(PilotRecord {

@@ -15,7 +15,7 @@ use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::materials::Material;
+use crate::materials::{LocalGeometry, Material, ShadingPoint};
 use crate::sampler::Sampler;
 use crate::description::IntegratorDesc;
 use crate::scene::Scene;
@@ -67,6 +67,8 @@ pub struct NeeVertex<'a, 'm> {
     pub wo: Vec3,
     /// The material there.
     pub material: &'a Material,
+    /// What the material needs of the point (uv, perturbed normal).
+    pub sp: ShadingPoint,
     /// Path throughput up to this vertex.
     pub beta: Rgb,
     /// The dome techniques at the point (`None` without a dome).
@@ -153,6 +155,7 @@ impl PathIntegrator {
             let material = &scene.materials[si.material as usize];
             let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);
+            let sp = shading_point(material, &si, &frame);
 
             // Next-event estimation. The random numbers are drawn whether or not they are
             // used, so that each path consumes its stream in the same pattern.
@@ -161,15 +164,15 @@ impl PathIntegrator {
             let mut mixture = None;
             if material.has_smooth_component() {
                 mixture = scene.lights.dome.as_ref().map(|_| self.dome_sampling.at(si.p));
-                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, beta, mixture: mixture.as_ref() });
+                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture: mixture.as_ref() });
                 if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
-                    let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval(si.uv, wo, wi) } else { Rgb::ZERO };
+                    let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
                     if f != Rgb::ZERO {
                         counters.shadow_rays += 1;
                         if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
-                            let weight = power_heuristic(1.0, ls.pdf, 1.0, material.pdf(si.uv, wo, wi));
+                            let weight = power_heuristic(1.0, ls.pdf, 1.0, material.pdf_at(&sp, wo, wi));
                             l += beta * f * ls.radiance * (weight / ls.pdf);
                         }
                     }
@@ -178,7 +181,7 @@ impl PathIntegrator {
 
             // BSDF sampling.
             let (u_lobe, u_bsdf) = (sampler.next_1d(), sampler.next_2d());
-            let Some(bs) = material.sample(si.uv, wo, u_lobe, u_bsdf) else { break };
+            let Some(bs) = material.sample_at(&sp, wo, u_lobe, u_bsdf) else { break };
             let wi_world = frame.to_world(bs.wi);
             if !same_side_consistent(&si, wo_world, wi_world, wo, bs.wi) {
                 break;
@@ -204,6 +207,16 @@ impl PathIntegrator {
             }
         }
         l
+    }
+}
+
+/// The material's view of the hit `si` with shading frame `frame`: the perturbed normal is
+/// computed (one texture lookup) only for a material with a normal or bump map.
+#[inline]
+fn shading_point(material: &Material, si: &SurfaceInteraction, frame: &Frame) -> ShadingPoint {
+    match material.shading {
+        None => ShadingPoint::unperturbed(si.uv),
+        Some(_) => material.shading_point(si.uv, &LocalGeometry::new(frame, si.dp_du, si.dp_dv, si.ng)),
     }
 }
 

@@ -10,7 +10,8 @@
 //! "plastic" materials). Every family is one owned struct with the same `eval` / `pdf` /
 //! `sample` shape (smooth and rough variants differ by an optional [`Microfacet`]
 //! distribution); [`Bsdf`] is the closed set of them, and this module dispatches and handles
-//! the two-sided logic.
+//! the two-sided logic and the shading-frame perturbations of [`shading`] (`normalmap`,
+//! `bumpmap`).
 
 mod conductor;
 mod dielectric;
@@ -19,9 +20,11 @@ mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
+pub mod shading;
 pub mod texture;
 
 use glam::{Vec2, Vec3};
+use portal_sampling::frame::Frame;
 
 use crate::Rgb;
 pub use conductor::Conductor;
@@ -29,6 +32,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
+pub use shading::{LocalGeometry, Perturbation, ShadingMap, ShadingPoint};
 pub use texture::{Bitmap, Texture};
 
 /// Index of a material in the scene's material list.
@@ -109,6 +113,20 @@ pub struct Material {
     /// Mitsuba's `mask`: opacity in [0, 1]; where it is below 1 the surface is
     /// stochastically transparent.
     pub opacity: Option<Texture>,
+    /// Mitsuba's `normalmap` / `bumpmap`: the shading frame tilted by a map.
+    pub shading: Option<Perturbation>,
+}
+
+/// A material's view of a perturbed shading point: the perturbed frame (in the coordinates
+/// of the unperturbed one) and how the two-sided logic composes with it.
+struct PerturbedView<'a> {
+    perturbation: &'a Perturbation,
+    frame: Frame,
+    /// A back-side hit of `twosided(normalmap(X))`: directions are mirrored to the front
+    /// before the map applies.
+    mirrored: bool,
+    /// Whether the BSDF inside the map is two-sided (`normalmap(twosided(X))`).
+    nested_two_sided: bool,
 }
 
 impl Material {
@@ -120,14 +138,60 @@ impl Material {
             }),
             two_sided: true,
             opacity: None,
+            shading: None,
         }
     }
 
-    /// `f(wo, wi) * |cos theta_i|` of the non-delta components.
+    /// What the material needs of a shading point with texture coordinates `uv` and local
+    /// differential geometry `geometry` (see [`ShadingPoint`]); computed once per path vertex.
+    #[inline]
+    pub fn shading_point(&self, uv: Vec2, geometry: &LocalGeometry) -> ShadingPoint {
+        ShadingPoint { uv, normal: self.shading.as_ref().map(|p| p.normal(uv, geometry)) }
+    }
+
+    /// `f(wo, wi) * |cos theta_i|` of the non-delta components at texture coordinates `uv`
+    /// of a flat surface with the unit parameterisation ([`LocalGeometry::FLAT`]; what matters
+    /// only for a `bumpmap`).
     pub fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        let value = match self.orient(wo, wi) {
-            Some((wo, wi)) => self.bsdf.eval(uv, wo, wi),
-            None => Rgb::ZERO,
+        self.eval_at(&self.shading_point(uv, &LocalGeometry::FLAT), wo, wi)
+    }
+
+    /// Solid-angle pdf with which [`Material::sample`] produces `wi` through non-delta
+    /// components (at `uv` of a flat surface, as [`Material::eval`]).
+    ///
+    /// For a material mixing a delta and a smooth lobe (`plastic`) this is the probability of
+    /// choosing the smooth lobe times its density, so it integrates to less than one.
+    pub fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
+        self.pdf_at(&self.shading_point(uv, &LocalGeometry::FLAT), wo, wi)
+    }
+
+    /// Samples a direction `wi`; `u_lobe` chooses among components, `u` warps within one (at
+    /// `uv` of a flat surface, as [`Material::eval`]).
+    ///
+    /// Delta samples (`delta = true`) carry the probability of their lobe as `pdf`; smooth
+    /// samples carry `pdf(wi)` and `weight = eval(wi) / pdf(wi)`. `None` when nothing is
+    /// scattered (seen from behind, sampled below the surface, degenerate input).
+    pub fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        self.sample_at(&self.shading_point(uv, &LocalGeometry::FLAT), wo, u_lobe, u)
+    }
+
+    /// [`Material::eval`] at the shading point `sp` (directions in its unperturbed frame).
+    ///
+    /// With a [`Perturbation`] (Mitsuba's `PerturbedBSDF::eval`): zero unless `wi` lies on the
+    /// same side of the unperturbed and the perturbed surface; else the BSDF's value in the
+    /// perturbed frame, times the shadowing term.
+    pub fn eval_at(&self, sp: &ShadingPoint, wo: Vec3, wi: Vec3) -> Rgb {
+        let value = match self.perturbed_view(sp, wo) {
+            None => self.eval_oriented(sp.uv, wo, wi, self.two_sided),
+            Some(v) => {
+                let (wo, wi) = v.mirror(wo, wi);
+                let (wo_p, wi_p) = (v.frame.to_local(wo), v.frame.to_local(wi));
+                if wi.z * wi_p.z > 0.0 {
+                    self.eval_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided) * v.perturbation.shadowing(v.frame.n, wi)
+                } else {
+                    Rgb::ZERO
+                }
+            }
         };
         if value.is_finite() {
             value.max(Rgb::ZERO)
@@ -136,14 +200,20 @@ impl Material {
         }
     }
 
-    /// Solid-angle pdf with which [`Material::sample`] produces `wi` through non-delta components.
-    ///
-    /// For a material mixing a delta and a smooth lobe (`plastic`) this is the probability of
-    /// choosing the smooth lobe times its density, so it integrates to less than one.
-    pub fn pdf(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
-        let pdf = match self.orient(wo, wi) {
-            Some((wo, wi)) => self.bsdf.pdf(uv, wo, wi),
-            None => 0.0,
+    /// [`Material::pdf`] at the shading point `sp` (the nested BSDF's pdf in the perturbed
+    /// frame, zero where [`Material::eval_at`] rejects `wi`).
+    pub fn pdf_at(&self, sp: &ShadingPoint, wo: Vec3, wi: Vec3) -> f32 {
+        let pdf = match self.perturbed_view(sp, wo) {
+            None => self.pdf_oriented(sp.uv, wo, wi, self.two_sided),
+            Some(v) => {
+                let (wo, wi) = v.mirror(wo, wi);
+                let (wo_p, wi_p) = (v.frame.to_local(wo), v.frame.to_local(wi));
+                if wi.z * wi_p.z > 0.0 {
+                    self.pdf_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided)
+                } else {
+                    0.0
+                }
+            }
         };
         if is_positive_finite(pdf) {
             pdf
@@ -152,17 +222,67 @@ impl Material {
         }
     }
 
-    /// Samples a direction `wi`; `u_lobe` chooses among components, `u` warps within one.
-    ///
-    /// Delta samples (`delta = true`) carry the probability of their lobe as `pdf`; smooth
-    /// samples carry `pdf(wi)` and `weight = eval(wi) / pdf(wi)`. `None` when nothing is
-    /// scattered (seen from behind, sampled below the surface, degenerate input).
-    pub fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    /// [`Material::sample`] at the shading point `sp`: with a [`Perturbation`], the BSDF is
+    /// sampled in the perturbed frame and the sample dropped where it lies on different sides
+    /// of the two frames; its weight carries the shadowing term.
+    pub fn sample_at(&self, sp: &ShadingPoint, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         if !wo.is_finite() {
             return None;
         }
+        let s = match self.perturbed_view(sp, wo) {
+            None => self.sample_oriented(sp.uv, wo, u_lobe, u, self.two_sided)?,
+            Some(v) => {
+                let (wo, _) = v.mirror(wo, wo);
+                let mut s = self.sample_oriented(sp.uv, v.frame.to_local(wo), u_lobe, u, v.nested_two_sided)?;
+                let wi = v.frame.to_world(s.wi);
+                if !(s.wi.z * wi.z > 0.0) {
+                    return None;
+                }
+                s.weight *= v.perturbation.shadowing(v.frame.n, wi);
+                s.wi = v.mirror(wi, wi).0;
+                s
+            }
+        };
+        let valid = s.wi.is_finite() && s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0;
+        valid.then(|| BsdfSample {
+            weight: s.weight.max(Rgb::ZERO),
+            ..s
+        })
+    }
+
+    /// The perturbed frame at `sp` seen from `wo`, where the material has a perturbation.
+    #[inline]
+    fn perturbed_view(&self, sp: &ShadingPoint, wo: Vec3) -> Option<PerturbedView<'_>> {
+        let (perturbation, normal) = (self.shading.as_ref()?, sp.normal?);
+        let inner = perturbation.inside_two_sided && self.two_sided && !self.bsdf.is_inherently_two_sided();
+        let mirrored = inner && wo.z < 0.0;
+        let wo = if mirrored { flip_z(wo) } else { wo };
+        Some(PerturbedView { perturbation, frame: perturbation.frame(normal, wo), mirrored, nested_two_sided: self.two_sided && !inner })
+    }
+
+    /// The BSDF's value with the two-sided logic `two_sided`.
+    #[inline]
+    fn eval_oriented(&self, uv: Vec2, wo: Vec3, wi: Vec3, two_sided: bool) -> Rgb {
+        match self.orient(wo, wi, two_sided) {
+            Some((wo, wi)) => self.bsdf.eval(uv, wo, wi),
+            None => Rgb::ZERO,
+        }
+    }
+
+    /// The BSDF's pdf with the two-sided logic `two_sided`.
+    #[inline]
+    fn pdf_oriented(&self, uv: Vec2, wo: Vec3, wi: Vec3, two_sided: bool) -> f32 {
+        match self.orient(wo, wi, two_sided) {
+            Some((wo, wi)) => self.bsdf.pdf(uv, wo, wi),
+            None => 0.0,
+        }
+    }
+
+    /// The BSDF's sample with the two-sided logic `two_sided` (unvalidated).
+    #[inline]
+    fn sample_oriented(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2, two_sided: bool) -> Option<BsdfSample> {
         let flip = !self.bsdf.is_inherently_two_sided() && wo.z < 0.0;
-        if flip && !self.two_sided {
+        if flip && !two_sided {
             return None;
         }
         let local_wo = if flip { flip_z(wo) } else { wo };
@@ -170,11 +290,7 @@ impl Material {
         if flip {
             s.wi = flip_z(s.wi);
         }
-        let valid = s.wi.is_finite() && s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0;
-        valid.then(|| BsdfSample {
-            weight: s.weight.max(Rgb::ZERO),
-            ..s
-        })
+        Some(s)
     }
 
     /// True when the material has a non-delta component, so that light sampling can help.
@@ -199,13 +315,25 @@ impl Material {
     /// Brings `(wo, wi)` to the front side for two-sided materials; `None` when a one-sided
     /// reflective material is seen from behind. Dielectrics are left as they are: they tell
     /// inside from outside by the sign of `wo.z`.
-    fn orient(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3)> {
+    fn orient(&self, wo: Vec3, wi: Vec3, two_sided: bool) -> Option<(Vec3, Vec3)> {
         if wo.z >= 0.0 || self.bsdf.is_inherently_two_sided() {
             Some((wo, wi))
-        } else if self.two_sided {
+        } else if two_sided {
             Some((flip_z(wo), flip_z(wi)))
         } else {
             None
+        }
+    }
+}
+
+impl PerturbedView<'_> {
+    /// `(a, b)` mirrored to the front for a back-side hit of `twosided(normalmap(X))`.
+    #[inline]
+    fn mirror(&self, a: Vec3, b: Vec3) -> (Vec3, Vec3) {
+        if self.mirrored {
+            (flip_z(a), flip_z(b))
+        } else {
+            (a, b)
         }
     }
 }

@@ -47,6 +47,28 @@ impl Bitmap {
         let b = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
         a.lerp(b, fy)
     }
+
+    /// The uv gradient of the bilinear interpolant of the first channel at `uv`, as
+    /// Mitsuba 3's `bitmap` `eval_1_grad` (the derivative of the bilinear weights, times the
+    /// resolution), with d/dv for our bottom-up v.
+    pub fn gradient_bilinear(&self, uv: Vec2) -> Vec2 {
+        let x = uv.x * self.width as f32 - 0.5;
+        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        if !x.is_finite() || !y.is_finite() {
+            return Vec2::ZERO;
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let f00 = self.texel(x0, y0).x;
+        let f10 = self.texel(x0 + 1, y0).x;
+        let f01 = self.texel(x0, y0 + 1).x;
+        let f11 = self.texel(x0 + 1, y0 + 1).x;
+        // ∂/∂x and ∂/∂y (texel units, y down the rows) of the bilinear interpolant.
+        let dx = (1.0 - fy) * (f10 - f00) + fy * (f11 - f01);
+        let dy = (1.0 - fx) * (f01 - f00) + fx * (f11 - f10);
+        Vec2::new(dx * self.width as f32, -dy * self.height as f32)
+    }
 }
 
 /// A spatially varying colour.
@@ -65,6 +87,16 @@ impl Texture {
         match self {
             Texture::Constant(c) => *c,
             Texture::Bitmap(b) => b.eval_bilinear(uv),
+        }
+    }
+
+    /// The uv gradient of the first channel (zero for a constant; see
+    /// [`Bitmap::gradient_bilinear`]).
+    #[inline]
+    pub fn gradient(&self, uv: Vec2) -> Vec2 {
+        match self {
+            Texture::Constant(_) => Vec2::ZERO,
+            Texture::Bitmap(b) => b.gradient_bilinear(uv),
         }
     }
 
@@ -106,6 +138,23 @@ fn cached_bitmap_mean(bitmap: &Arc<Bitmap>) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gradient_of_the_bilinear_interpolant() {
+        // A ramp rising by 1 per texel to the right and by 10 per texel up the image (texel
+        // rows run down), 4 x 4: the gradient is (4, 40) per unit uv away from the wrap seam.
+        let texels = (0..16).map(|i| Rgb::splat((i % 4) as f32 - 10.0 * (i / 4) as f32)).collect();
+        let b = Bitmap { width: 4, height: 4, texels };
+        let g = b.gradient_bilinear(Vec2::new(0.4, 0.45));
+        assert!((g - Vec2::new(4.0, 40.0)).length() < 1e-4, "{g}");
+        // And it is the derivative of eval_bilinear.
+        let (uv, h) = (Vec2::new(0.41, 0.47), 1e-3);
+        let fd = Vec2::new(
+            (b.eval_bilinear(uv + Vec2::X * h).x - b.eval_bilinear(uv - Vec2::X * h).x) / (2.0 * h),
+            (b.eval_bilinear(uv + Vec2::Y * h).x - b.eval_bilinear(uv - Vec2::Y * h).x) / (2.0 * h),
+        );
+        assert!((b.gradient_bilinear(uv) - fd).length() < 1e-2, "{fd}");
+    }
 
     #[test]
     fn mean_as_mitsuba() {
