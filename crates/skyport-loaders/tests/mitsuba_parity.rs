@@ -42,7 +42,7 @@ struct Fixture {
 
 fn parse_fixture(path: &Path) -> Fixture {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut f = Fixture { uv: Vec2::new(0.3, 0.6), evals: Vec::new(), albedos: Vec::new() };
+    let mut f = Fixture { uv: Vec2::new(0.3, 0.4), evals: Vec::new(), albedos: Vec::new() };
     for (i, line) in text.lines().enumerate() {
         let fields: Vec<&str> = line.split('\t').collect();
         let num = |k: usize| -> f64 {
@@ -50,7 +50,8 @@ fn parse_fixture(path: &Path) -> Fixture {
         };
         let v3 = |k: usize| DVec3::new(num(k), num(k + 1), num(k + 2));
         match fields[0] {
-            "# uv" => f.uv = Vec2::new(num(1) as f32, num(2) as f32),
+            // Mitsuba's v runs down the image, ours up (the OBJ convention).
+            "# uv" => f.uv = Vec2::new(num(1) as f32, 1.0 - num(2) as f32),
             "eval" => f.evals.push((v3(1).as_vec3(), v3(4).as_vec3(), v3(7), num(10))),
             "albedo" => f.albedos.push((v3(1).as_vec3(), v3(4), v3(7))),
             s if s.starts_with('#') => {}

@@ -1,0 +1,5 @@
+<!-- Rough conductor, aluminium, isotropic Beckmann alpha 0.2 (the default distribution), sampled by visible normals (Mitsuba's default). -->
+<bsdf version="3.0.0" type="roughconductor">
+    <string name="material" value="Al"/>
+    <float name="alpha" value="0.2"/>
+</bsdf>
