@@ -252,7 +252,8 @@ impl Scene {
         let [p0, p1, p2] = self.triangles.positions[i];
         let b0 = 1.0 - h.b1 - h.b2;
         let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
-        let mut ng = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let face_normal = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let mut ng = face_normal;
         let ns = match self.triangles.normals[i] {
             Some([n0, n1, n2]) => {
                 let n = (n0 * b0 + n1 * h.b1 + n2 * h.b2).normalize_or_zero();
@@ -269,7 +270,7 @@ impl Scene {
             None => ng,
         };
         let uv = self.triangles.uv(i, h.b1, h.b2);
-        let (dp_du, dp_dv) = self.triangles.partials(i);
+        let (dp_du, dp_dv) = self.triangles.partials_with_normal(i, face_normal);
         SurfaceInteraction {
             t: h.t,
             p,

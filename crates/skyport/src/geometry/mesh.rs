@@ -124,6 +124,14 @@ impl TriangleSoup {
     #[inline]
     pub fn partials(&self, i: usize) -> (Vec3, Vec3) {
         let [p0, p1, p2] = self.positions[i];
+        self.partials_with_normal(i, (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z))
+    }
+
+    /// [`TriangleSoup::partials`] given the triangle's unit face normal (by its winding),
+    /// which the hit has already computed.
+    #[inline]
+    pub fn partials_with_normal(&self, i: usize, face_normal: Vec3) -> (Vec3, Vec3) {
+        let [p0, p1, p2] = self.positions[i];
         let (dp0, dp1) = (p1 - p0, p2 - p0);
         if let Some([uv0, uv1, uv2]) = self.uvs[i] {
             let (duv0, duv1) = (uv1 - uv0, uv2 - uv0);
@@ -137,7 +145,7 @@ impl TriangleSoup {
                 }
             }
         }
-        let f = Frame::from_normal(dp0.cross(dp1).normalize_or(Vec3::Z));
+        let f = Frame::from_normal(face_normal);
         (f.s, f.t)
     }
 
