@@ -149,3 +149,32 @@ fn every_case_matches_mitsuba() {
     }
     assert!(failures.is_empty(), "{} disagreements with Mitsuba 3:\n{}", failures.len(), failures.iter().take(40).cloned().collect::<Vec<_>>().join("\n"));
 }
+
+/// `normalmap` / `bumpmap` load with their options and their order relative to `twosided`,
+/// and an unreadable map is an error naming the file.
+#[test]
+fn shading_maps_load_and_missing_maps_are_errors() {
+    let m = load_bsdf(&cases_dir().join("normalmap-twosided-diffuse.xml")).expect("loads").material;
+    let p = m.shading.as_ref().expect("a perturbation");
+    assert!(m.two_sided && p.inside_two_sided && p.shadowing && p.flip_invalid_normals);
+    let m = load_bsdf(&cases_dir().join("normalmap-noshadow-twosided-diffuse.xml")).expect("loads").material;
+    let p = m.shading.as_ref().expect("a perturbation");
+    assert!(m.two_sided && !p.inside_two_sided && !p.shadowing && !p.flip_invalid_normals);
+    let m = load_bsdf(&cases_dir().join("bumpmap-roughconductor.xml")).expect("loads").material;
+    assert!(matches!(&m.shading, Some(p) if matches!(p.map, skyport::materials::ShadingMap::BumpMap { scale, .. } if scale == 0.05)));
+
+    let dir = std::env::temp_dir().join(format!("skyport-parity-maps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("missing.xml");
+    std::fs::write(
+        &case,
+        r#"<bsdf version="3.0.0" type="normalmap">
+    <texture name="normalmap" type="bitmap"><string name="filename" value="no-such-map.exr"/></texture>
+    <bsdf type="diffuse"/>
+</bsdf>"#,
+    )
+    .unwrap();
+    let err = load_bsdf(&case).err().expect("a missing map is an error").to_string();
+    assert!(err.contains("no-such-map.exr"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
