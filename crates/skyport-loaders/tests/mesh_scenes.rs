@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use skyport::image_io::write_png;
-use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, Texture};
 use skyport::description::{DomeDesc, SceneDescription};
 use skyport_loaders::load::{load_scene, CameraSpec, EnvSpec, SceneLoadOptions};
 use skyport_loaders::mitsuba;
@@ -197,7 +197,7 @@ fn gltf_materials_map_as_documented() {
     }
     assert!(!d.materials[0].two_sided, "glTF materials are single-sided unless doubleSided");
     let d = load(r#"{"pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0.3}, "emissiveFactor": [1, 0.5, 0]}"#);
-    assert!(matches!(&d.materials[0].bsdf, Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, .. }) if (distribution.alpha_u - 0.09).abs() < 1e-6 && *eta == 1.5));
+    assert!(matches!(&d.materials[0].bsdf, Bsdf::Plastic(p) if p.distribution().is_some_and(|d| (d.alpha_u - 0.09).abs() < 1e-6) && p.eta() == 1.5));
     assert_eq!(d.meshes[0].emission, Some(Rgb::new(1.0, 0.5, 0.0)));
 
     // A base colour texture file is read through image_io as sRGB; uv v is flipped to the

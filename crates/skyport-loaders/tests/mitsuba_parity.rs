@@ -4,8 +4,13 @@
 //! tabulated Mitsuba 3's value (`f * |cos|`) and pdf on a grid of direction pairs and its
 //! directional albedo into `tests/fixtures/mitsuba-parity/NAME.tsv`. Here each case is read
 //! through our Mitsuba loader and compared: value and pdf within 1e-3 relative (1e-6 absolute
-//! near zero), albedo within 0.5% (plus four combined standard errors of the two Monte Carlo
+//! near zero; the pdf not where Mitsuba's value is zero on the other side of the surface), albedo within 0.5% (plus four combined standard errors of the two Monte Carlo
 //! estimates, which at 2^20 samples are a few hundredths of a percent).
+//!
+//! A case may widen the value and pdf tolerance with a line `parity-tolerance: X (reason)` in
+//! its XML comment, where Mitsuba itself approximates (its rational fit of Beckmann's Smith
+//! masking is within 0.35% per direction; ours is the exact one, so a Beckmann value, which
+//! has two masking factors, may differ by 0.7%).
 
 use std::path::{Path, PathBuf};
 
@@ -75,14 +80,23 @@ fn albedo(m: &Material, uv: Vec2, wo: Vec3, seed: u64) -> (DVec3, DVec3) {
     (mean, ((sum2 / n - mean * mean).max(DVec3::ZERO) / n).map(f64::sqrt))
 }
 
-fn close(ours: f64, theirs: f64) -> bool {
-    (ours - theirs).abs() <= REL_TOL * ours.abs().max(theirs.abs()) + ABS_TOL
+fn close(ours: f64, theirs: f64, rel_tol: f64) -> bool {
+    (ours - theirs).abs() <= rel_tol * ours.abs().max(theirs.abs()) + ABS_TOL
+}
+
+/// The case's `parity-tolerance: X` (relative), or [`REL_TOL`].
+fn case_tolerance(xml: &str) -> f64 {
+    xml.lines()
+        .find_map(|l| l.split("parity-tolerance:").nth(1))
+        .and_then(|rest| rest.split_whitespace().next()?.parse().ok())
+        .unwrap_or(REL_TOL)
 }
 
 /// Compares one case; returns its failures (empty when it agrees) and prints its worst errors.
 fn check_case(name: &str) -> Vec<String> {
     let fixture = parse_fixture(&fixtures_dir().join(format!("{name}.tsv")));
     let case = cases_dir().join(format!("{name}.xml"));
+    let rel_tol = case_tolerance(&std::fs::read_to_string(&case).unwrap_or_default());
     let material = match load_bsdf(&case) {
         Ok(b) => b.material,
         Err(e) => return vec![format!("{name}: our loader refuses the case: {e}")],
@@ -95,12 +109,18 @@ fn check_case(name: &str) -> Vec<String> {
         let ours_pdf = f64::from(material.pdf(fixture.uv, wo, wi));
         for c in 0..3 {
             worst_value = worst_value.max(rel(ours[c], value[c]));
-            if value[c].is_finite() && !close(ours[c], value[c]) {
+            if value[c].is_finite() && !close(ours[c], value[c], rel_tol) {
                 failures.push(format!("{name}: eval wo {wo} wi {wi} channel {c}: ours {} Mitsuba {}", ours[c], value[c]));
             }
         }
+        // Mitsuba's microfacet lobes report the density of samples it then discards (mirror
+        // directions below the surface, where the value is zero); ours returns no such samples
+        // and density zero there, which MIS never sees (the value is zero).
+        if ours_pdf == 0.0 && value == DVec3::ZERO && wo.z * wi.z < 0.0 {
+            continue;
+        }
         worst_pdf = worst_pdf.max(rel(ours_pdf, pdf));
-        if pdf.is_finite() && !close(ours_pdf, pdf) {
+        if pdf.is_finite() && !close(ours_pdf, pdf, rel_tol) {
             failures.push(format!("{name}: pdf wo {wo} wi {wi}: ours {ours_pdf} Mitsuba {pdf}"));
         }
     }

@@ -312,8 +312,8 @@ AttributeEnd
         other => panic!("{other:?}"),
     }
     match &d.materials[d.meshes[0].material as usize].bsdf {
-        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, nonlinear, .. }) => {
-            assert!((distribution.alpha_u - 0.3).abs() < 1e-6 && *eta == 1.5 && *nonlinear);
+        Bsdf::Plastic(p @ Plastic { nonlinear, .. }) if p.distribution().is_some() => {
+            assert!((p.distribution().unwrap().alpha_u - 0.3).abs() < 1e-6 && p.eta() == 1.5 && *nonlinear);
         }
         other => panic!("{other:?}"),
     }

@@ -392,7 +392,8 @@ fn legacy_names_map_to_mitsuba_3() {
     let mats = &scene.materials;
     let mesh_mat = |i: usize| &mats[scene.meshes[i].material as usize];
     match &mesh_mat(0).bsdf {
-        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, diffuse_reflectance, specular_reflectance, nonlinear }) => {
+        Bsdf::Plastic(p @ Plastic { diffuse_reflectance, specular_reflectance, nonlinear, .. }) if p.distribution().is_some() => {
+            let (distribution, eta) = (p.distribution().unwrap(), p.eta());
             assert_eq!(distribution.kind, MicrofacetKind::Ggx);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.2, 0.2));
             assert!((eta - 1.5).abs() < 1e-6, "intIOR / extIOR (vacuum)");
@@ -450,9 +451,9 @@ fn v3_features_and_transform_order() {
     let cube = scene.meshes.iter().find(|m| m.name == "box").unwrap();
     assert_eq!(cube.indices.len(), 12);
     match &scene.materials[cube.material as usize].bsdf {
-        Bsdf::Plastic(Plastic { distribution: None, diffuse_reflectance: Texture::Constant(c), eta, .. }) => {
+        Bsdf::Plastic(p @ Plastic { diffuse_reflectance: Texture::Constant(c), .. }) if p.distribution().is_none() => {
             assert_close(*c, Rgb::new(0.8, 0.1, 0.1), 1e-6);
-            assert!((eta - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
+            assert!((p.eta() - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
         }
         other => panic!("{other:?}"),
     }

@@ -165,30 +165,14 @@ fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str
 
 fn plastic(diffuse: f32, nonlinear: bool) -> Material {
     material(
-        Bsdf::Plastic(Plastic {
-            distribution: None,
-            eta: 1.49,
-            diffuse_reflectance: Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)),
-            specular_reflectance: white(),
-            nonlinear,
-        }),
+        Bsdf::Plastic(Plastic::new(None, 1.49, Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)), white(), nonlinear)),
         false,
     )
 }
 
 fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
     material(
-        Bsdf::Plastic(Plastic {
-            distribution: Some(Microfacet {
-                kind,
-                alpha_u: alpha,
-                alpha_v: alpha,
-            }),
-            eta: 1.49,
-            diffuse_reflectance: Texture::Constant(Rgb::splat(diffuse)),
-            specular_reflectance: white(),
-            nonlinear: false,
-        }),
+        Bsdf::Plastic(Plastic::new(Some(Microfacet { kind, alpha_u: alpha, alpha_v: alpha }), 1.49, Texture::Constant(Rgb::splat(diffuse)), white(), false)),
         false,
     )
 }
@@ -460,12 +444,6 @@ fn weight(s: &BsdfSample) -> Rgb {
     s.weight
 }
 
-/// Allowance for `roughplastic`'s documented approximation (smooth-interface transmittance
-/// instead of Mitsuba's tabulated rough one): the rough specular albedo exceeds the smooth
-/// Fresnel term a little where that is convex; the largest excess measured over
-/// α ∈ [0.01, 1], θo ∈ [0°, 85°] is 0.3%.
-const ROUGH_PLASTIC_EXCESS: f32 = 5e-3;
-
 /// Allowance for `plastic`, which (as Mitsuba's) takes the internal diffuse reflectance from
 /// the Egan & Hilgeman fit: at η = 1.5 it is 0.08% above the value reciprocity demands
 /// (0.5968 vs 0.5963), which makes a white plastic reflect up to 0.12% too much.
@@ -481,18 +459,13 @@ fn energy_bounded_with_unit_reflectance() {
         }
         for alpha in [0.1, 0.3, 0.5] {
             let m = rough_plastic(kind, alpha, 1.0);
-            mats.push((format!("roughplastic {kind:?} {alpha}"), m, ROUGH_PLASTIC_EXCESS));
+            // Mitsuba's rough transmittance includes the interface's masking loss: no excess.
+            mats.push((format!("roughplastic {kind:?} {alpha}"), m, 0.0));
         }
     }
     for nonlinear in [false, true] {
         let m = material(
-            Bsdf::Plastic(Plastic {
-                distribution: None,
-                eta: 1.5,
-                diffuse_reflectance: white(),
-                specular_reflectance: white(),
-                nonlinear,
-            }),
+            Bsdf::Plastic(Plastic::new(None, 1.5, white(), white(), nonlinear)),
             false,
         );
         mats.push((format!("plastic nonlinear={nonlinear}"), m, PLASTIC_FIT_EXCESS));

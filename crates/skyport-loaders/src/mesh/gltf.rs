@@ -418,7 +418,7 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         Bsdf::Diffuse(Diffuse { reflectance: albedo })
     } else {
         let distribution = if alpha < 1e-3 { None } else { Some(ggx) };
-        Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: albedo, specular_reflectance: one(), nonlinear: false })
+        Bsdf::Plastic(Plastic::new(distribution, eta, albedo, one(), false))
     };
     let opacity = match m.alpha_mode() {
         ::gltf::material::AlphaMode::Opaque => None,

@@ -122,7 +122,7 @@ impl<'a> Builder<'a> {
                 plain(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
             }
             "dielectric" | "thindielectric" => {
-                let eta = ior_ratio(&p)?;
+                let eta = ior_ratio(&p, "bk7")?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
                 if ty == "dielectric" {
@@ -132,7 +132,7 @@ impl<'a> Builder<'a> {
                 }
             }
             "plastic" | "roughplastic" => {
-                let eta = ior_ratio(&p)?;
+                let eta = ior_ratio(&p, "polypropylene")?;
                 let diffuse_reflectance = self.texture(&p, "diffuse_reflectance", TexMode::Rgb, 0.5)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let nonlinear = p.bool_or("nonlinear", false)?;
@@ -142,7 +142,7 @@ impl<'a> Builder<'a> {
                     p.ignore(&["sample_visible"]);
                     Some(microfacet(&p, false)?)
                 };
-                plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
+                plain(Bsdf::Plastic(Plastic::new(distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear)))
             }
             other => {
                 return Err(e.err(format!(
@@ -249,9 +249,11 @@ impl<'a> Builder<'a> {
     }
 }
 
-/// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names).
-fn ior_ratio(p: &Props) -> Result<f32, SceneError> {
-    let int = ior_value(p, "int_ior", dielectric_ior("bk7").unwrap_or(1.5046))?;
+/// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names);
+/// `default_int` names the plugin's default interior (Mitsuba 3: "bk7" for the dielectrics,
+/// "polypropylene" for the plastics).
+fn ior_ratio(p: &Props, default_int: &str) -> Result<f32, SceneError> {
+    let int = ior_value(p, "int_ior", dielectric_ior(default_int).unwrap_or(1.5))?;
     let ext = ior_value(p, "ext_ior", dielectric_ior("air").unwrap_or(1.000_277))?;
     Ok(int / ext)
 }

@@ -157,7 +157,7 @@ impl<'a> MaterialBuilder<'a> {
                 p.ignore(&["thickness", "albedo", "g", "maxdepth", "nsamples"]);
                 let specular = Texture::Constant(Rgb::ONE);
                 let distribution = ggx_unless_smooth(au, av);
-                two_sided(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }))
+                two_sided(Bsdf::Plastic(Plastic::new(distribution, eta, diffuse, specular, true)))
             }
             "interface" | "" | "none" => Material {
                 bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::ZERO) }),

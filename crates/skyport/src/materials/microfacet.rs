@@ -1,5 +1,5 @@
 //! Microfacet distributions (Mitsuba 3's `MicrofacetDistribution`): GGX and Beckmann normal
-//! distributions with anisotropic roughness, Smith masking, and normal sampling.
+//! distributions with anisotropic roughness, Smith masking, and visible-normal sampling.
 //!
 //! All vectors are in the local shading frame (z = macro-surface normal).
 
@@ -7,6 +7,9 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
+use portal_sampling::warp::sample_concentric_disk;
+
+use super::special_functions::{erf, erfinv};
 use super::{is_positive_finite, Microfacet, MicrofacetKind};
 
 /// Smallest roughness used (Mitsuba 3 clamps alpha to 1e-4: the samplers are singular at 0).
@@ -56,14 +59,13 @@ impl Microfacet {
         let tan_theta_alpha_2 = xy_alpha_2 / (v.z * v.z);
         let g = match self.kind {
             MicrofacetKind::Beckmann => {
-                // Rational fit of 1 / (1 + Λ) (Walter et al. 2007, eq. 27), as Mitsuba uses.
+                // Exact 1 / (1 + Λ), Λ = (erf(a) - 1) / 2 + e^{-a²} / (2 a √π), a = 1 / (α tan θ)
+                // (Walter et al. 2007, eq. 27, before its rational fit). Mitsuba 3 uses the fit
+                // (within 0.35%), which does not normalise the visible normals its sampler draws;
+                // the exact form keeps sampling, pdf and value consistent.
                 let a = 1.0 / tan_theta_alpha_2.sqrt();
-                if a >= 1.6 {
-                    1.0
-                } else {
-                    let a2 = a * a;
-                    (3.535 * a + 2.181 * a2) / (1.0 + 2.276 * a + 2.577 * a2)
-                }
+                let lambda = 0.5 * (erf(a) - 1.0) + (-a * a).exp() / (2.0 * a * std::f32::consts::PI.sqrt());
+                1.0 / (1.0 + lambda.max(0.0))
             }
             // Exact GGX: 2 / (1 + sqrt(1 + α² tan²θ)) (Heitz 2014, eq. 86).
             MicrofacetKind::Ggx => 2.0 / (1.0 + (1.0 + tan_theta_alpha_2).sqrt()),
@@ -81,32 +83,42 @@ impl Microfacet {
         self.smith_g1(wo, m) * self.smith_g1(wi, m)
     }
 
-    /// Samples a microfacet normal seen from `wo` (`wo.z > 0`); returns it with its density
-    /// [`Microfacet::pdf_normal`]. GGX: visible normals; Beckmann: `D(m) cos θm`.
+    /// Samples a visible microfacet normal seen from `wo` (`wo.z > 0`), with density
+    /// [`Microfacet::pdf_normal`]: the view is stretched to unit roughness, a slope is drawn
+    /// from the visible-slope distribution there, rotated back and unstretched (Heitz & d'Eon
+    /// 2014, "Importance sampling microfacet-based BSDFs using the distribution of visible
+    /// normals", §4; Mitsuba 3's parameterisation of the unit square, so that quadratures over
+    /// it agree with Mitsuba's tables).
     pub(crate) fn sample_normal(&self, wo: Vec3, u: Vec2) -> Option<(Vec3, f32)> {
         if wo.z <= 0.0 {
             return None;
         }
         let (au, av) = self.alphas();
-        let m = match self.kind {
-            MicrofacetKind::Ggx => sample_ggx_vndf(wo, au, av, u),
-            MicrofacetKind::Beckmann => sample_beckmann_slopes(au, av, u),
-        }?;
+        let stretched = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
+        let sin2 = stretched.x * stretched.x + stretched.y * stretched.y;
+        let (cos_phi, sin_phi) = if sin2 > 4.0 * f32::EPSILON {
+            let inv = sin2.sqrt().recip();
+            ((stretched.x * inv).clamp(-1.0, 1.0), (stretched.y * inv).clamp(-1.0, 1.0))
+        } else {
+            (1.0, 0.0)
+        };
+        let slope = match self.kind {
+            MicrofacetKind::Ggx => ggx_visible_slope(stretched.z, u),
+            MicrofacetKind::Beckmann => beckmann_visible_slope(stretched.z, u),
+        };
+        let (sx, sy) = ((cos_phi * slope.x - sin_phi * slope.y) * au, (sin_phi * slope.x + cos_phi * slope.y) * av);
+        let m = Vec3::new(-sx, -sy, 1.0).try_normalize().filter(|m| m.z > 0.0 && m.is_finite())?;
         let pdf = self.pdf_normal(wo, m);
         is_positive_finite(pdf).then_some((m, pdf))
     }
 
-    /// Density (solid angle of `m`) with which [`Microfacet::sample_normal`] returns `m`.
+    /// Density (solid angle of `m`) with which [`Microfacet::sample_normal`] returns `m`:
+    /// `D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo` (Heitz 2018, eq. 1).
     pub(crate) fn pdf_normal(&self, wo: Vec3, m: Vec3) -> f32 {
         if wo.z <= 0.0 {
             return 0.0;
         }
-        match self.kind {
-            // D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2018, eq. 1).
-            MicrofacetKind::Ggx => self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z,
-            // D(m) cos θm (Walter et al. 2007, eq. 24).
-            MicrofacetKind::Beckmann => self.d(m) * m.z.max(0.0),
-        }
+        self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z
     }
 
     /// Solid-angle density of the reflected direction `wi` when `wi` is the mirror image of `wo`
@@ -138,41 +150,40 @@ pub(crate) fn half_vector(wo: Vec3, wi: Vec3) -> Option<Vec3> {
     (len2 > 1e-12 && len2.is_finite()).then(|| h / len2.sqrt())
 }
 
-/// Visible-normal sampling of GGX (Heitz 2018, "Sampling the GGX Distribution of Visible
-/// Normals", JCGT 7(4), listing 1).
-fn sample_ggx_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    // Stretch the view direction to the hemisphere configuration (alpha = 1).
-    let vh = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
-    // Orthonormal basis around vh.
-    let lensq = vh.x * vh.x + vh.y * vh.y;
-    let t1 = if lensq > 0.0 {
-        Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
-    } else {
-        Vec3::X
-    };
-    let t2 = vh.cross(t1);
-    // Uniform point on the disk, warped to the projected visible hemisphere.
-    let r = u.x.max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let p1 = r * phi.cos();
-    let mut p2 = r * phi.sin();
-    let s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
-    // Reproject onto the hemisphere, then unstretch.
-    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
-    Vec3::new(au * nh.x, av * nh.y, nh.z.max(0.0))
-        .try_normalize()
-        .filter(|m| m.z > 0.0)
+/// A slope of the unit-roughness GGX distribution of visible normals for a view at
+/// `cos_theta` in the x-z plane: a concentric-disk point warped onto the projected visible
+/// hemisphere and converted to a slope (Heitz 2018, "Sampling the GGX distribution of
+/// visible normals", JCGT 7(4), with Shirley & Chiu's concentric map, as Mitsuba 3).
+fn ggx_visible_slope(cos_theta: f32, u: Vec2) -> Vec2 {
+    let mut p = sample_concentric_disk(u);
+    let s = 0.5 * (1.0 + cos_theta);
+    p.y = (1.0 - s) * (1.0 - p.x * p.x).max(0.0).sqrt() + s * p.y;
+    let z = (1.0 - p.length_squared()).max(0.0).sqrt();
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let norm = 1.0 / (sin_theta * p.y + cos_theta * z);
+    Vec2::new((cos_theta * p.y - sin_theta * z) * norm, p.x * norm)
 }
 
-/// Beckmann normal with density `D(m) cos θm`: the slope distribution
-/// `exp(-(x²/α_u² + y²/α_v²)) / (π α_u α_v)` is a scaled Gaussian, sampled by Box–Muller
-/// (Walter et al. 2007, eq. 28, anisotropic through slope space as in Heitz 2014, §5.3).
-fn sample_beckmann_slopes(au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    let r = (-(1.0 - u.x).max(f32::MIN_POSITIVE).ln()).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let (sx, sy) = (au * r * phi.cos(), av * r * phi.sin());
-    Vec3::new(-sx, -sy, 1.0).try_normalize().filter(|m| m.z > 0.0)
+/// A slope of the unit-roughness Beckmann distribution of visible normals for a view at
+/// `cos_theta` in the x-z plane: the x slope by inverting its CDF
+/// `(1 + erf(x) + tan θ e^{-x²}/√π) / (1 + erf(cot θ) + tan θ e^{-cot² θ}/√π)` with three
+/// Newton steps in the erf domain from the grazing-angle solution, the y slope a unit Gaussian
+/// (Heitz & d'Eon 2014, §5.2; Mitsuba 3's continuous inversion).
+fn beckmann_visible_slope(cos_theta: f32, u: Vec2) -> Vec2 {
+    const INV_SQRT_PI: f32 = 0.564_189_6;
+    let tan_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt() / cos_theta;
+    let cot_theta = 1.0 / tan_theta;
+    let max_value = erf(cot_theta);
+    let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
+    let mut x = max_value - (max_value + 1.0) * erf((-u.x.ln()).sqrt());
+    let target = u.x * (1.0 + max_value + INV_SQRT_PI * tan_theta * (-cot_theta * cot_theta).exp());
+    for _ in 0..3 {
+        let slope = erfinv(x);
+        let value = 1.0 + x + INV_SQRT_PI * tan_theta * (-slope * slope).exp() - target;
+        let derivative = 1.0 - slope * tan_theta;
+        x -= value / derivative;
+    }
+    Vec2::new(erfinv(x), erfinv(2.0 * u.y - 1.0))
 }
 
 #[cfg(test)]
@@ -222,14 +233,14 @@ mod tests {
     #[test]
     fn visible_normals_normalised() {
         // ∫ G1(wo, m) max(0, wo·m) D(m) dm = cos θo (Heitz 2014, eq. 18); exact for GGX, to
-        // the accuracy of the rational G1 fit for Beckmann.
+        // the midpoint rule's accuracy for both (Beckmann's G1 is the exact one).
         for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
             for (au, av) in [(0.2, 0.2), (0.6, 0.6), (0.15, 0.6)] {
                 let m = dist(kind, au, av);
                 for theta in [0.0_f32, 0.8, 1.3] {
                     let wo = Vec3::new(theta.sin() * 0.6, theta.sin() * 0.8, theta.cos());
                     let int = integrate_hemisphere(|n| m.smith_g1(wo, n) * wo.dot(n).max(0.0) * m.d(n));
-                    let tol = if kind == MicrofacetKind::Ggx { 5e-3 } else { 1e-2 };
+                    let tol = 5e-3;
                     assert!(
                         (int / wo.z as f64 - 1.0).abs() < tol,
                         "{kind:?} {au} {av} {theta}: {int}"

@@ -19,6 +19,8 @@ mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
+mod quadrature;
+mod special_functions;
 pub mod texture;
 
 use glam::{Vec2, Vec3};

@@ -10,12 +10,15 @@
 //! `(1 - p_spec) cos θi / π`, which is also the `pdf` of a diffuse sample.
 
 use std::f32::consts::FRAC_1_PI;
+use std::sync::Arc;
 
 use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect, reflect_about};
 use super::microfacet::half_vector;
+use super::quadrature::gauss_legendre;
 use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, Texture};
 use crate::Rgb;
 
@@ -57,36 +60,131 @@ fn diffuse_albedo(rho: Rgb, fdr_int: f32, nonlinear: bool) -> Rgb {
     }
 }
 
-/// Hemispherical reflectance of the coating seen from inside, for `roughplastic`.
-///
-/// Mitsuba integrates it numerically for the rough interface; this is the smooth value, from
-/// the accurate d'Eon & Irving fit of the external one and reciprocity,
-/// `1 - F_dr,int = (1 - F_dr,ext) / η²` (Hapke 1993, §10.B), so that the diffuse
-/// term integrates to `(1 - F(cos θo)) ρ` as Mitsuba's table-based one does (the
-/// Egan & Hilgeman fit that `plastic` uses is 0.1% off there).
-fn smooth_internal_reflectance(eta: f32) -> f32 {
-    if eta >= 1.0 {
-        1.0 - (1.0 - fresnel_diffuse_reflectance(eta)) / (eta * eta)
+/// Resolution of the rough coating's transmittance table over `cos θ` (Mitsuba 3's
+/// `MI_ROUGH_TRANSMITTANCE_RES`).
+const TRANSMITTANCE_RES: usize = 64;
+
+/// The coating: its index of refraction and, when rough, its microfacet distribution with the
+/// two integrals of the rough interface that the diffuse layer needs (Mitsuba 3
+/// `roughplastic`): the external transmittance `t(cos θ)`, the albedo of the rough
+/// dielectric's transmission lobe, tabulated over `cos θ`, and the internal diffuse
+/// reflectance `F_dr,int = 2 ∫ R(μ, 1/η) μ dμ`, `R(μ, η)` the albedo of its reflection lobe.
+#[derive(Clone, Debug)]
+struct Coating {
+    eta: f32,
+    distribution: Option<Microfacet>,
+    /// `t` at `cos θ = i / (RES - 1)`, rough coatings only.
+    transmittance: Option<Arc<[f32; TRANSMITTANCE_RES]>>,
+    internal_reflectance: f32,
+}
+
+/// `E[g(m)]` over the visible normals `m` seen from `wo` (density `D_wo(m) = G1(wo, m)
+/// max(0, wo·m) D(m) / cos θo`, Heitz 2018 eq. 1), by an `n`² Gauss-Legendre rule over the
+/// visible-normal sampler's unit square (Mitsuba 3's `eval_reflectance` /
+/// `eval_transmittance`, which use the same parameterisation of the square).
+fn visible_normal_mean(distribution: &Microfacet, wo: Vec3, n: usize, g: impl Fn(Vec3) -> f32) -> f32 {
+    let rule = gauss_legendre(n);
+    let mut sum = 0.0f64;
+    for &(x, wx) in &rule {
+        for &(y, wy) in &rule {
+            let u = Vec2::new((0.5 * x + 0.5) as f32, (0.5 * y + 0.5) as f32);
+            let Some((m, _)) = distribution.sample_normal(wo, u) else { continue };
+            let w = g(m);
+            if w.is_finite() {
+                sum += wx * wy * f64::from(w);
+            }
+        }
+    }
+    (0.25 * sum) as f32
+}
+
+/// Quadrature nodes per dimension (Mitsuba 3's): 32 from outside, 128 from inside, where total
+/// internal reflection makes the integrand discontinuous.
+fn nodes(eta: f32) -> usize {
+    if eta > 1.0 {
+        32
     } else {
-        fresnel_diffuse_reflectance(1.0 / eta)
+        128
+    }
+}
+
+/// Directional albedo of a rough dielectric interface's reflection lobe seen from `wo`:
+/// `E[F(wo·m) G1(wr, m)]` over visible normals, `wr` the mirror direction about `m`.
+fn reflection_albedo(distribution: &Microfacet, wo: Vec3, eta: f32) -> f32 {
+    visible_normal_mean(distribution, wo, nodes(eta), |m| {
+        let wr = reflect_about(wo, m);
+        if wr.z <= 0.0 {
+            return 0.0;
+        }
+        fresnel_dielectric(wo.dot(m), eta).r * distribution.smith_g1(wr, m)
+    })
+}
+
+/// Directional albedo of a rough dielectric interface's transmission lobe seen from `wo`:
+/// `E[(1 - F(wo·m)) G1(wt, m)]` over visible normals, `wt` the refracted direction
+/// (Walter et al. 2007, eq. 40 integrated; Mitsuba 3's `eval_transmittance`).
+fn transmission_albedo(distribution: &Microfacet, wo: Vec3, eta: f32) -> f32 {
+    visible_normal_mean(distribution, wo, nodes(eta), |m| {
+        let cos_om = wo.dot(m);
+        let f = fresnel_dielectric(cos_om, eta);
+        // Snell's law about m: wt = -eta_ti wo + (eta_ti cos - cos_t_abs) m with the sign of cos_t.
+        let wt = m * (cos_om * f.eta_ti + f.cos_theta_t) - wo * f.eta_ti;
+        if wt.z * wo.z >= 0.0 {
+            return 0.0;
+        }
+        (1.0 - f.r) * distribution.smith_g1(wt, m)
+    })
+}
+
+impl Coating {
+    fn new(distribution: Option<Microfacet>, eta: f32) -> Self {
+        let eta_ok = is_positive_finite(eta);
+        match distribution {
+            // Smooth: Mitsuba 3 `plastic` takes `F_dr(1/η)` from the Egan & Hilgeman fit.
+            None => Self { eta, distribution, transmittance: None, internal_reflectance: if eta_ok { fresnel_diffuse_reflectance(1.0 / eta) } else { 0.0 } },
+            Some(d) if eta_ok => {
+                let mu = |i: usize| (i as f32 / (TRANSMITTANCE_RES - 1) as f32).max(1e-6);
+                let dir = |mu: f32| Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+                let nodes: Vec<(f32, f64)> = (0..TRANSMITTANCE_RES)
+                    .into_par_iter()
+                    .map(|i| (transmission_albedo(&d, dir(mu(i)), eta), f64::from(reflection_albedo(&d, dir(mu(i)), 1.0 / eta) * mu(i))))
+                    .collect();
+                let mut t = [0.0f32; TRANSMITTANCE_RES];
+                for (ti, node) in t.iter_mut().zip(&nodes) {
+                    *ti = node.0;
+                }
+                let internal: f64 = nodes.iter().map(|n| n.1).sum();
+                // Mitsuba 3's rule: twice the mean of R(μ, 1/η) μ over the same 64 nodes.
+                let internal_reflectance = (2.0 * internal / TRANSMITTANCE_RES as f64) as f32;
+                Self { eta, distribution, transmittance: Some(Arc::new(t)), internal_reflectance }
+            }
+            Some(_) => Self { eta, distribution, transmittance: None, internal_reflectance: 0.0 },
+        }
+    }
+
+    /// Transmittance into the coating from direction cosine `cos_theta` (> 0): `1 - F` for the
+    /// smooth interface, the table linearly interpolated for the rough one.
+    fn transmittance(&self, cos_theta: f32) -> f32 {
+        match &self.transmittance {
+            None => 1.0 - fresnel_dielectric(cos_theta, self.eta).r,
+            Some(t) => {
+                let x = cos_theta.clamp(0.0, 1.0) * (TRANSMITTANCE_RES - 1) as f32;
+                let i = (x as usize).min(TRANSMITTANCE_RES - 2);
+                let w = x - i as f32;
+                (1.0 - w) * t[i] + w * t[i + 1]
+            }
+        }
     }
 }
 
 /// A Lambertian base under a dielectric coating (Mitsuba 3's `plastic` and `roughplastic`).
 ///
-/// Approximation for the rough coating: Mitsuba 3 tabulates the coating's external
-/// transmittance `t(cos θ)` and internal diffuse reflectance by integrating the rough
-/// dielectric BSDF; here they are the smooth-interface values `t(cos θ) = 1 - F(cos θ)` and
-/// `smooth_internal_reflectance`, exact as α → 0. Since the rough specular albedo slightly
-/// exceeds the smooth `F` where `F` is convex in the angle, the total albedo for white
-/// materials can exceed 1 by a few tenths of a percent.
+/// The rough coating's transmittance and internal reflectance are Mitsuba 3's integrals of
+/// the rough interface, computed once in [`Plastic::new`] (a few milliseconds), so the
+/// coating's index and roughness are fixed at construction.
 #[derive(Clone, Debug)]
 pub struct Plastic {
-    /// Microfacet distribution of the coating (`roughplastic`); `None` for a smooth coating
-    /// (`plastic`), whose specular lobe is a delta.
-    pub distribution: Option<Microfacet>,
-    /// Interior over exterior index of refraction of the coating.
-    pub eta: f32,
+    coating: Coating,
     /// Albedo of the diffuse base.
     pub diffuse_reflectance: Texture,
     /// Multiplier of the specular reflection.
@@ -100,10 +198,10 @@ impl BsdfModel for Plastic {
     /// coating only) + `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` (Mitsuba 3 `plastic` and
     /// `roughplastic`).
     fn eval(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
+        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.coating.eta) {
             return Rgb::ZERO;
         }
-        match &self.distribution {
+        match &self.coating.distribution {
             None => self.eval_diffuse(uv, wo, wi),
             Some(distribution) => match self.eval_microfacet(distribution, uv, wo, wi) {
                 Some(spec) => spec + self.eval_diffuse(uv, wo, wi),
@@ -115,12 +213,12 @@ impl BsdfModel for Plastic {
     /// Mixture pdf `p_spec p_microfacet(wi) + (1 - p_spec) cos θi / π`; for the smooth coating
     /// the diffuse part `(1 - p_spec) cos θi / π` alone.
     fn pdf(&self, _uv: Vec2, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.eta) {
+        if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(self.coating.eta) {
             return 0.0;
         }
         let p_spec = self.p_spec(wo);
         let p_diffuse = (1.0 - p_spec) * cosine_hemisphere_pdf(wi);
-        match &self.distribution {
+        match &self.coating.distribution {
             Some(distribution) => p_spec * distribution.pdf_reflection(wo, wi) + p_diffuse,
             None => p_diffuse,
         }
@@ -130,14 +228,14 @@ impl BsdfModel for Plastic {
     /// `F specular / p_spec`), or a microfacet or cosine-weighted diffuse direction sampled
     /// with `u` (weight `eval / pdf` of the mixture).
     fn sample(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        if wo.z <= 0.0 || !is_positive_finite(self.eta) {
+        if wo.z <= 0.0 || !is_positive_finite(self.coating.eta) {
             return None;
         }
         let p_spec = self.p_spec(wo);
         let wi = if u_lobe < p_spec {
-            match &self.distribution {
+            match &self.coating.distribution {
                 None => {
-                    let f_o = fresnel_dielectric(wo.z, self.eta).r;
+                    let f_o = fresnel_dielectric(wo.z, self.coating.eta).r;
                     let weight = self.specular_reflectance.eval(uv) * (f_o / p_spec);
                     return Some(BsdfSample {
                         wi: reflect(wo),
@@ -174,10 +272,26 @@ impl BsdfModel for Plastic {
 }
 
 impl Plastic {
-    /// Probability of sampling the specular lobe: `F w / (F w + t (1 - w))` with `F = 1 - t`
-    /// the coating's reflectance towards the viewer.
+    /// A coated diffuse material: `distribution` `None` for the smooth coating (`plastic`),
+    /// `eta` the coating's interior over exterior index of refraction.
+    pub fn new(distribution: Option<Microfacet>, eta: f32, diffuse_reflectance: Texture, specular_reflectance: Texture, nonlinear: bool) -> Self {
+        Self { coating: Coating::new(distribution, eta), diffuse_reflectance, specular_reflectance, nonlinear }
+    }
+
+    /// The coating's microfacet distribution (`None` for a smooth coating).
+    pub fn distribution(&self) -> Option<&Microfacet> {
+        self.coating.distribution.as_ref()
+    }
+
+    /// The coating's interior over exterior index of refraction.
+    pub fn eta(&self) -> f32 {
+        self.coating.eta
+    }
+
+    /// Probability of sampling the specular lobe: `(1 - t) w / ((1 - t) w + t (1 - w))` with
+    /// `t` the coating's transmittance from the viewer (Mitsuba 3).
     fn p_spec(&self, wo: Vec3) -> f32 {
-        let f_o = fresnel_dielectric(wo.z, self.eta).r;
+        let f_o = 1.0 - self.coating.transmittance(wo.z);
         specular_probability(f_o, specular_sampling_weight(&self.diffuse_reflectance, &self.specular_reflectance))
     }
 
@@ -187,7 +301,7 @@ impl Plastic {
         let h = half_vector(wo, wi)?;
         let d = distribution.d(h);
         Some(if d > 0.0 {
-            let f = fresnel_dielectric(wo.dot(h), self.eta).r;
+            let f = fresnel_dielectric(wo.dot(h), self.coating.eta).r;
             let g = distribution.g(wo, wi, h);
             self.specular_reflectance.eval(uv) * (f * d * g / (4.0 * wo.z))
         } else {
@@ -195,23 +309,13 @@ impl Plastic {
         })
     }
 
-    /// Diffuse part of `f · cos θi`: `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` with
-    /// `t = 1 - F` (Mitsuba 3 `plastic`).
+    /// Diffuse part of `f · cos θi`: `ρ_eff t(cos θo) t(cos θi) cos θi / (π η²)` (Mitsuba 3
+    /// `plastic` and `roughplastic`).
     fn eval_diffuse(&self, uv: Vec2, wo: Vec3, wi: Vec3) -> Rgb {
-        let t_o = 1.0 - fresnel_dielectric(wo.z, self.eta).r;
-        let t_i = 1.0 - fresnel_dielectric(wi.z, self.eta).r;
-        let diff = diffuse_albedo(self.diffuse_reflectance.eval(uv), self.internal_reflectance(), self.nonlinear);
-        diff * (t_o * t_i * wi.z * FRAC_1_PI / (self.eta * self.eta))
-    }
-
-    /// `F_dr,int`, the coating's hemispherical reflectance seen from inside: `F_dr(1 / η)` as
-    /// Mitsuba 3 `plastic` has it for the smooth coating, [`smooth_internal_reflectance`] for
-    /// the rough one.
-    fn internal_reflectance(&self) -> f32 {
-        match self.distribution {
-            None => fresnel_diffuse_reflectance(1.0 / self.eta),
-            Some(_) => smooth_internal_reflectance(self.eta),
-        }
+        let c = &self.coating;
+        let (t_o, t_i) = (c.transmittance(wo.z), c.transmittance(wi.z));
+        let diff = diffuse_albedo(self.diffuse_reflectance.eval(uv), c.internal_reflectance, self.nonlinear);
+        diff * (t_o * t_i * wi.z * FRAC_1_PI / (c.eta * c.eta))
     }
 }
 
@@ -233,23 +337,6 @@ mod tests {
         assert_eq!(specular_sampling_weight(&black, &black), 0.5);
         assert_eq!(specular_probability(0.0, 1.0), 0.0);
         assert_eq!(specular_probability(1.0, 0.0), 1.0);
-    }
-
-    #[test]
-    fn internal_reflectance_reciprocity() {
-        // 1 - F_dr,int = (1 - F_dr,ext) / η², against a direct integration of 2 ∫ F(μ) μ dμ
-        // from inside (η → 1/η).
-        for eta in [1.33_f32, 1.49, 2.0] {
-            let n = 100_000;
-            let exact: f64 = (0..n)
-                .map(|i| {
-                    let mu = (i as f64 + 0.5) / n as f64;
-                    2.0 * fresnel_dielectric(mu as f32, 1.0 / eta).r as f64 * mu / n as f64
-                })
-                .sum();
-            let approx = smooth_internal_reflectance(eta) as f64;
-            assert!((approx - exact).abs() < 2e-4, "eta {eta}: {approx} vs {exact}");
-        }
     }
 
     #[test]
