@@ -55,7 +55,9 @@ fn parse_fixture(path: &Path) -> Fixture {
         };
         let v3 = |k: usize| DVec3::new(num(k), num(k + 1), num(k + 2));
         match fields[0] {
-            "# uv" => f.uv = Vec2::new(num(1) as f32, num(2) as f32),
+            // Mitsuba's bitmaps put v = 0 on the first (top) row, ours on the bottom row (the OBJ
+            // convention; our loaders flip v where Mitsuba's do not): the same texel is our 1 - v.
+            "# uv" => f.uv = Vec2::new(num(1) as f32, 1.0 - num(2) as f32),
             "eval" => f.evals.push((v3(1).as_vec3(), v3(4).as_vec3(), v3(7), num(10))),
             "albedo" => f.albedos.push((v3(1).as_vec3(), v3(4), v3(7))),
             s if s.starts_with('#') => {}
