@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec2, Vec3};
 use portal_sampling::rng::Pcg32;
+use rayon::prelude::*;
 use skyport::materials::Material;
 use skyport_loaders::mitsuba::load_bsdf;
 
@@ -156,17 +157,20 @@ fn every_case_matches_mitsuba() {
         .collect();
     names.sort();
     assert!(!names.is_empty(), "no parity cases");
-    let mut failures = Vec::new();
-    for name in &names {
-        if !fixtures_dir().join(format!("{name}.tsv")).is_file() {
-            failures.push(format!("{name}: no table; run tools/mitsuba-parity/run.sh {name}"));
-            continue;
-        }
-        let f = check_case(name);
-        if !f.is_empty() {
-            println!("{name}: {} failures, first: {}", f.len(), f[0]);
-        }
-        failures.extend(f);
-    }
+    // Cases in parallel (each is deterministic on its own).
+    let per_case: Vec<Vec<String>> = names
+        .par_iter()
+        .map(|name| {
+            if !fixtures_dir().join(format!("{name}.tsv")).is_file() {
+                return vec![format!("{name}: no table; run tools/mitsuba-parity/run.sh {name}")];
+            }
+            let f = check_case(name);
+            if !f.is_empty() {
+                println!("{name}: {} failures, first: {}", f.len(), f[0]);
+            }
+            f
+        })
+        .collect();
+    let failures: Vec<String> = per_case.into_iter().flatten().collect();
     assert!(failures.is_empty(), "{} disagreements with Mitsuba 3:\n{}", failures.len(), failures.iter().take(40).cloned().collect::<Vec<_>>().join("\n"));
 }
