@@ -80,7 +80,7 @@ fn white_furnace_mirror() {
 #[test]
 fn white_furnace_dielectric() {
     let one = Texture::Constant(Rgb::ONE);
-    let bsdf = Bsdf::Dielectric(Dielectric { eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
+    let bsdf = Bsdf::Dielectric(Dielectric { distribution: None, eta: 1.5, specular_reflectance: one.clone(), specular_transmittance: one });
     assert_furnace("dielectric", Material { bsdf, two_sided: false, opacity: None });
 }
 

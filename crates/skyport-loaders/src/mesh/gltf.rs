@@ -404,7 +404,7 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
         if alpha >= 1e-3 {
             warn(warnings, "rough transmission is rendered smooth".into());
         }
-        Bsdf::Dielectric(Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() })
+        Bsdf::Dielectric(Dielectric { distribution: None, eta, specular_reflectance: one(), specular_transmittance: one() })
     } else if metallic >= 0.5 {
         if base_texture.is_some() {
             warn(warnings, "a metal's base colour texture is not supported: F0 is the base colour factor".into());

@@ -1,6 +1,6 @@
 //! BSDF and texture plugins: `diffuse`, `roughdiffuse` (approximated), `conductor`,
-//! `roughconductor`, `dielectric`, `thindielectric`, `plastic`, `roughplastic`, and the
-//! wrappers `twosided` and `mask`; `bitmap` textures.
+//! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
+//! `roughplastic`, `blendbsdf`, and the wrappers `twosided` and `mask`; `bitmap` textures.
 
 use std::sync::Arc;
 
@@ -8,7 +8,7 @@ use super::values::{Props, Val};
 use super::xml::Elem;
 use super::{Builder, TexMode};
 use skyport::image_io::ColorEncoding;
-use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{Blend, conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::spectrum::luminance;
 use skyport::{Rgb, SceneError};
 
@@ -28,6 +28,11 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
         Bsdf::Plastic(m) => {
             f(&mut m.diffuse_reflectance);
             f(&mut m.specular_reflectance);
+        }
+        Bsdf::Blend(b) => {
+            f(&mut b.weight);
+            for_each_texture(&mut b.first, f);
+            for_each_texture(&mut b.second, f);
         }
     }
 }
@@ -116,20 +121,43 @@ impl<'a> Builder<'a> {
                 let distribution = if ty == "conductor" {
                     None
                 } else {
-                    p.ignore(&["sample_visible"]);
+                    self.sample_visible(&p)?;
                     Some(microfacet(&p, true)?)
                 };
                 plain(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
             }
-            "dielectric" | "thindielectric" => {
+            "dielectric" | "roughdielectric" | "thindielectric" => {
                 let eta = ior_ratio(&p)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
-                if ty == "dielectric" {
-                    plain(Bsdf::Dielectric(Dielectric { eta, specular_reflectance, specular_transmittance }))
-                } else {
-                    plain(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance, specular_transmittance }))
+                match ty {
+                    "thindielectric" => plain(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance, specular_transmittance })),
+                    "dielectric" => plain(Bsdf::Dielectric(Dielectric { distribution: None, eta, specular_reflectance, specular_transmittance })),
+                    _ => {
+                        self.sample_visible(&p)?;
+                        let distribution = Some(microfacet(&p, true)?);
+                        plain(Bsdf::Dielectric(Dielectric { distribution, eta, specular_reflectance, specular_transmittance }))
+                    }
                 }
+            }
+            "blendbsdf" => {
+                let nested = p.objects("bsdf");
+                if nested.len() != 2 {
+                    return Err(e.err(format!("<bsdf type=\"blendbsdf\"> needs exactly two nested BSDFs, found {}", nested.len())));
+                }
+                if p.get("weight").is_none() {
+                    return Err(e.err("<bsdf type=\"blendbsdf\"> needs a \"weight\" (float or texture)"));
+                }
+                let weight = match self.texture(&p, "weight", TexMode::Luminance, 0.5)? {
+                    Texture::Constant(c) => Texture::Constant(Rgb::splat(luminance(c).clamp(0.0, 1.0))),
+                    t => t,
+                };
+                let first = self.material(nested[0])?;
+                let second = self.material(nested[1])?;
+                if first.opacity.is_some() || second.opacity.is_some() {
+                    return Err(e.err("<bsdf type=\"blendbsdf\">: a nested mask is not supported (put the mask around the blend)"));
+                }
+                plain(Bsdf::Blend(Blend { weight, first: Box::new(first), second: Box::new(second) }))
             }
             "plastic" | "roughplastic" => {
                 let eta = ior_ratio(&p)?;
@@ -139,7 +167,7 @@ impl<'a> Builder<'a> {
                 let distribution = if ty == "plastic" {
                     None
                 } else {
-                    p.ignore(&["sample_visible"]);
+                    self.sample_visible(&p)?;
                     Some(microfacet(&p, false)?)
                 };
                 plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
@@ -147,12 +175,25 @@ impl<'a> Builder<'a> {
             other => {
                 return Err(e.err(format!(
                     "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
-                     roughconductor, dielectric, thindielectric, plastic, roughplastic, twosided, mask)"
+                     roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic, blendbsdf, \
+                     twosided, mask)"
                 )))
             }
         };
         p.finish(&mut self.warnings)?;
         Ok(m)
+    }
+
+    /// Mitsuba's `sample_visible` (default true): we always sample visible normals, which
+    /// changes the noise but not the expected image; `false` is accepted with a warning.
+    fn sample_visible(&mut self, p: &Props<'a>) -> Result<(), SceneError> {
+        if !p.bool_or("sample_visible", true)? {
+            self.warnings.push(p.plugin.diag(format!(
+                "{}: sample_visible=false not supported, sampling visible normals (same image, other noise)",
+                p.plugin.describe()
+            )));
+        }
+        Ok(())
     }
 
     fn single_nested_bsdf(&self, p: &Props<'a>, n: usize) -> Result<&'a Elem, SceneError> {

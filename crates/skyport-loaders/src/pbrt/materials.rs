@@ -135,7 +135,7 @@ impl<'a> MaterialBuilder<'a> {
                     if au.max(av) >= SMOOTH_ALPHA {
                         self.warnings.push(rec.loc.diag(format!("{what}: rough dielectrics are not supported, rendered smooth")));
                     }
-                    two_sided(Bsdf::Dielectric(Dielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
+                    two_sided(Bsdf::Dielectric(Dielectric { distribution: None, eta, specular_reflectance: one(), specular_transmittance: one() }))
                 }
             }
             "coateddiffuse" => {

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_conductor, reflect, reflect_about};
 use super::microfacet::half_vector;
-use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, MicrofacetKind, Texture};
+use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, Texture};
 use crate::Rgb;
 
 /// A metal (Mitsuba 3's `conductor` and `roughconductor`).
@@ -88,12 +88,8 @@ impl Conductor {
         if !is_positive_finite(pdf) {
             return None;
         }
-        // eval / pdf simplified: G1(wi) for visible normals (Heitz 2018, eq. 19), else
-        // G (wo·m) / (cos θo cos θm) (Walter et al. 2007, eq. 41).
-        let ratio = match distribution.kind {
-            MicrofacetKind::Ggx => distribution.smith_g1(wi, m),
-            MicrofacetKind::Beckmann => distribution.g(wo, wi, m) * wo_m / (wo.z * m.z),
-        };
+        // eval / pdf simplified for visible normals: G1(wi, m) (Heitz 2018, eq. 19).
+        let ratio = distribution.smith_g1(wi, m);
         let weight = self.specular_reflectance.eval(uv) * fresnel_conductor(wo_m, self.eta, self.k) * ratio;
         Some(BsdfSample {
             wi,

@@ -138,6 +138,14 @@ pub(crate) fn refract(w: Vec3, cos_theta_t: f32, eta_ti: f32) -> Vec3 {
     Vec3::new(-eta_ti * w.x, -eta_ti * w.y, cos_theta_t)
 }
 
+/// Refracted direction of `w` through a microfacet of unit normal `m`, from
+/// [`fresnel_dielectric`]`(w·m, ..)`'s `cos_theta_t` and `eta_ti`:
+/// `m (η_ti (w·m) + cos θt) - η_ti w` (Walter et al. 2007, eq. 40; Mitsuba 3 `refract()`).
+#[inline]
+pub(crate) fn refract_about(w: Vec3, m: Vec3, cos_theta_t: f32, eta_ti: f32) -> Vec3 {
+    m * (w.dot(m) * eta_ti + cos_theta_t) - w * eta_ti
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

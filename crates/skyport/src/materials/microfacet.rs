@@ -1,5 +1,6 @@
 //! Microfacet distributions (Mitsuba 3's `MicrofacetDistribution`): GGX and Beckmann normal
-//! distributions with anisotropic roughness, Smith masking, and normal sampling.
+//! distributions with anisotropic roughness, Smith masking, and
+//! visible-normal sampling.
 //!
 //! All vectors are in the local shading frame (z = macro-surface normal).
 
@@ -81,8 +82,8 @@ impl Microfacet {
         self.smith_g1(wo, m) * self.smith_g1(wi, m)
     }
 
-    /// Samples a microfacet normal seen from `wo` (`wo.z > 0`); returns it with its density
-    /// [`Microfacet::pdf_normal`]. GGX: visible normals; Beckmann: `D(m) cos θm`.
+    /// Samples a microfacet normal visible from `wo` (`wo.z > 0`), as Mitsuba 3 does with its
+    /// default `sample_visible`; returns it with its density [`Microfacet::pdf_normal`].
     pub(crate) fn sample_normal(&self, wo: Vec3, u: Vec2) -> Option<(Vec3, f32)> {
         if wo.z <= 0.0 {
             return None;
@@ -90,23 +91,21 @@ impl Microfacet {
         let (au, av) = self.alphas();
         let m = match self.kind {
             MicrofacetKind::Ggx => sample_ggx_vndf(wo, au, av, u),
-            MicrofacetKind::Beckmann => sample_beckmann_slopes(au, av, u),
+            MicrofacetKind::Beckmann => sample_beckmann_vndf(wo, au, av, u),
         }?;
         let pdf = self.pdf_normal(wo, m);
         is_positive_finite(pdf).then_some((m, pdf))
     }
 
-    /// Density (solid angle of `m`) with which [`Microfacet::sample_normal`] returns `m`.
+    /// Density (solid angle of `m`) of the visible normals seen from `wo`,
+    /// `D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo` (Heitz 2018, eq. 1; Heitz & d'Eon 2014,
+    /// eq. 2), with which [`Microfacet::sample_normal`] returns `m`. For Beckmann `G1` is the
+    /// rational fit, as in Mitsuba 3, so this integrates to one within the fit's 0.35%.
     pub(crate) fn pdf_normal(&self, wo: Vec3, m: Vec3) -> f32 {
         if wo.z <= 0.0 {
             return 0.0;
         }
-        match self.kind {
-            // D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2018, eq. 1).
-            MicrofacetKind::Ggx => self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z,
-            // D(m) cos θm (Walter et al. 2007, eq. 24).
-            MicrofacetKind::Beckmann => self.d(m) * m.z.max(0.0),
-        }
+        self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z
     }
 
     /// Solid-angle density of the reflected direction `wi` when `wi` is the mirror image of `wo`
@@ -165,14 +164,82 @@ fn sample_ggx_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
         .filter(|m| m.z > 0.0)
 }
 
-/// Beckmann normal with density `D(m) cos θm`: the slope distribution
-/// `exp(-(x²/α_u² + y²/α_v²)) / (π α_u α_v)` is a scaled Gaussian, sampled by Box–Muller
-/// (Walter et al. 2007, eq. 28, anisotropic through slope space as in Heitz 2014, §5.3).
-fn sample_beckmann_slopes(au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    let r = (-(1.0 - u.x).max(f32::MIN_POSITIVE).ln()).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let (sx, sy) = (au * r * phi.cos(), av * r * phi.sin());
-    Vec3::new(-sx, -sy, 1.0).try_normalize().filter(|m| m.z > 0.0)
+/// Visible-normal sampling of Beckmann: stretch `wo` to the α = 1 configuration, sample the
+/// visible slopes there, rotate and unstretch (Heitz & d'Eon 2014, "Importance Sampling
+/// Microfacet-Based BSDFs using the Distribution of Visible Normals", §4 and appendix), with
+/// the numerical inversion of Jakob 2014 ("An Improved Visible Normal Sampling Routine for
+/// the Beckmann Distribution") for the slope along the view.
+fn sample_beckmann_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
+    let wh = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
+    let sin_theta = (1.0 - wh.z * wh.z).max(0.0).sqrt();
+    let (cos_phi, sin_phi) = if sin_theta > 0.0 {
+        ((wh.x / sin_theta).clamp(-1.0, 1.0), (wh.y / sin_theta).clamp(-1.0, 1.0))
+    } else {
+        (1.0, 0.0)
+    };
+    let (sx, sy) = sample_beckmann_visible_slopes_11(wh.z, u)?;
+    let (x, y) = ((cos_phi * sx - sin_phi * sy) * au, (sin_phi * sx + cos_phi * sy) * av);
+    Vec3::new(-x, -y, 1.0).try_normalize().filter(|m| m.z > 0.0 && m.is_finite())
+}
+
+/// Visible slopes of the α = 1 Beckmann surface seen at `cos θ` (view along +x in slope
+/// space): the slope along the view inverts the CDF
+/// `(1 + erf(x) + tan θ e^{-x²} / √π) / (1 + erf(cot θ) + tan θ e^{-cot² θ} / √π)` by three
+/// Newton steps in the erf domain (Jakob 2014, listing 1); the other slope is a Gaussian of
+/// variance 1/2.
+fn sample_beckmann_visible_slopes_11(cos_theta: f32, u: Vec2) -> Option<(f32, f32)> {
+    const INV_SQRT_PI: f32 = 0.564_189_6;
+    if !(cos_theta > 0.0) {
+        return None;
+    }
+    let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
+    let tan_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt() / cos_theta;
+    let cot_theta = 1.0 / tan_theta;
+    let max_val = erf(cot_theta);
+    let tail = if tan_theta > 0.0 { INV_SQRT_PI * tan_theta * (-cot_theta * cot_theta).exp() } else { 0.0 };
+    // Initial guess: the exact solution at grazing incidence (θ = π/2).
+    let mut x = max_val - (max_val + 1.0) * erf((-u.x.ln()).sqrt());
+    let target = u.x * (1.0 + max_val + tail);
+    for _ in 0..3 {
+        let slope = erfinv(x);
+        let value = 1.0 + x + INV_SQRT_PI * tan_theta * (-slope * slope).exp() - target;
+        let derivative = 1.0 - slope * tan_theta;
+        x -= value / derivative;
+    }
+    let (sx, sy) = (erfinv(x), erfinv(2.0 * u.y - 1.0));
+    (sx.is_finite() && sy.is_finite()).then_some((sx, sy))
+}
+
+/// The error function, by Abramowitz & Stegun 7.1.26 (absolute error below 1.5e-7), evaluated
+/// in double precision.
+pub(crate) fn erf(x: f32) -> f32 {
+    let ax = f64::from(x.abs());
+    let t = 1.0 / (1.0 + 0.327_591_1 * ax);
+    let poly = t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let y = 1.0 - poly * (-ax * ax).exp();
+    (y as f32).copysign(x)
+}
+
+/// The inverse error function on (-1, 1), Giles 2010 ("Approximating the erfinv function",
+/// single-precision version); not finite outside (-1, 1).
+pub(crate) fn erfinv(x: f32) -> f32 {
+    let w = -((1.0 - x) * (1.0 + x)).ln();
+    let p = if w < 5.0 {
+        let w = w - 2.5;
+        let mut p = 2.810_226_36e-8_f32;
+        for c in [3.432_739_39e-7, -3.523_387_7e-6, -4.391_506_54e-6, 2.185_808_7e-4, -1.253_725_03e-3, -4.177_681_64e-3, 2.466_407_27e-1, 1.501_409_41] {
+            p = c + p * w;
+        }
+        p
+    } else {
+        let w = w.sqrt() - 3.0;
+        let mut p = -2.002_142_57e-4_f32;
+        for c in [1.009_505_58e-4, 1.349_343_22e-3, -3.673_428_44e-3, 5.739_507_73e-3, -7.622_461_3e-3, 9.438_870_47e-3, 1.001_674_06, 2.832_976_82] {
+            p = c + p * w;
+        }
+        p
+    };
+    p * x
 }
 
 #[cfg(test)]

@@ -7,11 +7,12 @@
 //!
 //! Each BSDF follows the Mitsuba 3 plugin of the same name, one private module per family
 //! (Fresnel terms, microfacet distributions, diffuse, conductors, dielectrics, coated
-//! "plastic" materials). Every family is one owned struct with the same `eval` / `pdf` /
+//! "plastic" materials, blends). Every family is one owned struct with the same `eval` / `pdf` /
 //! `sample` shape (smooth and rough variants differ by an optional [`Microfacet`]
 //! distribution); [`Bsdf`] is the closed set of them, and this module dispatches and handles
 //! the two-sided logic.
 
+mod blend;
 mod conductor;
 mod dielectric;
 mod diffuse;
@@ -24,6 +25,7 @@ pub mod texture;
 use glam::{Vec2, Vec3};
 
 use crate::Rgb;
+pub use blend::Blend;
 pub use conductor::Conductor;
 pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
@@ -78,12 +80,14 @@ pub enum Bsdf {
     /// Metal (`conductor`, `roughconductor`): mirror or microfacet reflection with the
     /// conductor Fresnel term.
     Conductor(Conductor),
-    /// Smooth glass interface (`dielectric`).
+    /// Glass interface, smooth (`dielectric`) or microfacet (`roughdielectric`).
     Dielectric(Dielectric),
     /// Thin glass sheet (`thindielectric`): reflection and straight transmission.
     ThinDielectric(ThinDielectric),
     /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
     Plastic(Plastic),
+    /// Linear blend of two nested materials (`blendbsdf`).
+    Blend(Blend),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -161,10 +165,7 @@ impl Material {
         if !wo.is_finite() {
             return None;
         }
-        let flip = !self.bsdf.is_inherently_two_sided() && wo.z < 0.0;
-        if flip && !self.two_sided {
-            return None;
-        }
+        let flip = self.flips(wo)?;
         let local_wo = if flip { flip_z(wo) } else { wo };
         let mut s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
         if flip {
@@ -181,14 +182,19 @@ impl Material {
     pub fn has_smooth_component(&self) -> bool {
         match &self.bsdf {
             Bsdf::Conductor(m) => m.distribution.is_some(),
-            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
+            Bsdf::Dielectric(m) => m.distribution.is_some(),
+            Bsdf::ThinDielectric(_) => false,
             Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+            Bsdf::Blend(m) => m.has_smooth_component(),
         }
     }
 
     /// True when the material can transmit light to the other side of the surface.
     pub fn has_transmission(&self) -> bool {
-        self.bsdf.is_inherently_two_sided()
+        match &self.bsdf {
+            Bsdf::Blend(m) => m.has_transmission(),
+            bsdf => bsdf.is_inherently_two_sided(),
+        }
     }
 
     /// Opacity at `uv` (1 when the material has no mask).
@@ -196,17 +202,26 @@ impl Material {
         self.opacity.as_ref().map_or(1.0, |t| t.eval(uv).x.clamp(0.0, 1.0))
     }
 
-    /// Brings `(wo, wi)` to the front side for two-sided materials; `None` when a one-sided
-    /// reflective material is seen from behind. Dielectrics are left as they are: they tell
-    /// inside from outside by the sign of `wo.z`.
-    fn orient(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3)> {
+    /// Whether `(wo, wi)` are mirrored to the front side before the BSDF sees them: `false`
+    /// from the front, for dielectrics (they tell inside from outside by the sign of `wo.z`)
+    /// and for blends that are not two-sided themselves (their nested materials decide);
+    /// `true` for two-sided materials seen from behind; `None` when a one-sided reflective
+    /// material is seen from behind.
+    fn flips(&self, wo: Vec3) -> Option<bool> {
         if wo.z >= 0.0 || self.bsdf.is_inherently_two_sided() {
-            Some((wo, wi))
+            Some(false)
         } else if self.two_sided {
-            Some((flip_z(wo), flip_z(wi)))
+            Some(true)
+        } else if matches!(self.bsdf, Bsdf::Blend(_)) {
+            Some(false)
         } else {
             None
         }
+    }
+
+    /// `(wo, wi)` as the BSDF sees them (see [`Material::flips`]).
+    fn orient(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3)> {
+        Some(if self.flips(wo)? { (flip_z(wo), flip_z(wi)) } else { (wo, wi) })
     }
 }
 
@@ -238,6 +253,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.eval(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
             Bsdf::Plastic(m) => m.eval(uv, wo, wi),
+            Bsdf::Blend(m) => m.eval(uv, wo, wi),
         }
     }
 
@@ -248,6 +264,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
+            Bsdf::Blend(m) => m.pdf(uv, wo, wi),
         }
     }
 
@@ -258,6 +275,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Blend(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }
