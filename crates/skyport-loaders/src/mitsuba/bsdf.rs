@@ -127,7 +127,7 @@ impl<'a> Builder<'a> {
                 plain(Bsdf::Conductor(Conductor { distribution, eta, k, specular_reflectance }))
             }
             "dielectric" | "roughdielectric" | "thindielectric" => {
-                let eta = ior_ratio(&p)?;
+                let eta = ior_ratio(&p, "bk7")?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let specular_transmittance = self.texture(&p, "specular_transmittance", TexMode::Rgb, 1.0)?;
                 match ty {
@@ -160,7 +160,7 @@ impl<'a> Builder<'a> {
                 plain(Bsdf::Blend(Blend { weight, first: Box::new(first), second: Box::new(second) }))
             }
             "plastic" | "roughplastic" => {
-                let eta = ior_ratio(&p)?;
+                let eta = ior_ratio(&p, "polypropylene")?;
                 let diffuse_reflectance = self.texture(&p, "diffuse_reflectance", TexMode::Rgb, 0.5)?;
                 let specular_reflectance = self.texture(&p, "specular_reflectance", TexMode::Rgb, 1.0)?;
                 let nonlinear = p.bool_or("nonlinear", false)?;
@@ -290,9 +290,10 @@ impl<'a> Builder<'a> {
     }
 }
 
-/// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names).
-fn ior_ratio(p: &Props) -> Result<f32, SceneError> {
-    let int = ior_value(p, "int_ior", dielectric_ior("bk7").unwrap_or(1.5046))?;
+/// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names);
+/// `int_ior` defaults to `default_int` (Mitsuba: BK7 for glass, polypropylene for plastics).
+fn ior_ratio(p: &Props, default_int: &str) -> Result<f32, SceneError> {
+    let int = ior_value(p, "int_ior", dielectric_ior(default_int).unwrap_or(1.5046))?;
     let ext = ior_value(p, "ext_ior", dielectric_ior("air").unwrap_or(1.000_277))?;
     Ok(int / ext)
 }
