@@ -13,6 +13,15 @@ use crate::materials::Material;
 use crate::{Diagnostic, Rgb, SceneError};
 use crate::description::{self, SceneDescription};
 
+/// Separates the mask coins of spheres from those of triangles (which hash two words).
+const SPHERE_MASK_TAG: u64 = 0x5fe7_e3a5_c0de_0001;
+
+/// A uniform number in [0, 1) from a hash of `words` (24 bits: exact in f32).
+#[inline]
+fn mask_coin(words: &[u64]) -> f32 {
+    (hash_u64s(words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
 /// Options that change how a description becomes a scene.
 #[derive(Clone, Debug, Default)]
 pub struct BuildOptions {
@@ -192,18 +201,18 @@ impl Scene {
 
     /// The closest surface along `ray` within `t_max`. Masked surfaces are crossed
     /// stochastically with probability 1 - opacity, decided by a hash of `mask_seed` (from the
-    /// path's sampler) and the triangle, so the expected image equals Mitsuba's `mask`.
+    /// path's sampler) and the crossing (triangle, or sphere and which of its two crossings),
+    /// so the expected image equals Mitsuba's `mask` (a null lobe taken with probability
+    /// 1 - opacity).
     pub fn intersect(&self, ray: &Ray, t_max: f32, mask_seed: u64) -> Option<SurfaceInteraction> {
         let filter = |h: &TriangleHit| self.mask_accepts(h, mask_seed);
         let tri = self.accel.intersect(ray, t_max, &filter);
         let mut best_t = tri.map_or(t_max, |h| h.t);
         let mut best_sphere = None;
         for (i, s) in self.spheres.iter().enumerate() {
-            if let Some(t) = s.intersect(ray.o, ray.d, 0.0, best_t) {
-                if self.materials[s.material as usize].opacity.is_none() {
-                    best_t = t;
-                    best_sphere = Some(i);
-                }
+            if let Some(t) = self.sphere_hit(i, s, ray, best_t, mask_seed) {
+                best_t = t;
+                best_sphere = Some(i);
             }
         }
         if let Some(i) = best_sphere {
@@ -215,13 +224,33 @@ impl Scene {
         tri.map(|h| self.triangle_interaction(&h))
     }
 
-    /// True when something blocks `ray` before `t_max`.
+    /// True when something blocks `ray` before `t_max` (masked surfaces as in
+    /// [`Scene::intersect`]).
     pub fn occluded(&self, ray: &Ray, t_max: f32, mask_seed: u64) -> bool {
         let filter = |h: &TriangleHit| self.mask_accepts(h, mask_seed);
         if self.accel.occluded(ray, t_max, &filter) {
             return true;
         }
-        self.spheres.iter().any(|s| s.intersect(ray.o, ray.d, 0.0, t_max).is_some())
+        self.spheres.iter().enumerate().any(|(i, s)| self.sphere_hit(i, s, ray, t_max, mask_seed).is_some())
+    }
+
+    /// The first crossing of sphere `i` along `ray` before `t_max` that its mask accepts:
+    /// each of the (at most two) crossings gets its own coin, as two triangles would.
+    fn sphere_hit(&self, i: usize, s: &Sphere, ray: &Ray, t_max: f32, mask_seed: u64) -> Option<f32> {
+        let material = &self.materials[s.material as usize];
+        let mut t_min = 0.0;
+        for crossing in 0..2u64 {
+            let t = s.intersect(ray.o, ray.d, t_min, t_max)?;
+            if material.opacity.is_none() {
+                return Some(t);
+            }
+            let opacity = material.opacity(s.normal_uv(ray.at(t)).1);
+            if opacity >= 1.0 || mask_coin(&[mask_seed, SPHERE_MASK_TAG, i as u64, crossing]) < opacity {
+                return Some(t);
+            }
+            t_min = t;
+        }
+        None
     }
 
     /// Whether a hit on a masked surface counts: with probability equal to the opacity at
@@ -231,11 +260,7 @@ impl Scene {
         let [uv0, uv1, uv2] = self.triangles.uvs[i];
         let uv = uv0 * (1.0 - h.b1 - h.b2) + uv1 * h.b1 + uv2 * h.b2;
         let opacity = self.materials[self.triangles.materials[i] as usize].opacity(uv);
-        if opacity >= 1.0 {
-            return true;
-        }
-        let coin = (hash_u64s(&[mask_seed, h.prim as u64]) >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-        coin < opacity
+        opacity >= 1.0 || mask_coin(&[mask_seed, h.prim as u64]) < opacity
     }
 
     fn triangle_interaction(&self, h: &TriangleHit) -> SurfaceInteraction {
