@@ -892,3 +892,42 @@ fn sampler_types_map_to_sampler_kinds() {
         }
     }
 }
+
+/// `blendbsdf`: nested BSDFs (textured ones too: the texture walk reaches them), a textured
+/// weight, `roughdielectric` inside; a missing weight, a wrong count of nested BSDFs and a
+/// nested mask are errors naming the line.
+#[test]
+fn blendbsdf_nested_textures_and_errors() {
+    let dir = TempDir::new("blendbsdf");
+    let px = vec![Rgb::new(0.0, 0.5, 1.0), Rgb::splat(0.25), Rgb::splat(1.0), Rgb::ZERO];
+    image_io::write_exr(&dir.0.join("t.exr"), 2, 2, &px).unwrap();
+    dir.write("quad.obj", QUAD_OBJ);
+    let body = r#"
+    <bsdf type="blendbsdf" id="blend">
+        <texture type="bitmap" name="weight"><string name="filename" value="t.exr"/></texture>
+        <bsdf type="twosided"><bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="t.exr"/></texture></bsdf></bsdf>
+        <bsdf type="roughdielectric"><string name="distribution" value="ggx"/><float name="alpha" value="0.2"/></bsdf>
+    </bsdf>
+    <shape type="obj"><string name="filename" value="quad.obj"/><ref id="blend"/></shape>"#;
+    let scene = load_ok(&dir.write("scene.xml", scene_v3(FILM, body)));
+    let Bsdf::Blend(b) = &scene.materials[0].bsdf else { panic!("{:?}", scene.materials[0].bsdf) };
+    assert!(matches!(&b.weight, Texture::Bitmap(bm) if bm.width == 2 && bm.texels.len() == 4), "weight texture resolved");
+    assert!(b.first.two_sided);
+    assert!(matches!(&b.first.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(bm) }) if bm.texels == px), "nested texture resolved");
+    assert!(matches!(&b.second.bsdf, Bsdf::Dielectric(Dielectric { distribution: Some(m), .. }) if m.kind == MicrofacetKind::Ggx && m.alpha_u == 0.2));
+
+    let cases = [
+        (r#"<bsdf type="blendbsdf" id="x"><bsdf type="diffuse"/><bsdf type="diffuse"/></bsdf>"#, "needs a \"weight\""),
+        (r#"<bsdf type="blendbsdf" id="x"><float name="weight" value="0.5"/><bsdf type="diffuse"/></bsdf>"#, "exactly two nested BSDFs"),
+        (
+            r#"<bsdf type="blendbsdf" id="x"><float name="weight" value="0.5"/><bsdf type="mask"><bsdf type="diffuse"/></bsdf><bsdf type="diffuse"/></bsdf>"#,
+            "nested mask",
+        ),
+    ];
+    for (i, (bsdf, what)) in cases.into_iter().enumerate() {
+        let text = scene_v3(FILM, &format!("    {bsdf}\n    <shape type=\"obj\"><string name=\"filename\" value=\"quad.obj\"/><ref id=\"x\"/></shape>"));
+        let path = dir.write(&format!("bad{i}.xml"), &text);
+        let e = load_err(&path, &LoadOptions::default());
+        assert_error(&e, &path, Some(line_of(&text, "blendbsdf")), &[what]);
+    }
+}

@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{conductor_ior, Blend, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -42,7 +42,7 @@ fn flip(v: Vec3) -> Vec3 {
 /// Family-wise significance level; each test uses the Šidák-corrected level.
 const SIGNIFICANCE: f64 = 0.01;
 /// Number of chi-square tests in this file (for the Šidák correction).
-const CHI2_TESTS: usize = 48;
+const CHI2_TESTS: usize = 85;
 /// Non-delta samples per chi-square test.
 const CHI2_SAMPLES: usize = 1_000_000;
 
@@ -56,11 +56,17 @@ const CHI2_SAMPLES: usize = 1_000_000;
 /// standard error is `P sqrt((1 - P) / N)`; tolerance 4 standard errors plus 1e-4 (the
 /// quadrature error bound of `integrate_over_sphere` is 1e-6).
 fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
+    check_sampling_tol(name, m, wo, seed, 0.0);
+}
+
+/// [`check_sampling`] with `mass_tol` added to the tolerance on `∫ pdf` (for a pdf that is a
+/// documented approximation of the sampler's density).
+fn check_sampling_tol(name: &str, m: &Material, wo: Vec3, seed: u64, mass_tol: f64) {
     let uv = Vec2::new(0.3, 0.7);
     let pdf = |w: Vec3| f64::from(m.pdf(uv, wo, w));
     let integral = integrate_over_sphere(pdf, 16);
     assert!(integral > 0.0, "{name}, wo = {wo}: pdf vanishes");
-    assert!(integral <= 1.0 + 1e-4, "{name}, wo = {wo}: ∫pdf = {integral} > 1");
+    assert!(integral <= 1.0 + 1e-4 + mass_tol, "{name}, wo = {wo}: ∫pdf = {integral} > 1");
 
     let mut redraw = seeded(seed ^ 0x5eed_5eed);
     let mut draws = 0_usize;
@@ -83,7 +89,7 @@ fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
     );
 
     let p_smooth = CHI2_SAMPLES as f64 / draws as f64;
-    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4;
+    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4 + mass_tol;
     assert!(
         (integral - p_smooth).abs() <= tol,
         "{name}, wo = {wo}: ∫pdf = {integral:.5} but P(non-delta sample) = {p_smooth:.5} (tol {tol:.1e})"
@@ -196,6 +202,7 @@ fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
 fn dielectric(eta: f32) -> Material {
     material(
         Bsdf::Dielectric(Dielectric {
+            distribution: None,
             eta,
             specular_reflectance: white(),
             specular_transmittance: white(),
@@ -213,6 +220,40 @@ fn thin_dielectric(eta: f32) -> Material {
         }),
         false,
     )
+}
+
+fn rough_dielectric(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, eta: f32) -> Material {
+    material(
+        Bsdf::Dielectric(Dielectric {
+            distribution: Some(Microfacet { kind, alpha_u, alpha_v }),
+            eta,
+            specular_reflectance: white(),
+            specular_transmittance: white(),
+        }),
+        false,
+    )
+}
+
+/// `blendbsdf` of two materials with a constant weight (of `second`).
+fn blend(weight: f32, first: Material, second: Material) -> Material {
+    material(
+        Bsdf::Blend(Blend {
+            weight: Texture::Constant(Rgb::splat(weight)),
+            first: Box::new(first),
+            second: Box::new(second),
+        }),
+        false,
+    )
+}
+
+/// The blends under test: smooth + smooth (one-sided), delta-and-smooth + transmissive.
+fn blends() -> Vec<(String, Material)> {
+    let mut one_sided_diffuse = diffuse(0.8);
+    one_sided_diffuse.two_sided = false;
+    vec![
+        ("blend diffuse/roughconductor".into(), blend(0.3, one_sided_diffuse, rough_conductor(MicrofacetKind::Ggx, 0.2, 0.2, "Au"))),
+        ("blend plastic/roughdielectric".into(), blend(0.6, plastic(0.5, false), rough_dielectric(MicrofacetKind::Beckmann, 0.3, 0.3, 1.5))),
+    ]
 }
 
 /// The roughness settings of the microfacet tests (incl. anisotropic ones).
@@ -268,11 +309,11 @@ fn chi2_rough_conductor_beckmann() {
     for (j, (au, av)) in ROUGHNESS.into_iter().enumerate() {
         let m = rough_conductor(MicrofacetKind::Beckmann, au, av, "Al");
         for (i, wo) in front_directions().into_iter().enumerate() {
-            check_sampling(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64);
+            check_sampling_tol(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64, BECKMANN_G1_FIT);
         }
     }
     let m = rough_conductor(MicrofacetKind::Beckmann, 0.3, 0.3, "Al");
-    check_sampling("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250);
+    check_sampling_tol("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250, BECKMANN_G1_FIT);
 }
 
 #[test]
@@ -293,10 +334,110 @@ fn chi2_rough_plastic() {
         for alpha in [0.1_f32, 0.4] {
             let m = rough_plastic(kind, alpha, 0.5);
             for (i, wo) in front_directions().into_iter().enumerate() {
-                check_sampling(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64);
+                let fit = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
+                check_sampling_tol(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64, fit);
             }
         }
     }
+}
+
+/// Allowance on `∫ pdf` for Beckmann's visible normals: Mitsuba's pdf uses the rational fit
+/// of `G1` (Walter et al. 2007, eq. 27, "< 0.35% relative error"), while the sampler inverts
+/// the exact distribution, so the pdf's mass is off by at most that much.
+const BECKMANN_G1_FIT: f64 = 3.5e-3;
+
+#[test]
+fn chi2_rough_dielectric() {
+    // Outside and inside (wo.z < 0), index above and below one (total internal reflection).
+    let mut seed = 600;
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        let fit = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
+        for (alpha, eta) in [(0.1_f32, 1.5_f32), (0.5, 1.5), (0.3, 1.0 / 1.33)] {
+            let m = rough_dielectric(kind, alpha, alpha, eta);
+            let name = format!("roughdielectric {kind:?} {alpha} eta {eta}");
+            for wo in front_directions() {
+                check_sampling_tol(&name, &m, wo, seed, fit);
+                seed += 1;
+            }
+            for wo in [flip(dir(30.0, 0.4)), flip(dir(70.0, 2.0))] {
+                check_sampling_tol(&format!("{name} (inside)"), &m, wo, seed, fit);
+                seed += 1;
+            }
+        }
+    }
+    // Anisotropic.
+    let m = rough_dielectric(MicrofacetKind::Ggx, 0.1, 0.4, 1.5);
+    check_sampling("roughdielectric GGX 0.1/0.4", &m, dir(45.0, 0.9), 690);
+    check_sampling("roughdielectric GGX 0.1/0.4 (inside)", &m, flip(dir(45.0, 0.9)), 691);
+}
+
+#[test]
+fn chi2_blend() {
+    for (i, (name, m)) in blends().into_iter().enumerate() {
+        let fit = if name.contains("roughdielectric") { BECKMANN_G1_FIT } else { 0.0 };
+        check_sampling_tol(&name, &m, dir(45.0, 0.9), 700 + i as u64, fit);
+        check_sampling_tol(&name, &m, dir(80.0, 2.0), 710 + i as u64, fit);
+    }
+    // From behind only the rough dielectric's inside is seen (the plastic is one-sided).
+    let (name, m) = blends().remove(1);
+    check_sampling_tol(&format!("{name} (behind)"), &m, flip(dir(45.0, 0.9)), 720, BECKMANN_G1_FIT);
+}
+
+/// Every transmissive or blended material with a non-delta component.
+fn transmissive_and_blended() -> Vec<(String, Material)> {
+    let mut out = blends();
+    for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
+        for (au, av) in ROUGHNESS {
+            out.push((format!("roughdielectric {kind:?} {au}/{av}"), rough_dielectric(kind, au, av, 1.5)));
+        }
+        out.push((format!("roughdielectric {kind:?} eta < 1"), rough_dielectric(kind, 0.3, 0.3, 0.75)));
+    }
+    out
+}
+
+#[test]
+fn rough_dielectric_and_blend_consistency() {
+    for (i, (name, m)) in transmissive_and_blended().into_iter().enumerate() {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            check_consistency(&name, &m, wo, 9000 + 10 * i as u64 + j as u64);
+            check_consistency(&format!("{name} (inside)"), &m, flip(wo), 9500 + 10 * i as u64 + j as u64);
+        }
+    }
+}
+
+#[test]
+fn blend_sidedness_and_flags() {
+    let (wo, wi) = (dir(30.0, 0.2), dir(50.0, 2.0));
+    let mut one_sided = diffuse(0.8);
+    one_sided.two_sided = false;
+    let conductor = rough_conductor(MicrofacetKind::Ggx, 0.3, 0.3, "Au");
+    // Weight 0 is the first, 1 the second.
+    for (w, expected) in [(0.0, &one_sided), (1.0, &conductor)] {
+        let b = blend(w, one_sided.clone(), conductor.clone());
+        assert_eq!(b.eval(Vec2::ZERO, wo, wi), expected.eval(Vec2::ZERO, wo, wi));
+        assert_eq!(b.pdf(Vec2::ZERO, wo, wi), expected.pdf(Vec2::ZERO, wo, wi));
+    }
+    // From behind, a one-sided nested material is black and a two-sided one is not; a
+    // two-sided blend mirrors both.
+    let b = blend(0.5, one_sided.clone(), conductor.clone());
+    assert_eq!(b.eval(Vec2::ZERO, flip(wo), flip(wi)), conductor.eval(Vec2::ZERO, flip(wo), flip(wi)) * 0.5);
+    let mut two = b.clone();
+    two.two_sided = true;
+    assert_eq!(two.eval(Vec2::ZERO, flip(wo), flip(wi)), b.eval(Vec2::ZERO, wo, wi));
+    let mut behind_black = blend(0.5, one_sided.clone(), {
+        let mut c = conductor.clone();
+        c.two_sided = false;
+        c
+    });
+    assert!(behind_black.sample(Vec2::ZERO, flip(wo), 0.3, Vec2::new(0.4, 0.6)).is_none());
+    behind_black.two_sided = true;
+    assert!(behind_black.sample(Vec2::ZERO, flip(wo), 0.3, Vec2::new(0.4, 0.6)).is_some());
+    // Flags are the union of the nested ones.
+    assert!(b.has_smooth_component() && !b.has_transmission());
+    let glassy = blend(0.5, dielectric(1.5), thin_dielectric(1.5));
+    assert!(!glassy.has_smooth_component() && glassy.has_transmission());
+    let r = rough_dielectric(MicrofacetKind::Ggx, 0.2, 0.2, 1.5);
+    assert!(r.has_smooth_component() && r.has_transmission());
 }
 
 #[test]
@@ -392,6 +533,12 @@ fn no_nan_or_inf_anywhere() {
         "roughplastic alpha 3".into(),
         rough_plastic(MicrofacetKind::Ggx, 3.0, 1.0),
     ));
+    mats.extend(transmissive_and_blended());
+    mats.push(("roughdielectric alpha 0".into(), rough_dielectric(MicrofacetKind::Beckmann, 0.0, 0.0, 1.5)));
+    mats.push(("roughdielectric alpha 3".into(), rough_dielectric(MicrofacetKind::Ggx, 3.0, 3.0, 1.5)));
+    mats.push(("roughdielectric eta 1".into(), rough_dielectric(MicrofacetKind::Ggx, 0.3, 0.3, 1.0)));
+    mats.push(("roughdielectric eta 0".into(), rough_dielectric(MicrofacetKind::Ggx, 0.3, 0.3, 0.0)));
+    mats.push(("blend weight NaN".into(), blend(f32::NAN, diffuse(0.5), dielectric(1.5))));
     let mut rng = seeded(99);
     let mut dirs = vec![
         Vec3::Z,
@@ -566,6 +713,73 @@ fn energy_conserved() {
             }
         }
     }
+}
+
+/// Mitsuba 3.9.1's directional albedo (mean sample weight, radiance mode, 2^22 samples) of
+/// `roughdielectric` with int_ior 1.5 / ext_ior 1 at θo = 45° (outside) and 135° (inside),
+/// φ = 0.9 rad: (distribution, alpha, θo, raw mean weight, its standard error, mean weight
+/// with the radiance scaling undone, i.e. R + T, and its standard error). Made with
+/// `sample()` in `llvm_ad_rgb`, as `tools/mitsuba-parity/generate.py` does.
+const MITSUBA_ROUGH_GLASS_ALBEDO: [(MicrofacetKind, f32, f32, f64, f64, f64, f64); 12] = [
+    (MicrofacetKind::Ggx, 0.1, 45.0, 0.47117, 0.00006, 0.99679, 0.00002),
+    (MicrofacetKind::Ggx, 0.1, 135.0, 1.22233, 0.00024, 0.97034, 0.00006),
+    (MicrofacetKind::Ggx, 0.3, 45.0, 0.45592, 0.00006, 0.97135, 0.00006),
+    (MicrofacetKind::Ggx, 0.3, 135.0, 1.26801, 0.00033, 0.82325, 0.00013),
+    (MicrofacetKind::Ggx, 0.7, 45.0, 0.40287, 0.00005, 0.87482, 0.00009),
+    (MicrofacetKind::Ggx, 0.7, 135.0, 1.06610, 0.00040, 0.57888, 0.00018),
+    (MicrofacetKind::Beckmann, 0.1, 45.0, 0.47277, 0.00006, 1.00000, 0.00000),
+    (MicrofacetKind::Beckmann, 0.1, 135.0, 1.18891, 0.00022, 0.99544, 0.00002),
+    (MicrofacetKind::Beckmann, 0.3, 45.0, 0.47133, 0.00006, 0.99517, 0.00003),
+    (MicrofacetKind::Beckmann, 0.3, 135.0, 1.40676, 0.00030, 0.95565, 0.00008),
+    (MicrofacetKind::Beckmann, 0.7, 45.0, 0.45122, 0.00006, 0.96673, 0.00008),
+    (MicrofacetKind::Beckmann, 0.7, 135.0, 1.34394, 0.00040, 0.77096, 0.00016),
+];
+
+#[test]
+fn rough_dielectric_furnace() {
+    // A rough glass of unit multipliers scatters R + T <= 1 (once the radiance scaling of
+    // refraction is undone): the single-scattering microfacet model loses the energy of
+    // paths bouncing between microfacets, more for rougher surfaces and from inside, where
+    // total internal reflection feeds such paths. The loss must be Mitsuba's: both the raw
+    // radiance-mode weights and R + T agree with its albedo to four combined standard errors
+    // (1e-5 absolute for rounding of the table).
+    let undo = |s: &BsdfSample| s.weight * s.eta * s.eta;
+    for (i, &(kind, alpha, theta, raw_ref, raw_se, rt_ref, rt_se)) in MITSUBA_ROUGH_GLASS_ALBEDO.iter().enumerate() {
+        let m = rough_dielectric(kind, alpha, alpha, 1.5);
+        let wo = dir(theta, 0.9);
+        let (rt, se) = albedo(&m, wo, 1_000_000, 8500 + i as u64, undo);
+        let name = format!("roughdielectric {kind:?} {alpha}, θo = {theta}");
+        assert!(f64::from(rt.x - 4.0 * se.x) <= 1.0 + 1e-5, "{name}: R + T = {rt} ± {se} exceeds 1");
+        let tol = 4.0 * (f64::from(se.x).powi(2) + rt_se * rt_se).sqrt() + 1e-5;
+        assert!((f64::from(rt.x) - rt_ref).abs() <= tol, "{name}: R + T = {} vs Mitsuba {rt_ref} (tol {tol:.1e})", rt.x);
+        let (raw, se) = albedo(&m, wo, 1_000_000, 8600 + i as u64, weight);
+        let tol = 4.0 * (f64::from(se.x).powi(2) + raw_se * raw_se).sqrt() + 1e-5;
+        assert!((f64::from(raw.x) - raw_ref).abs() <= tol, "{name}: albedo {} vs Mitsuba {raw_ref} (tol {tol:.1e})", raw.x);
+    }
+}
+
+#[test]
+fn blend_furnace() {
+    // A blend of two lossless materials is lossless, whatever the weight; and the albedo of
+    // a blend is the weighted albedo of its parts.
+    let (eta, k) = conductor_ior("none").unwrap();
+    let mirror = material(Bsdf::Conductor(Conductor { distribution: None, eta, k, specular_reflectance: white() }), false);
+    for (j, w) in [0.0_f32, 0.3, 0.8].into_iter().enumerate() {
+        let m = blend(w, diffuse(1.0), mirror.clone());
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            let (a, se) = albedo(&m, wo, 100_000, 8700 + 10 * j as u64 + i as u64, weight);
+            assert!((a - Rgb::ONE).abs().max_element() <= 4.0 * se.max_element() + 1e-5, "blend {w}: {a} ± {se}");
+        }
+    }
+    let (first, second) = (plastic(0.7, false), rough_conductor(MicrofacetKind::Beckmann, 0.3, 0.3, "Cu"));
+    let m = blend(0.4, first.clone(), second.clone());
+    let wo = dir(45.0, 0.9);
+    let (a, se_a) = albedo(&m, wo, 400_000, 8800, weight);
+    let (a0, se0) = albedo(&first, wo, 400_000, 8801, weight);
+    let (a1, se1) = albedo(&second, wo, 400_000, 8802, weight);
+    let expected = a0 * 0.6 + a1 * 0.4;
+    let se = (se_a * se_a + se0 * se0 * 0.36 + se1 * se1 * 0.16).map(f32::sqrt);
+    assert!((a - expected).abs().max_element() <= 4.0 * se.max_element() + 1e-5, "blend: {a} vs {expected} ± {se}");
 }
 
 // ---------------------------------------------------------------------------------------------

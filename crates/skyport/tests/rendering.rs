@@ -10,10 +10,11 @@ use glam::{Mat4, Vec3};
 use skyport::demo::{demo_scene, look_at};
 use skyport::integrator::PathIntegrator;
 use skyport::lights::dome::EnvMap;
-use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Material, Texture, ThinDielectric};
+use skyport::materials::{Bitmap, Blend, Bsdf, Conductor, Dielectric, Material, Texture, ThinDielectric};
 use skyport::render::{render, NoProgress, RenderSettings};
 use skyport::description::*;
 use skyport_loaders::mitsuba::{self, LoadOptions};
+use skyport::geometry::Ray;
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 
@@ -182,4 +183,104 @@ fn deterministic_across_thread_counts() {
     assert!(a.pixels.iter().zip(&b.pixels).all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)));
     let (c, _) = render(&scene, &settings(&scene, 4, 43, 2), &NoProgress).unwrap();
     assert_ne!(a.pixels, c.pixels, "a different seed must give a different image");
+}
+
+/// A blend of two lossless materials is invisible in the white furnace.
+#[test]
+fn white_furnace_blend() {
+    let (eta, k) = skyport::materials::conductor_ior("none").unwrap();
+    let mirror = Material {
+        bsdf: Bsdf::Conductor(Conductor { distribution: None, eta, k, specular_reflectance: Texture::Constant(Rgb::ONE) }),
+        two_sided: true,
+        opacity: None,
+    };
+    let bsdf = Bsdf::Blend(Blend { weight: Texture::Constant(Rgb::splat(0.35)), first: Box::new(Material::diffuse(Rgb::ONE)), second: Box::new(mirror) });
+    assert_furnace("blend diffuse/mirror", Material { bsdf, two_sided: false, opacity: None });
+}
+
+/// A scene with a masked black sphere of radius 1 at the origin and, when `with_quad`, a
+/// masked black square (two triangles) in the plane z = 3, both of opacity `alpha`, under a
+/// white dome.
+fn masked_scene(alpha: f32, with_quad: bool) -> Scene {
+    let black = Material { opacity: Some(Texture::Constant(Rgb::splat(alpha))), ..Material::diffuse(Rgb::ZERO) };
+    let meshes = if with_quad {
+        vec![MeshDesc {
+            name: "quad".into(),
+            positions: vec![Vec3::new(-2.0, -2.0, 3.0), Vec3::new(2.0, -2.0, 3.0), Vec3::new(2.0, 2.0, 3.0), Vec3::new(-2.0, 2.0, 3.0)],
+            normals: None,
+            uvs: None,
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            material: 0,
+            emission: None,
+        }]
+    } else {
+        vec![]
+    };
+    let desc = SceneDescription {
+        source: "mask".into(),
+        camera: CameraDesc { to_world: look_at(Vec3::new(0.0, 0.0, -4.0), Vec3::ZERO, Vec3::Y), fov_degrees: 35.0, fov_axis: FovAxis::X },
+        film: FilmDesc { width: 8, height: 8, crop: None, filter: FilterDesc::Box },
+        spp: 1,
+        integrator: IntegratorDesc { max_depth: -1, rr_depth: 5, hide_emitters: false },
+        materials: vec![black],
+        meshes,
+        spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: false, material: 0, emission: None }],
+        dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
+        portals: vec![],
+        portal_weight: None,
+        sampler: None,
+        warnings: vec![],
+    };
+    Scene::build(desc, &BuildOptions::default()).expect("mask scene builds")
+}
+
+/// Masks are crossed with probability 1 - opacity at every crossing, on spheres (two
+/// crossings) and triangles alike, by closest-hit and shadow rays, and the same seed gives the
+/// same decision: along a ray through the sphere and the square, the first surface
+/// hit is the square with probability α, the sphere's near side with (1 - α) α and its far side
+/// with (1 - α)² α; the ray is occluded with probability 1 - (1 - α)³. Tolerances: four
+/// binomial standard errors.
+#[test]
+fn masks_cross_every_shape_with_probability_one_minus_opacity() {
+    let alpha = 0.4_f64;
+    let scene = masked_scene(alpha as f32, true);
+    // Off the square's diagonal, where both triangles would be crossed.
+    let ray = Ray::new(Vec3::new(0.1, -0.2, 5.0), -Vec3::Z);
+    let n = 200_000u64;
+    let (mut hits, mut occluded) = ([0u64; 4], 0u64);
+    for seed in 0..n {
+        let slot = match scene.intersect(&ray, f32::INFINITY, seed) {
+            Some(si) if (si.t - 2.0).abs() < 1e-3 => 0,
+            Some(si) if (3.0..5.0).contains(&si.t) => 1,
+            Some(si) if (5.0..7.0).contains(&si.t) => 2,
+            Some(si) => panic!("unexpected hit at t = {}", si.t),
+            None => 3,
+        };
+        hits[slot] += 1;
+        occluded += scene.occluded(&ray, f32::INFINITY, seed) as u64;
+        if seed < 100 {
+            assert_eq!(scene.intersect(&ray, f32::INFINITY, seed).map(|si| si.t), scene.intersect(&ray, f32::INFINITY, seed).map(|si| si.t));
+        }
+    }
+    let q = 1.0 - alpha;
+    let expected = [alpha, q * alpha, q * q * alpha, q * q * q];
+    for (k, (&h, p)) in hits.iter().zip(expected).enumerate() {
+        let f = h as f64 / n as f64;
+        let tol = 4.0 * (p * (1.0 - p) / n as f64).sqrt();
+        assert!((f - p).abs() < tol, "crossing {k}: frequency {f}, expected {p} (tol {tol:.1e})");
+    }
+    let (f, p) = (occluded as f64 / n as f64, 1.0 - q * q * q);
+    assert!((f - p).abs() < 4.0 * (p * (1.0 - p) / n as f64).sqrt(), "occluded {f}, expected {p}");
+}
+
+/// A masked black sphere under a white dome: a camera path through its centre sees the dome
+/// with probability (1 - α)² (both crossings passed), so the radiance is exactly that.
+#[test]
+fn masked_black_sphere_transmits_one_minus_opacity_squared() {
+    let alpha = 0.5;
+    let scene = masked_scene(alpha, false);
+    let integrator = PathIntegrator::from_desc(&scene.settings.integrator);
+    let (mean, se) = common::estimate_radiance(&scene, &integrator, Vec3::new(0.0, 0.0, -4.0), Vec3::Z, 100_000, 3);
+    let expected = f64::from((1.0 - alpha) * (1.0 - alpha));
+    assert!((mean - expected).abs() < 4.0 * se, "{mean} ± {se}, expected {expected}");
 }
