@@ -307,6 +307,19 @@ mod tests {
     }
 
     #[test]
+    fn erf_and_its_inverse() {
+        // Reference values of erf (Abramowitz & Stegun, table 7.1).
+        for (x, e) in [(0.1_f32, 0.112_462_9_f32), (0.5, 0.520_499_9), (1.0, 0.842_700_8), (2.0, 0.995_322_3)] {
+            assert!((erf(x) - e).abs() < 3e-7 && (erf(-x) + e).abs() < 3e-7, "erf({x}) = {}", erf(x));
+        }
+        for i in 1..200 {
+            let y = -0.995 + 1.99 * i as f32 / 200.0;
+            let x = erfinv(y);
+            assert!((erf(x) - y).abs() < 2e-6, "erf(erfinv({y})) = {}", erf(x));
+        }
+    }
+
+    #[test]
     fn g1_limits() {
         let m = dist(MicrofacetKind::Ggx, 0.5, 0.5);
         assert_eq!(m.smith_g1(Vec3::Z, Vec3::Z), 1.0);
