@@ -189,7 +189,7 @@ fn sample_beckmann_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
 /// variance 1/2.
 fn sample_beckmann_visible_slopes_11(cos_theta: f32, u: Vec2) -> Option<(f32, f32)> {
     const INV_SQRT_PI: f32 = 0.564_189_6;
-    if !(cos_theta > 0.0) {
+    if cos_theta.is_nan() || cos_theta <= 0.0 {
         return None;
     }
     let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
@@ -221,25 +221,26 @@ pub(crate) fn erf(x: f32) -> f32 {
 }
 
 /// The inverse error function on (-1, 1), Giles 2010 ("Approximating the erfinv function",
-/// single-precision version); not finite outside (-1, 1).
+/// single-precision coefficients, evaluated in double precision); not finite outside (-1, 1).
 pub(crate) fn erfinv(x: f32) -> f32 {
+    let x = f64::from(x);
     let w = -((1.0 - x) * (1.0 + x)).ln();
     let p = if w < 5.0 {
         let w = w - 2.5;
-        let mut p = 2.810_226_36e-8_f32;
+        let mut p = 2.810_226_36e-8_f64;
         for c in [3.432_739_39e-7, -3.523_387_7e-6, -4.391_506_54e-6, 2.185_808_7e-4, -1.253_725_03e-3, -4.177_681_64e-3, 2.466_407_27e-1, 1.501_409_41] {
             p = c + p * w;
         }
         p
     } else {
         let w = w.sqrt() - 3.0;
-        let mut p = -2.002_142_57e-4_f32;
+        let mut p = -2.002_142_57e-4_f64;
         for c in [1.009_505_58e-4, 1.349_343_22e-3, -3.673_428_44e-3, 5.739_507_73e-3, -7.622_461_3e-3, 9.438_870_47e-3, 1.001_674_06, 2.832_976_82] {
             p = c + p * w;
         }
         p
     };
-    p * x
+    (p * x) as f32
 }
 
 #[cfg(test)]
