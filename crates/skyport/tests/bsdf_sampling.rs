@@ -56,17 +56,11 @@ const CHI2_SAMPLES: usize = 1_000_000;
 /// standard error is `P sqrt((1 - P) / N)`; tolerance 4 standard errors plus 1e-4 (the
 /// quadrature error bound of `integrate_over_sphere` is 1e-6).
 fn check_sampling(name: &str, m: &Material, wo: Vec3, seed: u64) {
-    check_sampling_tol(name, m, wo, seed, 0.0);
-}
-
-/// [`check_sampling`] with `mass_tol` added to the tolerance on `∫ pdf` (for a pdf that is a
-/// documented approximation of the sampler's density).
-fn check_sampling_tol(name: &str, m: &Material, wo: Vec3, seed: u64, mass_tol: f64) {
     let uv = Vec2::new(0.3, 0.7);
     let pdf = |w: Vec3| f64::from(m.pdf(uv, wo, w));
     let integral = integrate_over_sphere(pdf, 16);
     assert!(integral > 0.0, "{name}, wo = {wo}: pdf vanishes");
-    assert!(integral <= 1.0 + 1e-4 + mass_tol, "{name}, wo = {wo}: ∫pdf = {integral} > 1");
+    assert!(integral <= 1.0 + 1e-4, "{name}, wo = {wo}: ∫pdf = {integral} > 1");
 
     let mut redraw = seeded(seed ^ 0x5eed_5eed);
     let mut draws = 0_usize;
@@ -89,7 +83,7 @@ fn check_sampling_tol(name: &str, m: &Material, wo: Vec3, seed: u64, mass_tol: f
     );
 
     let p_smooth = CHI2_SAMPLES as f64 / draws as f64;
-    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4 + mass_tol;
+    let tol = 4.0 * p_smooth * ((1.0 - p_smooth) / CHI2_SAMPLES as f64).sqrt() + 1e-4;
     assert!(
         (integral - p_smooth).abs() <= tol,
         "{name}, wo = {wo}: ∫pdf = {integral:.5} but P(non-delta sample) = {p_smooth:.5} (tol {tol:.1e})"
@@ -171,30 +165,14 @@ fn rough_conductor(kind: MicrofacetKind, alpha_u: f32, alpha_v: f32, metal: &str
 
 fn plastic(diffuse: f32, nonlinear: bool) -> Material {
     material(
-        Bsdf::Plastic(Plastic {
-            distribution: None,
-            eta: 1.49,
-            diffuse_reflectance: Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)),
-            specular_reflectance: white(),
-            nonlinear,
-        }),
+        Bsdf::Plastic(Plastic::new(None, 1.49, Texture::Constant(Rgb::new(diffuse, 0.8 * diffuse, 0.5 * diffuse)), white(), nonlinear)),
         false,
     )
 }
 
 fn rough_plastic(kind: MicrofacetKind, alpha: f32, diffuse: f32) -> Material {
     material(
-        Bsdf::Plastic(Plastic {
-            distribution: Some(Microfacet {
-                kind,
-                alpha_u: alpha,
-                alpha_v: alpha,
-            }),
-            eta: 1.49,
-            diffuse_reflectance: Texture::Constant(Rgb::splat(diffuse)),
-            specular_reflectance: white(),
-            nonlinear: false,
-        }),
+        Bsdf::Plastic(Plastic::new(Some(Microfacet { kind, alpha_u: alpha, alpha_v: alpha }), 1.49, Texture::Constant(Rgb::splat(diffuse)), white(), false)),
         false,
     )
 }
@@ -309,11 +287,11 @@ fn chi2_rough_conductor_beckmann() {
     for (j, (au, av)) in ROUGHNESS.into_iter().enumerate() {
         let m = rough_conductor(MicrofacetKind::Beckmann, au, av, "Al");
         for (i, wo) in front_directions().into_iter().enumerate() {
-            check_sampling_tol(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64, BECKMANN_G1_FIT);
+            check_sampling(&format!("Beckmann {au}/{av}"), &m, wo, 200 + 10 * j as u64 + i as u64);
         }
     }
     let m = rough_conductor(MicrofacetKind::Beckmann, 0.3, 0.3, "Al");
-    check_sampling_tol("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250, BECKMANN_G1_FIT);
+    check_sampling("Beckmann 0.3 (below)", &m, flip(dir(45.0, 0.9)), 250);
 }
 
 #[test]
@@ -334,33 +312,26 @@ fn chi2_rough_plastic() {
         for alpha in [0.1_f32, 0.4] {
             let m = rough_plastic(kind, alpha, 0.5);
             for (i, wo) in front_directions().into_iter().enumerate() {
-                let fit = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
-                check_sampling_tol(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64, fit);
+                check_sampling(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64);
             }
         }
     }
 }
-
-/// Allowance on `∫ pdf` for Beckmann's visible normals: Mitsuba's pdf uses the rational fit
-/// of `G1` (Walter et al. 2007, eq. 27, "< 0.35% relative error"), while the sampler inverts
-/// the exact distribution, so the pdf's mass is off by at most that much.
-const BECKMANN_G1_FIT: f64 = 3.5e-3;
 
 #[test]
 fn chi2_rough_dielectric() {
     // Outside and inside (wo.z < 0), index above and below one (total internal reflection).
     let mut seed = 600;
     for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
-        let fit = if kind == MicrofacetKind::Beckmann { BECKMANN_G1_FIT } else { 0.0 };
         for (alpha, eta) in [(0.1_f32, 1.5_f32), (0.5, 1.5), (0.3, 1.0 / 1.33)] {
             let m = rough_dielectric(kind, alpha, alpha, eta);
             let name = format!("roughdielectric {kind:?} {alpha} eta {eta}");
             for wo in front_directions() {
-                check_sampling_tol(&name, &m, wo, seed, fit);
+                check_sampling(&name, &m, wo, seed);
                 seed += 1;
             }
             for wo in [flip(dir(30.0, 0.4)), flip(dir(70.0, 2.0))] {
-                check_sampling_tol(&format!("{name} (inside)"), &m, wo, seed, fit);
+                check_sampling(&format!("{name} (inside)"), &m, wo, seed);
                 seed += 1;
             }
         }
@@ -374,13 +345,12 @@ fn chi2_rough_dielectric() {
 #[test]
 fn chi2_blend() {
     for (i, (name, m)) in blends().into_iter().enumerate() {
-        let fit = if name.contains("roughdielectric") { BECKMANN_G1_FIT } else { 0.0 };
-        check_sampling_tol(&name, &m, dir(45.0, 0.9), 700 + i as u64, fit);
-        check_sampling_tol(&name, &m, dir(80.0, 2.0), 710 + i as u64, fit);
+        check_sampling(&name, &m, dir(45.0, 0.9), 700 + i as u64);
+        check_sampling(&name, &m, dir(80.0, 2.0), 710 + i as u64);
     }
     // From behind only the rough dielectric's inside is seen (the plastic is one-sided).
     let (name, m) = blends().remove(1);
-    check_sampling_tol(&format!("{name} (behind)"), &m, flip(dir(45.0, 0.9)), 720, BECKMANN_G1_FIT);
+    check_sampling(&format!("{name} (behind)"), &m, flip(dir(45.0, 0.9)), 720);
 }
 
 /// Every transmissive or blended material with a non-delta component.
@@ -607,12 +577,6 @@ fn weight(s: &BsdfSample) -> Rgb {
     s.weight
 }
 
-/// Allowance for `roughplastic`'s documented approximation (smooth-interface transmittance
-/// instead of Mitsuba's tabulated rough one): the rough specular albedo exceeds the smooth
-/// Fresnel term a little where that is convex; the largest excess measured over
-/// α ∈ [0.01, 1], θo ∈ [0°, 85°] is 0.3%.
-const ROUGH_PLASTIC_EXCESS: f32 = 5e-3;
-
 /// Allowance for `plastic`, which (as Mitsuba's) takes the internal diffuse reflectance from
 /// the Egan & Hilgeman fit: at η = 1.5 it is 0.08% above the value reciprocity demands
 /// (0.5968 vs 0.5963), which makes a white plastic reflect up to 0.12% too much.
@@ -628,18 +592,13 @@ fn energy_bounded_with_unit_reflectance() {
         }
         for alpha in [0.1, 0.3, 0.5] {
             let m = rough_plastic(kind, alpha, 1.0);
-            mats.push((format!("roughplastic {kind:?} {alpha}"), m, ROUGH_PLASTIC_EXCESS));
+            // Mitsuba's rough transmittance includes the interface's masking loss: no excess.
+            mats.push((format!("roughplastic {kind:?} {alpha}"), m, 0.0));
         }
     }
     for nonlinear in [false, true] {
         let m = material(
-            Bsdf::Plastic(Plastic {
-                distribution: None,
-                eta: 1.5,
-                diffuse_reflectance: white(),
-                specular_reflectance: white(),
-                nonlinear,
-            }),
+            Bsdf::Plastic(Plastic::new(None, 1.5, white(), white(), nonlinear)),
             false,
         );
         mats.push((format!("plastic nonlinear={nonlinear}"), m, PLASTIC_FIT_EXCESS));
@@ -742,18 +701,21 @@ fn rough_dielectric_furnace() {
     // paths bouncing between microfacets, more for rougher surfaces and from inside, where
     // total internal reflection feeds such paths. The loss must be Mitsuba's: both the raw
     // radiance-mode weights and R + T agree with its albedo to four combined standard errors
-    // (1e-5 absolute for rounding of the table).
+    // (1e-5 absolute for rounding of the table). For Beckmann, Mitsuba's weights use the
+    // rational fit of Smith's G1 (Walter et al. 2007, eq. 27, within 0.35%) where ours use the
+    // exact form, so 0.35% of the value is allowed on top.
     let undo = |s: &BsdfSample| s.weight * s.eta * s.eta;
     for (i, &(kind, alpha, theta, raw_ref, raw_se, rt_ref, rt_se)) in MITSUBA_ROUGH_GLASS_ALBEDO.iter().enumerate() {
         let m = rough_dielectric(kind, alpha, alpha, 1.5);
         let wo = dir(theta, 0.9);
         let (rt, se) = albedo(&m, wo, 1_000_000, 8500 + i as u64, undo);
         let name = format!("roughdielectric {kind:?} {alpha}, θo = {theta}");
+        let fit = if kind == MicrofacetKind::Beckmann { 3.5e-3 } else { 0.0 };
         assert!(f64::from(rt.x - 4.0 * se.x) <= 1.0 + 1e-5, "{name}: R + T = {rt} ± {se} exceeds 1");
-        let tol = 4.0 * (f64::from(se.x).powi(2) + rt_se * rt_se).sqrt() + 1e-5;
+        let tol = 4.0 * (f64::from(se.x).powi(2) + rt_se * rt_se).sqrt() + 1e-5 + fit * rt_ref;
         assert!((f64::from(rt.x) - rt_ref).abs() <= tol, "{name}: R + T = {} vs Mitsuba {rt_ref} (tol {tol:.1e})", rt.x);
         let (raw, se) = albedo(&m, wo, 1_000_000, 8600 + i as u64, weight);
-        let tol = 4.0 * (f64::from(se.x).powi(2) + raw_se * raw_se).sqrt() + 1e-5;
+        let tol = 4.0 * (f64::from(se.x).powi(2) + raw_se * raw_se).sqrt() + 1e-5 + fit * raw_ref;
         assert!((f64::from(raw.x) - raw_ref).abs() <= tol, "{name}: albedo {} vs Mitsuba {raw_ref} (tol {tol:.1e})", raw.x);
     }
 }

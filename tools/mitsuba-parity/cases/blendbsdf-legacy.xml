@@ -1,4 +1,5 @@
-<!-- blendbsdf in the 0.6 dialect: diffuse and a Beckmann rough conductor (aluminium), weight 0.5, the conductor's specularReflectance tinted. -->
+<!-- blendbsdf in the 0.6 dialect: diffuse and a Beckmann rough conductor (aluminium), weight 0.5, the conductor's specularReflectance tinted.
+     parity-tolerance: 7e-3 (Mitsuba's rational fit of Beckmann's masking, two factors of < 0.35%) -->
 <bsdf version="0.6.0" type="blendbsdf">
     <float name="weight" value="0.5"/>
     <bsdf type="diffuse">

@@ -170,7 +170,7 @@ impl<'a> Builder<'a> {
                     self.sample_visible(&p)?;
                     Some(microfacet(&p, false)?)
                 };
-                plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
+                plain(Bsdf::Plastic(Plastic::new(distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear)))
             }
             other => {
                 return Err(e.err(format!(
@@ -291,9 +291,10 @@ impl<'a> Builder<'a> {
 }
 
 /// Interior over exterior index of refraction (`int_ior` / `ext_ior`, numbers or names);
-/// `int_ior` defaults to `default_int` (Mitsuba: BK7 for glass, polypropylene for plastics).
+/// `default_int` names the plugin's default interior (Mitsuba 3: "bk7" for the dielectrics,
+/// "polypropylene" for the plastics).
 fn ior_ratio(p: &Props, default_int: &str) -> Result<f32, SceneError> {
-    let int = ior_value(p, "int_ior", dielectric_ior(default_int).unwrap_or(1.5046))?;
+    let int = ior_value(p, "int_ior", dielectric_ior(default_int).unwrap_or(1.5))?;
     let ext = ior_value(p, "ext_ior", dielectric_ior("air").unwrap_or(1.000_277))?;
     Ok(int / ext)
 }
