@@ -14,7 +14,7 @@ use portal_sampling::rng::SplitMix64;
 use skyport::film::Image;
 use skyport::image_io::write_exr;
 use skyport::lights::Dome;
-use skyport::materials::{Bsdf, Conductor, Diffuse, Plastic, Texture};
+use skyport::materials::{Bsdf, Conductor, Diffuse, MicrofacetKind, Plastic, Texture};
 use skyport::description::{DomeDesc, SceneDescription};
 use skyport_loaders::mitsuba;
 use skyport_loaders::pbrt::envmap::equal_area_square_to_sphere;
@@ -318,6 +318,48 @@ AttributeEnd
         other => panic!("{other:?}"),
     }
     assert!(d.warnings.iter().any(|w| w.message.contains("coateddiffuse")), "the approximation is reported");
+}
+
+/// `mix` becomes a blend of the two named materials, a rough `dielectric` a GGX rough
+/// dielectric; a `mix` that contains itself is a located error.
+#[test]
+fn mix_and_rough_dielectric_map_onto_blend_and_roughdielectric() {
+    let d = load_text(
+        r#"Camera "perspective"
+WorldBegin
+MakeNamedMaterial "glass" "string type" "dielectric" "float eta" 1.5 "float roughness" 0.04
+MakeNamedMaterial "red" "string type" "diffuse" "rgb reflectance" [0.8 0.1 0.1]
+MakeNamedMaterial "both" "string type" "mix" "string materials" ["red" "glass"] "float amount" 0.3
+NamedMaterial "both"
+Shape "disk"
+"#,
+    )
+    .unwrap();
+    match &d.materials[d.meshes[0].material as usize].bsdf {
+        Bsdf::Blend(b) => {
+            assert!(matches!(b.weight, Texture::Constant(w) if (w.x - 0.3).abs() < 1e-6));
+            assert!(matches!(&b.first.bsdf, Bsdf::Diffuse(_)));
+            match &b.second.bsdf {
+                // roughness 0.04 remapped: alpha = sqrt(0.04) = 0.2.
+                Bsdf::Dielectric(g) => {
+                    let m = g.distribution.expect("rough");
+                    assert!(m.kind == MicrofacetKind::Ggx && (m.alpha_u - 0.2).abs() < 1e-6 && g.eta == 1.5);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        other => panic!("{other:?}"),
+    }
+    let e = load_text(
+        r#"Camera "perspective"
+WorldBegin
+MakeNamedMaterial "loop" "string type" "mix" "string materials" ["loop" "loop"]
+NamedMaterial "loop"
+Shape "disk"
+"#,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("contains itself") && e.0.line == Some(3), "{e}");
 }
 
 // --- Fuzzing: never panic, always a located error or a scene. ---

@@ -5,10 +5,11 @@
 //! | --- | --- |
 //! | `diffuse` (reflectance) | `Diffuse` |
 //! | `conductor` (eta, k or reflectance; roughness) | `Conductor`, smooth if alpha < 1e-3, else with a GGX distribution |
-//! | `dielectric` (eta; roughness) | `Dielectric` (rough glass rendered smooth, with a warning) |
+//! | `dielectric` (eta; roughness) | `Dielectric`, smooth if alpha < 1e-3, else with a GGX distribution (as Mitsuba's `roughdielectric`) |
 //! | `thindielectric` (eta) | `ThinDielectric` |
 //! | `coateddiffuse` (reflectance, roughness, eta) | `Plastic`, smooth or GGX (nonlinear), approximation |
 //! | `coatedconductor` | its conductor base (`Conductor`), approximation |
+//! | `mix` (materials, amount) | `Blend` of the two named materials (pbrt picks one per hit with probability `amount`; the blend is its expectation) |
 //! | `interface`, `""`, `none` | invisible (opacity 0) |
 //!
 //! Roughness becomes alpha as pbrt-v4's `TrowbridgeReitzDistribution::RoughnessToAlpha`
@@ -22,7 +23,7 @@ use std::sync::Arc;
 use super::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use super::parser::{MaterialRef, ParsedScene, Record, TextureKind};
 use super::spectra;
-use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{Bitmap, Blend, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
 use skyport::{Diagnostic, Rgb, SceneError};
 
 /// Where pbrt-v4 switches a microfacet distribution to its smooth (delta) form
@@ -59,12 +60,14 @@ pub struct MaterialBuilder<'a> {
     memo: Vec<(MaterialRef, Option<Alpha>, MaterialId)>,
     textures: HashMap<String, Texture>,
     warned_coated: bool,
+    /// Named materials being built (to refuse a `mix` that contains itself).
+    building: Vec<String>,
 }
 
 impl<'a> MaterialBuilder<'a> {
     /// A builder over the parsed scene, with the decoded images of its `imagemap` textures.
     pub fn new(scene: &'a ParsedScene, images: &'a HashMap<(TextureKind, String), Arc<Bitmap>>) -> Self {
-        Self { scene, images, materials: Vec::new(), warnings: Vec::new(), memo: Vec::new(), textures: HashMap::new(), warned_coated: false }
+        Self { scene, images, materials: Vec::new(), warnings: Vec::new(), memo: Vec::new(), textures: HashMap::new(), warned_coated: false, building: Vec::new() }
     }
 
     /// The material of a shape, with its alpha.
@@ -79,14 +82,7 @@ impl<'a> MaterialBuilder<'a> {
                 let rec = &self.scene.materials[*i];
                 self.build(rec, None)?
             }
-            MaterialRef::Named(name, loc) => {
-                let rec = self
-                    .scene
-                    .named_materials
-                    .get(name)
-                    .ok_or_else(|| loc.err(format!("NamedMaterial \"{name}\": no MakeNamedMaterial defines it")))?;
-                self.build(rec, Some(name))?
-            }
+            MaterialRef::Named(name, loc) => self.named(name, loc)?,
         };
         if let Some((a, loc)) = alpha {
             let opacity = match a {
@@ -101,6 +97,19 @@ impl<'a> MaterialBuilder<'a> {
         let id = (self.materials.len() - 1) as MaterialId;
         self.memo.push((r.clone(), key_alpha, id));
         Ok(id)
+    }
+
+    /// The material `MakeNamedMaterial` defines as `name`.
+    fn named(&mut self, name: &str, loc: &Loc) -> Result<Material, SceneError> {
+        let scene = self.scene;
+        let rec = scene.named_materials.get(name).ok_or_else(|| loc.err(format!("NamedMaterial \"{name}\": no MakeNamedMaterial defines it")))?;
+        if self.building.iter().any(|n| n == name) {
+            return Err(loc.err(format!("material \"{name}\" contains itself (through \"mix\")")));
+        }
+        self.building.push(name.to_string());
+        let m = self.build(rec, Some(name));
+        self.building.pop();
+        m
     }
 
     fn build(&mut self, rec: &Record, name: Option<&str>) -> Result<Material, SceneError> {
@@ -131,11 +140,9 @@ impl<'a> MaterialBuilder<'a> {
                 if rec.ty == "thindielectric" {
                     two_sided(Bsdf::ThinDielectric(ThinDielectric { eta, specular_reflectance: one(), specular_transmittance: one() }))
                 } else {
+                    // pbrt-v4's rough dielectric is GGX sampled by visible normals, as ours.
                     let (au, av) = self.alpha(p)?;
-                    if au.max(av) >= SMOOTH_ALPHA {
-                        self.warnings.push(rec.loc.diag(format!("{what}: rough dielectrics are not supported, rendered smooth")));
-                    }
-                    two_sided(Bsdf::Dielectric(Dielectric { distribution: None, eta, specular_reflectance: one(), specular_transmittance: one() }))
+                    two_sided(Bsdf::Dielectric(Dielectric { distribution: ggx_unless_smooth(au, av), eta, specular_reflectance: one(), specular_transmittance: one() }))
                 }
             }
             "coateddiffuse" => {
@@ -159,6 +166,25 @@ impl<'a> MaterialBuilder<'a> {
                 let distribution = ggx_unless_smooth(au, av);
                 two_sided(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance: diffuse, specular_reflectance: specular, nonlinear: true }))
             }
+            "mix" => {
+                let (names, l) = p
+                    .strings("materials")?
+                    .ok_or_else(|| rec.loc.err(format!("{what}: needs \"string materials\" with two material names")))?;
+                let [a, b] = names else {
+                    return Err(l.err(format!("{what}: \"materials\" has {} names, needs two", names.len())));
+                };
+                let (a, b, l) = (a.clone(), b.clone(), l.clone());
+                let weight = match p.float_or_texture("amount")? {
+                    None => Texture::Constant(Rgb::splat(0.5)),
+                    Some((FloatValue::Constant(v), _)) => Texture::Constant(Rgb::splat(v.clamp(0.0, 1.0))),
+                    Some((FloatValue::Texture(t), tl)) => {
+                        let tl = tl.clone();
+                        self.float_texture(&t, &tl)?
+                    }
+                };
+                let (first, second) = (self.named(&a, &l)?, self.named(&b, &l)?);
+                two_sided(Bsdf::Blend(Blend { weight, first: Box::new(first), second: Box::new(second) }))
+            }
             "interface" | "" | "none" => Material {
                 bsdf: Bsdf::Diffuse(Diffuse { reflectance: Texture::Constant(Rgb::ZERO) }),
                 two_sided: true,
@@ -167,7 +193,7 @@ impl<'a> MaterialBuilder<'a> {
             other => {
                 return Err(rec.loc.err(format!(
                     "material type \"{other}\" is not supported (supported: diffuse, conductor, dielectric, thindielectric, \
-                     coateddiffuse, coatedconductor, interface)"
+                     coateddiffuse, coatedconductor, mix, interface)"
                 )))
             }
         };

@@ -284,6 +284,15 @@ impl ParamList {
         Self::one_string(p).map(|s| Some((s, &p.loc)))
     }
 
+    /// A list of `string`s.
+    pub fn strings(&self, name: &str) -> Result<Option<(&[String], &Loc)>, SceneError> {
+        let Some(p) = self.get(name, &[ParamType::String])? else { return Ok(None) };
+        match &p.values {
+            Values::Str(v) => Ok(Some((v.as_slice(), &p.loc))),
+            _ => Err(p.loc.err(format!("parameter {} needs strings", p.describe()))),
+        }
+    }
+
     fn one_string(p: &Param) -> Result<&str, SceneError> {
         match &p.values {
             Values::Str(v) if v.len() == 1 => Ok(&v[0]),
