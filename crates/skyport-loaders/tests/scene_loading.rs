@@ -392,7 +392,8 @@ fn legacy_names_map_to_mitsuba_3() {
     let mats = &scene.materials;
     let mesh_mat = |i: usize| &mats[scene.meshes[i].material as usize];
     match &mesh_mat(0).bsdf {
-        Bsdf::Plastic(Plastic { distribution: Some(distribution), eta, diffuse_reflectance, specular_reflectance, nonlinear }) => {
+        Bsdf::Plastic(p @ Plastic { diffuse_reflectance, specular_reflectance, nonlinear, .. }) if p.distribution().is_some() => {
+            let (distribution, eta) = (p.distribution().unwrap(), p.eta());
             assert_eq!(distribution.kind, MicrofacetKind::Ggx);
             assert_eq!((distribution.alpha_u, distribution.alpha_v), (0.2, 0.2));
             assert!((eta - 1.5).abs() < 1e-6, "intIOR / extIOR (vacuum)");
@@ -450,9 +451,9 @@ fn v3_features_and_transform_order() {
     let cube = scene.meshes.iter().find(|m| m.name == "box").unwrap();
     assert_eq!(cube.indices.len(), 12);
     match &scene.materials[cube.material as usize].bsdf {
-        Bsdf::Plastic(Plastic { distribution: None, diffuse_reflectance: Texture::Constant(c), eta, .. }) => {
+        Bsdf::Plastic(p @ Plastic { diffuse_reflectance: Texture::Constant(c), .. }) if p.distribution().is_none() => {
             assert_close(*c, Rgb::new(0.8, 0.1, 0.1), 1e-6);
-            assert!((eta - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
+            assert!((p.eta() - 1.5 / 1.000_277).abs() < 1e-5, "0.6 ext_ior default is air");
         }
         other => panic!("{other:?}"),
     }
@@ -890,5 +891,44 @@ fn sampler_types_map_to_sampler_kinds() {
             Some(w) => assert!(warned.is_some_and(|d| d.message.contains(w)), "sampler \"{ty}\": {:?}", scene.warnings),
             None => assert!(warned.is_none(), "sampler \"{ty}\": {warned:?}"),
         }
+    }
+}
+
+/// `blendbsdf`: nested BSDFs (textured ones too: the texture walk reaches them), a textured
+/// weight, `roughdielectric` inside; a missing weight, a wrong count of nested BSDFs and a
+/// nested mask are errors naming the line.
+#[test]
+fn blendbsdf_nested_textures_and_errors() {
+    let dir = TempDir::new("blendbsdf");
+    let px = vec![Rgb::new(0.0, 0.5, 1.0), Rgb::splat(0.25), Rgb::splat(1.0), Rgb::ZERO];
+    image_io::write_exr(&dir.0.join("t.exr"), 2, 2, &px).unwrap();
+    dir.write("quad.obj", QUAD_OBJ);
+    let body = r#"
+    <bsdf type="blendbsdf" id="blend">
+        <texture type="bitmap" name="weight"><string name="filename" value="t.exr"/></texture>
+        <bsdf type="twosided"><bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="t.exr"/></texture></bsdf></bsdf>
+        <bsdf type="roughdielectric"><string name="distribution" value="ggx"/><float name="alpha" value="0.2"/></bsdf>
+    </bsdf>
+    <shape type="obj"><string name="filename" value="quad.obj"/><ref id="blend"/></shape>"#;
+    let scene = load_ok(&dir.write("scene.xml", scene_v3(FILM, body)));
+    let Bsdf::Blend(b) = &scene.materials[0].bsdf else { panic!("{:?}", scene.materials[0].bsdf) };
+    assert!(matches!(&b.weight, Texture::Bitmap(bm) if bm.width == 2 && bm.texels.len() == 4), "weight texture resolved");
+    assert!(b.first.two_sided);
+    assert!(matches!(&b.first.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(bm) }) if bm.texels == px), "nested texture resolved");
+    assert!(matches!(&b.second.bsdf, Bsdf::Dielectric(Dielectric { distribution: Some(m), .. }) if m.kind == MicrofacetKind::Ggx && m.alpha_u == 0.2));
+
+    let cases = [
+        (r#"<bsdf type="blendbsdf" id="x"><bsdf type="diffuse"/><bsdf type="diffuse"/></bsdf>"#, "needs a \"weight\""),
+        (r#"<bsdf type="blendbsdf" id="x"><float name="weight" value="0.5"/><bsdf type="diffuse"/></bsdf>"#, "exactly two nested BSDFs"),
+        (
+            r#"<bsdf type="blendbsdf" id="x"><float name="weight" value="0.5"/><bsdf type="mask"><bsdf type="diffuse"/></bsdf><bsdf type="diffuse"/></bsdf>"#,
+            "nested mask",
+        ),
+    ];
+    for (i, (bsdf, what)) in cases.into_iter().enumerate() {
+        let text = scene_v3(FILM, &format!("    {bsdf}\n    <shape type=\"obj\"><string name=\"filename\" value=\"quad.obj\"/><ref id=\"x\"/></shape>"));
+        let path = dir.write(&format!("bad{i}.xml"), &text);
+        let e = load_err(&path, &LoadOptions::default());
+        assert_error(&e, &path, Some(line_of(&text, "blendbsdf")), &[what]);
     }
 }

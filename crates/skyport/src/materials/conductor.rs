@@ -88,7 +88,7 @@ impl Conductor {
         if !is_positive_finite(pdf) {
             return None;
         }
-        // eval / pdf simplified for visible normals: G1(wi) (Heitz 2018, eq. 19).
+        // eval / pdf simplified for visible normals: G1(wi, m) (Heitz 2018, eq. 19).
         let ratio = distribution.smith_g1(wi, m);
         let weight = self.specular_reflectance.eval(uv) * fresnel_conductor(wo_m, self.eta, self.k) * ratio;
         Some(BsdfSample {

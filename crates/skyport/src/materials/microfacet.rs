@@ -1,7 +1,5 @@
 //! Microfacet distributions (Mitsuba 3's `MicrofacetDistribution`): GGX and Beckmann normal
-//! distributions with anisotropic roughness (`alpha_u` along the local x axis, the shading
-//! frame's first tangent `dp_du`; `alpha_v` along y), Smith masking, and visible-normal
-//! sampling for both (Mitsuba's default `sample_visible = true`).
+//! distributions with anisotropic roughness, Smith masking, and visible-normal sampling.
 //!
 //! All vectors are in the local shading frame (z = macro-surface normal).
 
@@ -9,6 +7,9 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
+use portal_sampling::warp::sample_concentric_disk;
+
+use super::special_functions::{erf, erfinv};
 use super::{is_positive_finite, Microfacet, MicrofacetKind};
 
 /// Smallest roughness used (Mitsuba 3 clamps alpha to 1e-4: the samplers are singular at 0).
@@ -58,14 +59,13 @@ impl Microfacet {
         let tan_theta_alpha_2 = xy_alpha_2 / (v.z * v.z);
         let g = match self.kind {
             MicrofacetKind::Beckmann => {
-                // Rational fit of 1 / (1 + Λ) (Walter et al. 2007, eq. 27), as Mitsuba uses.
+                // Exact 1 / (1 + Λ), Λ = (erf(a) - 1) / 2 + e^{-a²} / (2 a √π), a = 1 / (α tan θ)
+                // (Walter et al. 2007, eq. 27, before its rational fit). Mitsuba 3 uses the fit
+                // (within 0.35%), which does not normalise the visible normals its sampler draws;
+                // the exact form keeps sampling, pdf and value consistent.
                 let a = 1.0 / tan_theta_alpha_2.sqrt();
-                if a >= 1.6 {
-                    1.0
-                } else {
-                    let a2 = a * a;
-                    (3.535 * a + 2.181 * a2) / (1.0 + 2.276 * a + 2.577 * a2)
-                }
+                let lambda = 0.5 * (erf(a) - 1.0) + (-a * a).exp() / (2.0 * a * std::f32::consts::PI.sqrt());
+                1.0 / (1.0 + lambda.max(0.0))
             }
             // Exact GGX: 2 / (1 + sqrt(1 + α² tan²θ)) (Heitz 2014, eq. 86).
             MicrofacetKind::Ggx => 2.0 / (1.0 + (1.0 + tan_theta_alpha_2).sqrt()),
@@ -83,27 +83,41 @@ impl Microfacet {
         self.smith_g1(wo, m) * self.smith_g1(wi, m)
     }
 
-    /// Samples a microfacet normal seen from `wo` (`wo.z > 0`) from the distribution of
-    /// visible normals; returns it with its density [`Microfacet::pdf_normal`].
+    /// Samples a visible microfacet normal seen from `wo` (`wo.z > 0`), with density
+    /// [`Microfacet::pdf_normal`]: the view is stretched to unit roughness, a slope is drawn
+    /// from the visible-slope distribution there, rotated back and unstretched (Heitz & d'Eon
+    /// 2014, "Importance sampling microfacet-based BSDFs using the distribution of visible
+    /// normals", §4; Mitsuba 3's parameterisation of the unit square, so that quadratures over
+    /// it agree with Mitsuba's tables).
     pub(crate) fn sample_normal(&self, wo: Vec3, u: Vec2) -> Option<(Vec3, f32)> {
         if wo.z <= 0.0 {
             return None;
         }
         let (au, av) = self.alphas();
-        let m = match self.kind {
-            MicrofacetKind::Ggx => sample_ggx_vndf(wo, au, av, u),
-            MicrofacetKind::Beckmann => sample_beckmann_vndf(wo, au, av, u),
-        }?;
+        let stretched = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
+        let sin2 = stretched.x * stretched.x + stretched.y * stretched.y;
+        let (cos_phi, sin_phi) = if sin2 > 4.0 * f32::EPSILON {
+            let inv = sin2.sqrt().recip();
+            ((stretched.x * inv).clamp(-1.0, 1.0), (stretched.y * inv).clamp(-1.0, 1.0))
+        } else {
+            (1.0, 0.0)
+        };
+        let slope = match self.kind {
+            MicrofacetKind::Ggx => ggx_visible_slope(stretched.z, u),
+            MicrofacetKind::Beckmann => beckmann_visible_slope(stretched.z, u),
+        };
+        let (sx, sy) = ((cos_phi * slope.x - sin_phi * slope.y) * au, (sin_phi * slope.x + cos_phi * slope.y) * av);
+        let m = Vec3::new(-sx, -sy, 1.0).try_normalize().filter(|m| m.z > 0.0 && m.is_finite())?;
         let pdf = self.pdf_normal(wo, m);
         is_positive_finite(pdf).then_some((m, pdf))
     }
 
-    /// Density (solid angle of `m`) with which [`Microfacet::sample_normal`] returns `m`.
+    /// Density (solid angle of `m`) with which [`Microfacet::sample_normal`] returns `m`:
+    /// `D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo` (Heitz 2018, eq. 1).
     pub(crate) fn pdf_normal(&self, wo: Vec3, m: Vec3) -> f32 {
         if wo.z <= 0.0 {
             return 0.0;
         }
-        // D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2018, eq. 1).
         self.smith_g1(wo, m) * wo.dot(m).max(0.0) * self.d(m) / wo.z
     }
 
@@ -136,119 +150,40 @@ pub(crate) fn half_vector(wo: Vec3, wi: Vec3) -> Option<Vec3> {
     (len2 > 1e-12 && len2.is_finite()).then(|| h / len2.sqrt())
 }
 
-/// Visible-normal sampling of GGX (Heitz 2018, "Sampling the GGX Distribution of Visible
-/// Normals", JCGT 7(4), listing 1).
-fn sample_ggx_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    // Stretch the view direction to the hemisphere configuration (alpha = 1).
-    let vh = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
-    // Orthonormal basis around vh.
-    let lensq = vh.x * vh.x + vh.y * vh.y;
-    let t1 = if lensq > 0.0 {
-        Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
-    } else {
-        Vec3::X
-    };
-    let t2 = vh.cross(t1);
-    // Uniform point on the disk, warped to the projected visible hemisphere.
-    let r = u.x.max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
-    let p1 = r * phi.cos();
-    let mut p2 = r * phi.sin();
-    let s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
-    // Reproject onto the hemisphere, then unstretch.
-    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
-    Vec3::new(au * nh.x, av * nh.y, nh.z.max(0.0))
-        .try_normalize()
-        .filter(|m| m.z > 0.0)
+/// A slope of the unit-roughness GGX distribution of visible normals for a view at
+/// `cos_theta` in the x-z plane: a concentric-disk point warped onto the projected visible
+/// hemisphere and converted to a slope (Heitz 2018, "Sampling the GGX distribution of
+/// visible normals", JCGT 7(4), with Shirley & Chiu's concentric map, as Mitsuba 3).
+fn ggx_visible_slope(cos_theta: f32, u: Vec2) -> Vec2 {
+    let mut p = sample_concentric_disk(u);
+    let s = 0.5 * (1.0 + cos_theta);
+    p.y = (1.0 - s) * (1.0 - p.x * p.x).max(0.0).sqrt() + s * p.y;
+    let z = (1.0 - p.length_squared()).max(0.0).sqrt();
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let norm = 1.0 / (sin_theta * p.y + cos_theta * z);
+    Vec2::new((cos_theta * p.y - sin_theta * z) * norm, p.x * norm)
 }
 
-/// Visible-normal sampling of Beckmann (Heitz and d'Eon 2014, "Importance Sampling
-/// Microfacet-Based BSDFs using the Distribution of Visible Normals", section 4: stretch to
-/// alpha = 1, sample the slopes, rotate and unstretch), with the slope sampler of Jakob 2014
-/// ("An Improved Visible Normal Sampling Routine for the Beckmann Distribution", the one
-/// Mitsuba 3 uses).
-fn sample_beckmann_vndf(wo: Vec3, au: f32, av: f32, u: Vec2) -> Option<Vec3> {
-    let wi = Vec3::new(au * wo.x, av * wo.y, wo.z).try_normalize()?;
-    let sin_theta = (wi.x * wi.x + wi.y * wi.y).sqrt();
-    let (cos_phi, sin_phi) = if sin_theta > 0.0 { (wi.x / sin_theta, wi.y / sin_theta) } else { (1.0, 0.0) };
-    let (sx, sy) = beckmann_visible_slopes(wi.z, u);
-    let slope_x = (cos_phi * sx - sin_phi * sy) * au;
-    let slope_y = (sin_phi * sx + cos_phi * sy) * av;
-    Vec3::new(-slope_x, -slope_y, 1.0).try_normalize().filter(|m| m.z > 0.0)
-}
-
-/// Slopes of the alpha = 1 Beckmann distribution of normals visible from a direction at
-/// `cos θ` in the xz plane (x towards it): Jakob 2014, the CDF of the x slope inverted by
-/// Newton's method in the erf domain from the analytic solution at grazing angles; the y
-/// slope is an independent Gaussian.
-fn beckmann_visible_slopes(cos_theta: f32, u: Vec2) -> (f32, f32) {
-    const INV_SQRT_PI: f64 = 0.564_189_583_547_756_3;
-    let c = cos_theta.clamp(1e-7, 1.0) as f64;
-    let tan_theta = (1.0 - c * c).max(0.0).sqrt() / c;
+/// A slope of the unit-roughness Beckmann distribution of visible normals for a view at
+/// `cos_theta` in the x-z plane: the x slope by inverting its CDF
+/// `(1 + erf(x) + tan θ e^{-x²}/√π) / (1 + erf(cot θ) + tan θ e^{-cot² θ}/√π)` with three
+/// Newton steps in the erf domain from the grazing-angle solution, the y slope a unit Gaussian
+/// (Heitz & d'Eon 2014, §5.2; Mitsuba 3's continuous inversion).
+fn beckmann_visible_slope(cos_theta: f32, u: Vec2) -> Vec2 {
+    const INV_SQRT_PI: f32 = 0.564_189_6;
+    let tan_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt() / cos_theta;
     let cot_theta = 1.0 / tan_theta;
-    let max_val = erf(cot_theta);
-    let ux = (u.x as f64).clamp(1e-6, 1.0 - 1e-6);
-    let uy = (u.y as f64).clamp(1e-6, 1.0 - 1e-6);
-    let mut x = max_val - (max_val + 1.0) * erf((-ux.ln()).sqrt());
-    // The unnormalised CDF 1 + x + tan θ e^{-erfinv(x)²} / √π spans [0, this].
-    let target = ux * (1.0 + max_val + INV_SQRT_PI * tan_theta * (-cot_theta * cot_theta).exp());
+    let max_value = erf(cot_theta);
+    let u = u.clamp(Vec2::splat(1e-6), Vec2::splat(1.0 - 1e-6));
+    let mut x = max_value - (max_value + 1.0) * erf((-u.x.ln()).sqrt());
+    let target = u.x * (1.0 + max_value + INV_SQRT_PI * tan_theta * (-cot_theta * cot_theta).exp());
     for _ in 0..3 {
         let slope = erfinv(x);
         let value = 1.0 + x + INV_SQRT_PI * tan_theta * (-slope * slope).exp() - target;
         let derivative = 1.0 - slope * tan_theta;
-        let step = value / derivative;
-        if !step.is_finite() {
-            break;
-        }
-        x = (x - step).clamp(-1.0 + 1e-12, 1.0 - 1e-12);
+        x -= value / derivative;
     }
-    (erfinv(x) as f32, erfinv(2.0 * uy - 1.0) as f32)
-}
-
-/// The error function, from `erfc` by the Chebyshev fit of Press et al. 2007 (Numerical
-/// Recipes, 3rd ed., section 6.2.2; relative error below 1.2e-7).
-fn erf(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07 + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let erfc = t * poly.exp();
-    if x >= 0.0 {
-        1.0 - erfc
-    } else {
-        erfc - 1.0
-    }
-}
-
-/// The inverse error function on (-1, 1): Giles 2012 ("Approximating the erfinv function",
-/// GPU Computing Gems Jade, the single-precision polynomials), refined by one Newton step
-/// on [`erf`].
-fn erfinv(x: f64) -> f64 {
-    let w = -((1.0 - x) * (1.0 + x)).max(1e-300).ln();
-    let p = if w < 5.0 {
-        let w = w - 2.5;
-        [3.432_739_39e-7, -3.523_387_7e-6, -4.391_506_54e-6, 2.185_808_7e-4, -1.253_725_03e-3, -4.177_681_64e-3, 0.246_640_727, 1.501_409_41]
-            .iter()
-            .fold(2.810_226_36e-8, |p, &c| c + p * w)
-    } else {
-        let w = w.sqrt() - 3.0;
-        [1.009_505_58e-4, 1.349_343_22e-3, -3.673_428_44e-3, 5.739_507_73e-3, -7.622_461_3e-3, 9.438_870_47e-3, 1.001_674_06, 2.832_976_82]
-            .iter()
-            .fold(-2.002_142_57e-4, |p, &c| c + p * w)
-    };
-    let y = p * x;
-    // Newton: erf'(y) = 2/√π e^{-y²}.
-    let step = (erf(y) - x) / (1.128_379_167_095_512_6 * (-y * y).exp());
-    if step.is_finite() {
-        y - step
-    } else {
-        y
-    }
+    Vec2::new(erfinv(x), erfinv(2.0 * u.y - 1.0))
 }
 
 #[cfg(test)]
@@ -298,31 +233,20 @@ mod tests {
     #[test]
     fn visible_normals_normalised() {
         // ∫ G1(wo, m) max(0, wo·m) D(m) dm = cos θo (Heitz 2014, eq. 18); exact for GGX, to
-        // the accuracy of the rational G1 fit for Beckmann.
+        // the midpoint rule's accuracy for both (Beckmann's G1 is the exact one).
         for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
             for (au, av) in [(0.2, 0.2), (0.6, 0.6), (0.15, 0.6)] {
                 let m = dist(kind, au, av);
                 for theta in [0.0_f32, 0.8, 1.3] {
                     let wo = Vec3::new(theta.sin() * 0.6, theta.sin() * 0.8, theta.cos());
                     let int = integrate_hemisphere(|n| m.smith_g1(wo, n) * wo.dot(n).max(0.0) * m.d(n));
-                    let tol = if kind == MicrofacetKind::Ggx { 5e-3 } else { 1e-2 };
+                    let tol = 5e-3;
                     assert!(
                         (int / wo.z as f64 - 1.0).abs() < tol,
                         "{kind:?} {au} {av} {theta}: {int}"
                     );
                 }
             }
-        }
-    }
-
-    #[test]
-    fn erf_and_its_inverse() {
-        // erf(0.5) = 0.520499877813047, erf(2) = 0.995322265018953 (Abramowitz & Stegun, table 7.1).
-        assert!((erf(0.5) - 0.520_499_877_813_047).abs() < 2e-7);
-        assert!((erf(2.0) - 0.995_322_265_018_953).abs() < 2e-7);
-        assert!((erf(-2.0) + 0.995_322_265_018_953).abs() < 2e-7);
-        for x in [-0.999_99, -0.9, -0.3, 0.0, 0.1, 0.7, 0.99, 0.999_999] {
-            assert!((erf(erfinv(x)) - x).abs() < 1e-7, "{x}");
         }
     }
 

@@ -7,12 +7,13 @@
 //!
 //! Each BSDF follows the Mitsuba 3 plugin of the same name, one private module per family
 //! (Fresnel terms, microfacet distributions, diffuse, conductors, dielectrics, coated
-//! "plastic" materials). Every family is one owned struct with the same `eval` / `pdf` /
+//! "plastic" materials, blends). Every family is one owned struct with the same `eval` / `pdf` /
 //! `sample` shape (smooth and rough variants differ by an optional [`Microfacet`]
 //! distribution); [`Bsdf`] is the closed set of them, and this module dispatches and handles
 //! the two-sided logic and the shading-frame perturbations of [`shading`] (`normalmap`,
 //! `bumpmap`).
 
+mod blend;
 mod conductor;
 mod dielectric;
 mod diffuse;
@@ -20,13 +21,16 @@ mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
+mod quadrature;
 pub mod shading;
+mod special_functions;
 pub mod texture;
 
 use glam::{Vec2, Vec3};
 use portal_sampling::frame::Frame;
 
 use crate::Rgb;
+pub use blend::Blend;
 pub use conductor::Conductor;
 pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
@@ -82,12 +86,14 @@ pub enum Bsdf {
     /// Metal (`conductor`, `roughconductor`): mirror or microfacet reflection with the
     /// conductor Fresnel term.
     Conductor(Conductor),
-    /// Smooth glass interface (`dielectric`).
+    /// Glass interface, smooth (`dielectric`) or microfacet (`roughdielectric`).
     Dielectric(Dielectric),
     /// Thin glass sheet (`thindielectric`): reflection and straight transmission.
     ThinDielectric(ThinDielectric),
     /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
     Plastic(Plastic),
+    /// Linear blend of two nested materials (`blendbsdf`).
+    Blend(Blend),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -281,10 +287,7 @@ impl Material {
     /// The BSDF's sample with the two-sided logic `two_sided` (unvalidated).
     #[inline]
     fn sample_oriented(&self, uv: Vec2, wo: Vec3, u_lobe: f32, u: Vec2, two_sided: bool) -> Option<BsdfSample> {
-        let flip = !self.bsdf.is_inherently_two_sided() && wo.z < 0.0;
-        if flip && !two_sided {
-            return None;
-        }
+        let flip = self.flips(wo, two_sided)?;
         let local_wo = if flip { flip_z(wo) } else { wo };
         let mut s = self.bsdf.sample(uv, local_wo, u_lobe, u)?;
         if flip {
@@ -297,14 +300,19 @@ impl Material {
     pub fn has_smooth_component(&self) -> bool {
         match &self.bsdf {
             Bsdf::Conductor(m) => m.distribution.is_some(),
-            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
+            Bsdf::Dielectric(m) => m.distribution.is_some(),
+            Bsdf::ThinDielectric(_) => false,
             Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+            Bsdf::Blend(m) => m.has_smooth_component(),
         }
     }
 
     /// True when the material can transmit light to the other side of the surface.
     pub fn has_transmission(&self) -> bool {
-        self.bsdf.is_inherently_two_sided()
+        match &self.bsdf {
+            Bsdf::Blend(m) => m.has_transmission(),
+            bsdf => bsdf.is_inherently_two_sided(),
+        }
     }
 
     /// Opacity at `uv` (1 when the material has no mask).
@@ -312,17 +320,26 @@ impl Material {
         self.opacity.as_ref().map_or(1.0, |t| t.eval(uv).x.clamp(0.0, 1.0))
     }
 
-    /// Brings `(wo, wi)` to the front side for two-sided materials; `None` when a one-sided
-    /// reflective material is seen from behind. Dielectrics are left as they are: they tell
-    /// inside from outside by the sign of `wo.z`.
-    fn orient(&self, wo: Vec3, wi: Vec3, two_sided: bool) -> Option<(Vec3, Vec3)> {
+    /// Whether `(wo, wi)` are mirrored to the front side before the BSDF sees them, with the
+    /// two-sided logic `two_sided`: `false` from the front, for dielectrics (they tell inside
+    /// from outside by the sign of `wo.z`) and for blends that are not two-sided themselves
+    /// (their nested materials decide); `true` for two-sided materials seen from behind;
+    /// `None` when a one-sided reflective material is seen from behind.
+    fn flips(&self, wo: Vec3, two_sided: bool) -> Option<bool> {
         if wo.z >= 0.0 || self.bsdf.is_inherently_two_sided() {
-            Some((wo, wi))
+            Some(false)
         } else if two_sided {
-            Some((flip_z(wo), flip_z(wi)))
+            Some(true)
+        } else if matches!(self.bsdf, Bsdf::Blend(_)) {
+            Some(false)
         } else {
             None
         }
+    }
+
+    /// `(wo, wi)` as the BSDF sees them (see [`Material::flips`]).
+    fn orient(&self, wo: Vec3, wi: Vec3, two_sided: bool) -> Option<(Vec3, Vec3)> {
+        Some(if self.flips(wo, two_sided)? { (flip_z(wo), flip_z(wi)) } else { (wo, wi) })
     }
 }
 
@@ -366,6 +383,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.eval(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
             Bsdf::Plastic(m) => m.eval(uv, wo, wi),
+            Bsdf::Blend(m) => m.eval(uv, wo, wi),
         }
     }
 
@@ -376,6 +394,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
+            Bsdf::Blend(m) => m.pdf(uv, wo, wi),
         }
     }
 
@@ -386,6 +405,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Blend(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }
