@@ -50,7 +50,9 @@ fn parse_fixture(path: &Path) -> Fixture {
         };
         let v3 = |k: usize| DVec3::new(num(k), num(k + 1), num(k + 2));
         match fields[0] {
-            "# uv" => f.uv = Vec2::new(num(1) as f32, num(2) as f32),
+            // Mitsuba's bitmaps put v = 0 on the first (top) row, ours on the bottom row (the OBJ
+            // convention; our loaders flip v where Mitsuba's do not): the same texel is our 1 - v.
+            "# uv" => f.uv = Vec2::new(num(1) as f32, 1.0 - num(2) as f32),
             "eval" => f.evals.push((v3(1).as_vec3(), v3(4).as_vec3(), v3(7), num(10))),
             "albedo" => f.albedos.push((v3(1).as_vec3(), v3(4), v3(7))),
             s if s.starts_with('#') => {}
@@ -89,6 +91,9 @@ fn check_case(name: &str) -> Vec<String> {
     };
     let mut failures = Vec::new();
     let (mut worst_value, mut worst_pdf, mut worst_albedo) = (0.0f64, 0.0f64, 0.0f64);
+    // A viewer from which Mitsuba's sampler never succeeds (behind a one-sided BSDF) has no
+    // meaningful pdf: Mitsuba's `principled` returns a density there that nothing samples.
+    let unsampled = |wo: Vec3| fixture.albedos.iter().any(|&(w, a, _)| w == wo && a == DVec3::ZERO);
     let rel = |a: f64, b: f64| if a.max(b).abs() > 1e-4 { (a - b).abs() / a.abs().max(b.abs()) } else { 0.0 };
     for &(wo, wi, value, pdf) in &fixture.evals {
         let ours = material.eval(fixture.uv, wo, wi).as_dvec3();
@@ -98,6 +103,9 @@ fn check_case(name: &str) -> Vec<String> {
             if value[c].is_finite() && !close(ours[c], value[c]) {
                 failures.push(format!("{name}: eval wo {wo} wi {wi} channel {c}: ours {} Mitsuba {}", ours[c], value[c]));
             }
+        }
+        if unsampled(wo) {
+            continue;
         }
         worst_pdf = worst_pdf.max(rel(ours_pdf, pdf));
         if pdf.is_finite() && !close(ours_pdf, pdf) {

@@ -9,6 +9,7 @@ use super::xml::Elem;
 use super::{Builder, TexMode};
 use skyport::image_io::ColorEncoding;
 use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{eta_from_specular, Principled, SamplingRates};
 use skyport::spectrum::luminance;
 use skyport::{Rgb, SceneError};
 
@@ -28,6 +29,23 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
         Bsdf::Plastic(m) => {
             f(&mut m.diffuse_reflectance);
             f(&mut m.specular_reflectance);
+        }
+        Bsdf::Principled(m) => {
+            for t in [
+                &mut m.base_color,
+                &mut m.roughness,
+                &mut m.anisotropic,
+                &mut m.metallic,
+                &mut m.spec_trans,
+                &mut m.spec_tint,
+                &mut m.sheen,
+                &mut m.sheen_tint,
+                &mut m.flatness,
+                &mut m.clearcoat,
+                &mut m.clearcoat_gloss,
+            ] {
+                f(t);
+            }
         }
     }
 }
@@ -144,6 +162,7 @@ impl<'a> Builder<'a> {
                 };
                 plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
             }
+            "principled" => plain(Bsdf::Principled(self.principled(&p)?)),
             other => {
                 return Err(e.err(format!(
                     "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
@@ -308,4 +327,93 @@ fn microfacet(p: &Props, anisotropic: bool) -> Result<Microfacet, SceneError> {
         }
     };
     Ok(Microfacet { kind, alpha_u, alpha_v })
+}
+
+impl<'a> Builder<'a> {
+    /// Mitsuba 3's `principled`: its parameters and defaults, `eta` or `specular` (not both),
+    /// and the constructor's adjustments for transmission (`specular` 0 becomes 0.001, `eta`
+    /// 1 becomes 1.001).
+    fn principled(&mut self, p: &Props<'a>) -> Result<Principled, SceneError> {
+        let base_color = self.texture(p, "base_color", TexMode::Rgb, 0.5)?;
+        let mut scalar = |name: &str, default: f32| self.principled_scalar(p, name, default);
+        let roughness = scalar("roughness", 0.5)?;
+        let anisotropic = scalar("anisotropic", 0.0)?;
+        let metallic = scalar("metallic", 0.0)?;
+        let spec_trans = scalar("spec_trans", 0.0)?;
+        let spec_tint = scalar("spec_tint", 0.0)?;
+        let sheen = scalar("sheen", 0.0)?;
+        let sheen_tint = scalar("sheen_tint", 0.0)?;
+        let flatness = scalar("flatness", 0.0)?;
+        let clearcoat = scalar("clearcoat", 0.0)?;
+        let clearcoat_gloss = scalar("clearcoat_gloss", 0.0)?;
+        let transmissive = !matches!(spec_trans, Texture::Constant(c) if c.x <= 0.0);
+        let what = p.plugin.describe();
+        let eta = match (p.get("eta"), p.get("specular")) {
+            (Some(_), Some(s)) => return Err(s.elem.err(format!("{what}: give either \"eta\" or \"specular\", not both"))),
+            (Some(prop), None) => {
+                let eta = p.float_value(prop)?;
+                if !(eta > 0.0) {
+                    return Err(prop.elem.err(format!("{what}: \"eta\" must be positive")));
+                }
+                if transmissive && eta == 1.0 {
+                    1.001
+                } else {
+                    eta
+                }
+            }
+            (None, s) => {
+                let specular = s.map(|s| p.float_value(s)).transpose()?.unwrap_or(0.5);
+                if !(0.0..12.5).contains(&specular) {
+                    let at = s.map_or(p.plugin, |s| s.elem);
+                    return Err(at.err(format!("{what}: \"specular\" must be in [0, 12.5)")));
+                }
+                eta_from_specular(if transmissive && specular == 0.0 { 1e-3 } else { specular })
+            }
+        };
+        let rate = |name: &str| -> Result<f32, SceneError> {
+            let v = p.float_or(name, 1.0)?;
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(p.plugin.err(format!("{what}: \"{name}\" must not be negative")));
+            }
+            Ok(v)
+        };
+        let sampling_rates = SamplingRates {
+            diffuse: rate("diffuse_reflectance_sampling_rate")?,
+            specular: rate("main_specular_sampling_rate")?,
+            clearcoat: rate("clearcoat_sampling_rate")?,
+        };
+        Ok(Principled {
+            base_color,
+            roughness,
+            anisotropic,
+            metallic,
+            spec_trans,
+            spec_tint,
+            sheen,
+            sheen_tint,
+            flatness,
+            clearcoat,
+            clearcoat_gloss,
+            eta,
+            sampling_rates,
+        })
+    }
+
+    /// A scalar parameter of `principled`: a float (a constant colour counts by its
+    /// luminance) or a texture read as grey (Mitsuba's `eval_1`); a constant outside [0, 1] is
+    /// clamped by the model, with a warning.
+    fn principled_scalar(&mut self, p: &Props<'a>, name: &str, default: f32) -> Result<Texture, SceneError> {
+        let tex = self.texture(p, name, TexMode::Luminance, default)?;
+        Ok(match tex {
+            Texture::Constant(c) => {
+                let v = luminance(c);
+                if v > 1.0 {
+                    let at = p.get(name).map_or(p.plugin, |prop| prop.elem);
+                    self.warnings.push(at.diag(format!("{}: \"{name}\" = {v} is clamped to 1", p.plugin.describe())));
+                }
+                Texture::Constant(Rgb::splat(v))
+            }
+            t => t,
+        })
+    }
 }

@@ -19,6 +19,7 @@ mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
+mod principled;
 pub mod texture;
 
 use glam::{Vec2, Vec3};
@@ -29,6 +30,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
+pub use principled::{eta_from_specular, Principled, SamplingRates};
 pub use texture::{Bitmap, Texture};
 
 /// Index of a material in the scene's material list.
@@ -84,6 +86,9 @@ pub enum Bsdf {
     ThinDielectric(ThinDielectric),
     /// Diffuse base under a smooth or rough dielectric coating (`plastic`, `roughplastic`).
     Plastic(Plastic),
+    /// The Disney BSDF (`principled`): diffuse, sheen, GGX specular reflection and
+    /// transmission, clearcoat.
+    Principled(Principled),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -182,7 +187,7 @@ impl Material {
         match &self.bsdf {
             Bsdf::Conductor(m) => m.distribution.is_some(),
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
-            Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::Principled(_) => true,
         }
     }
 
@@ -223,9 +228,14 @@ fn flip_z(v: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
-    /// Dielectrics scatter from both faces by construction and are never flipped.
+    /// Dielectrics (and a transmissive `principled`) scatter from both faces by construction
+    /// and are never flipped.
     fn is_inherently_two_sided(&self) -> bool {
-        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
+        match self {
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => true,
+            Bsdf::Principled(m) => m.has_transmission(),
+            _ => false,
+        }
     }
 }
 
@@ -238,6 +248,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.eval(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
             Bsdf::Plastic(m) => m.eval(uv, wo, wi),
+            Bsdf::Principled(m) => m.eval(uv, wo, wi),
         }
     }
 
@@ -248,6 +259,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
+            Bsdf::Principled(m) => m.pdf(uv, wo, wi),
         }
     }
 
@@ -258,6 +270,7 @@ impl BsdfModel for Bsdf {
             Bsdf::Dielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Principled(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }
