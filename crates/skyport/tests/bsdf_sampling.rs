@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Principled, SamplingRates, Texture, ThinDielectric};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -42,7 +42,7 @@ fn flip(v: Vec3) -> Vec3 {
 /// Family-wise significance level; each test uses the Šidák-corrected level.
 const SIGNIFICANCE: f64 = 0.01;
 /// Number of chi-square tests in this file (for the Šidák correction).
-const CHI2_TESTS: usize = 48;
+const CHI2_TESTS: usize = 75;
 /// Non-delta samples per chi-square test.
 const CHI2_SAMPLES: usize = 1_000_000;
 
@@ -215,6 +215,106 @@ fn thin_dielectric(eta: f32) -> Material {
     )
 }
 
+/// A `principled` material: base colour (0.8, 0.5, 0.3), roughness 0.5, η = 1.5 and every
+/// other parameter at Mitsuba's default, then `edit`; two-sided unless it transmits.
+fn principled(edit: impl FnOnce(&mut Principled)) -> Material {
+    let c = |v: f32| Texture::Constant(Rgb::splat(v));
+    let mut p = Principled {
+        base_color: Texture::Constant(Rgb::new(0.8, 0.5, 0.3)),
+        roughness: c(0.5),
+        anisotropic: c(0.0),
+        metallic: c(0.0),
+        spec_trans: c(0.0),
+        spec_tint: c(0.0),
+        sheen: c(0.0),
+        sheen_tint: c(0.0),
+        flatness: c(0.0),
+        clearcoat: c(0.0),
+        clearcoat_gloss: c(0.0),
+        eta: 1.5,
+        sampling_rates: SamplingRates::default(),
+    };
+    edit(&mut p);
+    let two_sided = !p.has_transmission();
+    material(Bsdf::Principled(p), two_sided)
+}
+
+fn grey(v: f32) -> Texture {
+    Texture::Constant(Rgb::splat(v))
+}
+
+/// `principled` without transmission: one setting per lobe (diffuse and retro-reflection,
+/// metal, anisotropic tinted specular, clearcoat, sheen with the fake subsurface).
+fn principled_reflective() -> Vec<(String, Material)> {
+    vec![
+        ("principled diffuse".into(), principled(|p| p.roughness = grey(0.7))),
+        (
+            "principled metallic".into(),
+            principled(|p| {
+                p.metallic = grey(1.0);
+                p.roughness = grey(0.3);
+            }),
+        ),
+        (
+            "principled anisotropic".into(),
+            principled(|p| {
+                p.metallic = grey(0.5);
+                p.anisotropic = grey(0.9);
+                p.roughness = grey(0.4);
+                p.spec_tint = grey(0.5);
+            }),
+        ),
+        (
+            "principled clearcoat".into(),
+            principled(|p| {
+                p.clearcoat = grey(1.0);
+                p.clearcoat_gloss = grey(0.3);
+                p.sampling_rates.clearcoat = 2.0;
+            }),
+        ),
+        (
+            "principled sheen".into(),
+            principled(|p| {
+                p.sheen = grey(1.0);
+                p.sheen_tint = grey(0.5);
+                p.flatness = grey(0.5);
+                p.roughness = grey(0.9);
+            }),
+        ),
+    ]
+}
+
+/// `principled` with transmission (inherently two-sided): nearly clear rough glass, and
+/// every lobe at once with non-default sampling rates.
+fn principled_transmissive() -> Vec<(String, Material)> {
+    vec![
+        (
+            "principled glass".into(),
+            principled(|p| {
+                p.spec_trans = grey(0.95);
+                p.roughness = grey(0.3);
+            }),
+        ),
+        (
+            "principled everything".into(),
+            principled(|p| {
+                p.roughness = grey(0.35);
+                p.anisotropic = grey(0.5);
+                p.metallic = grey(0.2);
+                p.spec_trans = grey(0.4);
+                p.spec_tint = grey(0.4);
+                p.sheen = grey(0.3);
+                p.sheen_tint = grey(0.2);
+                p.flatness = grey(0.3);
+                p.clearcoat = grey(0.6);
+                p.clearcoat_gloss = grey(0.3);
+                p.eta = 1.4;
+                p.sampling_rates = SamplingRates { diffuse: 0.7, specular: 1.3, clearcoat: 0.5 };
+            }),
+        ),
+    ]
+}
+
 /// The roughness settings of the microfacet tests (incl. anisotropic ones).
 const ROUGHNESS: [(f32, f32); 4] = [(0.1, 0.1), (0.3, 0.3), (0.7, 0.7), (0.1, 0.4)];
 
@@ -234,6 +334,7 @@ fn smooth_materials() -> Vec<(String, Material)> {
     for kind in [MicrofacetKind::Ggx, MicrofacetKind::Beckmann] {
         out.push((format!("roughplastic {kind:?}"), rough_plastic(kind, 0.3, 0.5)));
     }
+    out.extend(principled_reflective());
     out
 }
 
@@ -295,6 +396,38 @@ fn chi2_rough_plastic() {
             for (i, wo) in front_directions().into_iter().enumerate() {
                 check_sampling(&format!("roughplastic {kind:?} {alpha}"), &m, wo, 400 + i as u64);
             }
+        }
+    }
+}
+
+#[test]
+fn chi2_principled_reflective() {
+    for (k, (name, m)) in principled_reflective().into_iter().enumerate() {
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(&name, &m, wo, 500 + 10 * k as u64 + i as u64);
+        }
+    }
+}
+
+/// The whole mixture, viewer outside and inside: reflection and transmission both integrate
+/// into `∫ pdf = 1` (no delta lobes), less what the sampler loses below the horizon.
+#[test]
+fn chi2_principled_transmissive() {
+    for (k, (name, m)) in principled_transmissive().into_iter().enumerate() {
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(&name, &m, wo, 600 + 10 * k as u64 + i as u64);
+            check_sampling(&format!("{name} (inside)"), &m, flip(wo), 650 + 10 * k as u64 + i as u64);
+        }
+    }
+}
+
+#[test]
+fn principled_transmissive_consistency() {
+    for (k, (name, m)) in principled_transmissive().into_iter().enumerate() {
+        assert!(m.has_smooth_component() && m.has_transmission(), "{name}");
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            check_consistency(&name, &m, wo, 9000 + 10 * k as u64 + j as u64);
+            check_consistency(&format!("{name} (inside)"), &m, flip(wo), 9500 + 10 * k as u64 + j as u64);
         }
     }
 }
@@ -392,6 +525,31 @@ fn no_nan_or_inf_anywhere() {
         "roughplastic alpha 3".into(),
         rough_plastic(MicrofacetKind::Ggx, 3.0, 1.0),
     ));
+    let extreme = |name: &str, edit: fn(&mut Principled)| (name.to_string(), principled(edit));
+    mats.extend(principled_transmissive());
+    mats.push(extreme("principled roughness 0", |p| p.roughness = grey(0.0)));
+    mats.push(extreme("principled glass roughness 0 eta 1.001", |p| {
+        p.roughness = grey(0.0);
+        p.spec_trans = grey(1.0);
+        p.eta = 1.001;
+    }));
+    mats.push(extreme("principled glass eta 0.6", |p| {
+        p.spec_trans = grey(1.0);
+        p.eta = 0.6;
+    }));
+    mats.push(extreme("principled out of range", |p| {
+        p.anisotropic = grey(5.0);
+        p.metallic = grey(-1.0);
+        p.clearcoat = grey(f32::NAN);
+        p.clearcoat_gloss = grey(1.0);
+        p.spec_trans = grey(2.0);
+        p.base_color = Texture::Constant(Rgb::new(-1.0, f32::INFINITY, 0.5));
+    }));
+    mats.push(extreme("principled zero sampling rates", |p| {
+        p.metallic = grey(1.0);
+        p.sampling_rates = SamplingRates { diffuse: 0.0, specular: 0.0, clearcoat: 0.0 };
+    }));
+    mats.push(extreme("principled eta 0", |p| p.eta = 0.0));
     let mut rng = seeded(99);
     let mut dirs = vec![
         Vec3::Z,
@@ -506,6 +664,70 @@ fn energy_bounded_with_unit_reflectance() {
             );
         }
     }
+}
+
+/// The `principled` settings whose albedo is bounded by 1 (the Disney model is not energy
+/// conserving in general: its retro-reflection, sheen and clearcoat add to the other lobes):
+/// white metal (Schlick `F` ≤ 1 over single-scattering GGX), smooth-diffuse white
+/// (roughness 0 has no retro-reflection and `(1 - F_l/2)(1 - F_v/2) ≤ 1`) without a specular
+/// lobe, and white glass from either side once the 1/η² radiance scaling of transmitted samples
+/// is undone.
+#[test]
+fn principled_energy_bounded() {
+    let undo = |s: &BsdfSample| s.weight * s.eta * s.eta;
+    let mut mats = Vec::new();
+    for roughness in [0.1, 0.4, 0.9] {
+        mats.push((
+            format!("white metal {roughness}"),
+            principled(|p| {
+                p.base_color = white();
+                p.metallic = grey(1.0);
+                p.roughness = grey(roughness);
+                p.anisotropic = grey(0.6);
+            }),
+        ));
+        mats.push((
+            format!("white glass {roughness}"),
+            principled(|p| {
+                p.base_color = white();
+                p.spec_trans = grey(1.0);
+                p.roughness = grey(roughness);
+            }),
+        ));
+    }
+    mats.push((
+        "white smooth diffuse".into(),
+        principled(|p| {
+            p.base_color = white();
+            p.roughness = grey(0.0);
+            p.eta = 1.0;
+        }),
+    ));
+    for (i, (name, m)) in mats.iter().enumerate() {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            for w in [wo, flip(wo)] {
+                if !m.has_transmission() && w.z < 0.0 {
+                    continue;
+                }
+                let (a, se) = albedo(m, w, 200_000, 9700 + 10 * i as u64 + j as u64, undo);
+                assert!(
+                    (a - 4.0 * se).max_element() <= 1.0,
+                    "{name}, wo = {w}: albedo {a} (standard error {se}) exceeds 1"
+                );
+                // Not black either: a grazing view of smooth diffuse still reflects half.
+                assert!(a.min_element() > 0.3, "{name}, wo = {w}: albedo {a}");
+            }
+        }
+    }
+    // Glass with spec_trans = 1 and index 1.5: the reflected share is small at normal
+    // incidence and the transmitted share carries the radiance scaling 1/η².
+    let glass = principled(|p| {
+        p.base_color = white();
+        p.spec_trans = grey(1.0);
+        p.roughness = grey(0.2);
+    });
+    let (raw, _) = albedo(&glass, Vec3::Z, 100_000, 9800, weight);
+    assert!(raw.x < 0.5, "radiance-mode albedo {raw}");
 }
 
 #[test]
