@@ -9,7 +9,7 @@ use super::xml::Elem;
 use super::{Builder, TexMode};
 use skyport::image_io::ColorEncoding;
 use skyport::materials::{conductor_ior, dielectric_ior, Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, MaterialId, Microfacet, MicrofacetKind, Plastic, Texture, ThinDielectric};
-use skyport::materials::{eta_from_specular, Principled, SamplingRates};
+use skyport::materials::{eta_from_specular, Principled, PrincipledThin, SamplingRates, ThinSamplingRates};
 use skyport::spectrum::luminance;
 use skyport::{Rgb, SceneError};
 
@@ -43,6 +43,22 @@ pub(super) fn for_each_texture(m: &mut Material, f: &mut impl FnMut(&mut Texture
                 &mut m.flatness,
                 &mut m.clearcoat,
                 &mut m.clearcoat_gloss,
+            ] {
+                f(t);
+            }
+        }
+        Bsdf::PrincipledThin(m) => {
+            for t in [
+                &mut m.base_color,
+                &mut m.roughness,
+                &mut m.anisotropic,
+                &mut m.spec_trans,
+                &mut m.spec_tint,
+                &mut m.sheen,
+                &mut m.sheen_tint,
+                &mut m.flatness,
+                &mut m.diff_trans,
+                &mut m.eta,
             ] {
                 f(t);
             }
@@ -163,6 +179,7 @@ impl<'a> Builder<'a> {
                 plain(Bsdf::Plastic(Plastic { distribution, eta, diffuse_reflectance, specular_reflectance, nonlinear }))
             }
             "principled" => plain(Bsdf::Principled(self.principled(&p)?)),
+            "principledthin" => plain(Bsdf::PrincipledThin(self.principled_thin(&p)?)),
             other => {
                 return Err(e.err(format!(
                     "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
@@ -335,7 +352,7 @@ impl<'a> Builder<'a> {
     /// 1 becomes 1.001).
     fn principled(&mut self, p: &Props<'a>) -> Result<Principled, SceneError> {
         let base_color = self.texture(p, "base_color", TexMode::Rgb, 0.5)?;
-        let mut scalar = |name: &str, default: f32| self.principled_scalar(p, name, default);
+        let mut scalar = |name: &str, default: f32| self.principled_scalar(p, name, default, 1.0);
         let roughness = scalar("roughness", 0.5)?;
         let anisotropic = scalar("anisotropic", 0.0)?;
         let metallic = scalar("metallic", 0.0)?;
@@ -370,13 +387,7 @@ impl<'a> Builder<'a> {
                 eta_from_specular(if transmissive && specular == 0.0 { 1e-3 } else { specular })
             }
         };
-        let rate = |name: &str| -> Result<f32, SceneError> {
-            let v = p.float_or(name, 1.0)?;
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(p.plugin.err(format!("{what}: \"{name}\" must not be negative")));
-            }
-            Ok(v)
-        };
+        let rate = |name: &str| sampling_rate(p, name);
         let sampling_rates = SamplingRates {
             diffuse: rate("diffuse_reflectance_sampling_rate")?,
             specular: rate("main_specular_sampling_rate")?,
@@ -399,21 +410,71 @@ impl<'a> Builder<'a> {
         })
     }
 
-    /// A scalar parameter of `principled`: a float (a constant colour counts by its
-    /// luminance) or a texture read as grey (Mitsuba's `eval_1`); a constant outside [0, 1] is
-    /// clamped by the model, with a warning.
-    fn principled_scalar(&mut self, p: &Props<'a>, name: &str, default: f32) -> Result<Texture, SceneError> {
+    /// Mitsuba 3's `principledthin`: its parameters and defaults (`eta` 1.5, float or texture;
+    /// `diff_trans` in [0, 2]).
+    fn principled_thin(&mut self, p: &Props<'a>) -> Result<PrincipledThin, SceneError> {
+        let base_color = self.texture(p, "base_color", TexMode::Rgb, 0.5)?;
+        let mut scalar = |name: &str, default: f32, max: f32| self.principled_scalar(p, name, default, max);
+        let roughness = scalar("roughness", 0.5, 1.0)?;
+        let anisotropic = scalar("anisotropic", 0.0, 1.0)?;
+        let spec_trans = scalar("spec_trans", 0.0, 1.0)?;
+        let spec_tint = scalar("spec_tint", 0.0, 1.0)?;
+        let sheen = scalar("sheen", 0.0, 1.0)?;
+        let sheen_tint = scalar("sheen_tint", 0.0, 1.0)?;
+        let flatness = scalar("flatness", 0.0, 1.0)?;
+        let diff_trans = scalar("diff_trans", 0.0, 2.0)?;
+        let eta = scalar("eta", 1.5, f32::INFINITY)?;
+        if let Texture::Constant(c) = eta {
+            if !(c.x > 0.0) {
+                let at = p.get("eta").map_or(p.plugin, |prop| prop.elem);
+                return Err(at.err(format!("{}: \"eta\" must be positive", p.plugin.describe())));
+            }
+        }
+        let sampling_rates = ThinSamplingRates {
+            specular_reflection: sampling_rate(p, "specular_reflectance_sampling_rate")?,
+            specular_transmission: sampling_rate(p, "specular_transmittance_sampling_rate")?,
+            diffuse_reflection: sampling_rate(p, "diffuse_reflectance_sampling_rate")?,
+            diffuse_transmission: sampling_rate(p, "diffuse_transmittance_sampling_rate")?,
+        };
+        Ok(PrincipledThin {
+            base_color,
+            roughness,
+            anisotropic,
+            spec_trans,
+            spec_tint,
+            sheen,
+            sheen_tint,
+            flatness,
+            diff_trans,
+            eta,
+            sampling_rates,
+        })
+    }
+
+    /// A scalar parameter of `principled` / `principledthin`: a float (a constant colour counts
+    /// by its luminance) or a texture read as grey (Mitsuba's `eval_1`); a constant above `max`
+    /// is clamped by the model, with a warning.
+    fn principled_scalar(&mut self, p: &Props<'a>, name: &str, default: f32, max: f32) -> Result<Texture, SceneError> {
         let tex = self.texture(p, name, TexMode::Luminance, default)?;
         Ok(match tex {
             Texture::Constant(c) => {
-                let v = luminance(c);
-                if v > 1.0 {
+                let v = if c.x == c.y && c.y == c.z { c.x } else { luminance(c) };
+                if v > max {
                     let at = p.get(name).map_or(p.plugin, |prop| prop.elem);
-                    self.warnings.push(at.diag(format!("{}: \"{name}\" = {v} is clamped to 1", p.plugin.describe())));
+                    self.warnings.push(at.diag(format!("{}: \"{name}\" = {v} is clamped to {max}", p.plugin.describe())));
                 }
                 Texture::Constant(Rgb::splat(v))
             }
             t => t,
         })
     }
+}
+
+/// A lobe sampling rate of `principled` / `principledthin` (default 1, not negative).
+fn sampling_rate(p: &Props, name: &str) -> Result<f32, SceneError> {
+    let v = p.float_or(name, 1.0)?;
+    if !(v >= 0.0 && v.is_finite()) {
+        return Err(p.plugin.err(format!("{}: \"{name}\" must not be negative", p.plugin.describe())));
+    }
+    Ok(v)
 }

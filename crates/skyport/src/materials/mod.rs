@@ -30,7 +30,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
-pub use principled::{eta_from_specular, Principled, SamplingRates};
+pub use principled::{eta_from_specular, Principled, PrincipledThin, SamplingRates, ThinSamplingRates};
 pub use texture::{Bitmap, Texture};
 
 /// Index of a material in the scene's material list.
@@ -89,6 +89,8 @@ pub enum Bsdf {
     /// The Disney BSDF (`principled`): diffuse, sheen, GGX specular reflection and
     /// transmission, clearcoat.
     Principled(Principled),
+    /// The Disney BSDF for thin sheets (`principledthin`): the same from both faces.
+    PrincipledThin(PrincipledThin),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -187,7 +189,7 @@ impl Material {
         match &self.bsdf {
             Bsdf::Conductor(m) => m.distribution.is_some(),
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => false,
-            Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::Principled(_) => true,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::Principled(_) | Bsdf::PrincipledThin(_) => true,
         }
     }
 
@@ -228,11 +230,11 @@ fn flip_z(v: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
-    /// Dielectrics (and a transmissive `principled`) scatter from both faces by construction
+    /// Dielectrics (and a transmissive `principled`, and `principledthin`) scatter from both faces by construction
     /// and are never flipped.
     fn is_inherently_two_sided(&self) -> bool {
         match self {
-            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => true,
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::PrincipledThin(_) => true,
             Bsdf::Principled(m) => m.has_transmission(),
             _ => false,
         }
@@ -249,6 +251,7 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
             Bsdf::Plastic(m) => m.eval(uv, wo, wi),
             Bsdf::Principled(m) => m.eval(uv, wo, wi),
+            Bsdf::PrincipledThin(m) => m.eval(uv, wo, wi),
         }
     }
 
@@ -260,6 +263,7 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
             Bsdf::Principled(m) => m.pdf(uv, wo, wi),
+            Bsdf::PrincipledThin(m) => m.pdf(uv, wo, wi),
         }
     }
 
@@ -271,6 +275,7 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Principled(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::PrincipledThin(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }

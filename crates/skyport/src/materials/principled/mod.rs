@@ -25,6 +25,7 @@
 //! so sample weights are `eval / pdf`.
 
 mod lobes;
+mod thin;
 
 use std::f32::consts::FRAC_1_PI;
 
@@ -39,6 +40,7 @@ use lobes::{
     smith_ggx1, tint_colour, Gtr1,
 };
 pub use lobes::eta_from_specular;
+pub use thin::{PrincipledThin, ThinSamplingRates};
 
 /// Masking roughness of the clearcoat (Burley 2012, §5.5: "a fixed roughness of 0.25").
 const CLEARCOAT_MASKING_ALPHA: f32 = 0.25;
