@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{integrate_over_sphere, ChiSquareTest};
 use portal_sampling::rng::Pcg32;
-use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Principled, SamplingRates, Texture, ThinDielectric};
+use skyport::materials::{conductor_ior, Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Principled, PrincipledThin, SamplingRates, Texture, ThinDielectric, ThinSamplingRates};
 use skyport::Rgb;
 
 // ---------------------------------------------------------------------------------------------
@@ -42,7 +42,7 @@ fn flip(v: Vec3) -> Vec3 {
 /// Family-wise significance level; each test uses the Šidák-corrected level.
 const SIGNIFICANCE: f64 = 0.01;
 /// Number of chi-square tests in this file (for the Šidák correction).
-const CHI2_TESTS: usize = 75;
+const CHI2_TESTS: usize = 87;
 /// Non-delta samples per chi-square test.
 const CHI2_SAMPLES: usize = 1_000_000;
 
@@ -315,6 +315,60 @@ fn principled_transmissive() -> Vec<(String, Material)> {
     ]
 }
 
+/// A `principledthin` material (inherently two-sided): base colour (0.8, 0.5, 0.3),
+/// roughness 0.5, η = 1.5 and every other parameter at Mitsuba's default, then `edit`.
+fn principled_thin(edit: impl FnOnce(&mut PrincipledThin)) -> Material {
+    let mut p = PrincipledThin {
+        base_color: Texture::Constant(Rgb::new(0.8, 0.5, 0.3)),
+        roughness: grey(0.5),
+        anisotropic: grey(0.0),
+        spec_trans: grey(0.0),
+        spec_tint: grey(0.0),
+        sheen: grey(0.0),
+        sheen_tint: grey(0.0),
+        flatness: grey(0.0),
+        diff_trans: grey(0.0),
+        eta: grey(1.5),
+        sampling_rates: ThinSamplingRates::default(),
+    };
+    edit(&mut p);
+    material(Bsdf::PrincipledThin(p), false)
+}
+
+/// `principledthin` settings: a leaf (diffuse transmission, sheen, a little specular sheet)
+/// and a rough anisotropic pane with non-default sampling rates.
+fn principled_thin_materials() -> Vec<(String, Material)> {
+    vec![
+        (
+            "principledthin leaf".into(),
+            principled_thin(|p| {
+                p.roughness = grey(0.6);
+                p.spec_trans = grey(0.3);
+                p.spec_tint = grey(0.5);
+                p.diff_trans = grey(1.2);
+                p.sheen = grey(0.6);
+                p.flatness = grey(0.4);
+            }),
+        ),
+        (
+            "principledthin pane".into(),
+            principled_thin(|p| {
+                p.roughness = grey(0.35);
+                p.anisotropic = grey(0.5);
+                p.spec_trans = grey(0.9);
+                p.diff_trans = grey(0.4);
+                p.eta = grey(1.33);
+                p.sampling_rates = ThinSamplingRates {
+                    specular_reflection: 0.5,
+                    specular_transmission: 2.0,
+                    diffuse_reflection: 1.5,
+                    diffuse_transmission: 0.7,
+                };
+            }),
+        ),
+    ]
+}
+
 /// The roughness settings of the microfacet tests (incl. anisotropic ones).
 const ROUGHNESS: [(f32, f32); 4] = [(0.1, 0.1), (0.3, 0.3), (0.7, 0.7), (0.1, 0.4)];
 
@@ -417,6 +471,34 @@ fn chi2_principled_transmissive() {
         for (i, wo) in front_directions().into_iter().enumerate() {
             check_sampling(&name, &m, wo, 600 + 10 * k as u64 + i as u64);
             check_sampling(&format!("{name} (inside)"), &m, flip(wo), 650 + 10 * k as u64 + i as u64);
+        }
+    }
+}
+
+/// The thin sheet from both faces: reflection, specular and diffuse transmission together.
+#[test]
+fn chi2_principled_thin() {
+    for (k, (name, m)) in principled_thin_materials().into_iter().enumerate() {
+        for (i, wo) in front_directions().into_iter().enumerate() {
+            check_sampling(&name, &m, wo, 700 + 10 * k as u64 + i as u64);
+            check_sampling(&format!("{name} (behind)"), &m, flip(wo), 750 + 10 * k as u64 + i as u64);
+        }
+    }
+}
+
+#[test]
+fn principled_thin_consistency_and_symmetry() {
+    let uv = Vec2::new(0.3, 0.7);
+    for (k, (name, m)) in principled_thin_materials().into_iter().enumerate() {
+        assert!(m.has_smooth_component() && m.has_transmission(), "{name}");
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            check_consistency(&name, &m, wo, 9200 + 10 * k as u64 + j as u64);
+            check_consistency(&format!("{name} (behind)"), &m, flip(wo), 9300 + 10 * k as u64 + j as u64);
+            // The same response from the other face: f(-wo, -wi) = f(wo, wi).
+            for wi in [dir(20.0, 1.0), flip(dir(50.0, 4.0))] {
+                assert_eq!(m.eval(uv, wo, wi), m.eval(uv, -wo, -wi), "{name}");
+                assert_eq!(m.pdf(uv, wo, wi), m.pdf(uv, -wo, -wi), "{name}");
+            }
         }
     }
 }
@@ -550,6 +632,25 @@ fn no_nan_or_inf_anywhere() {
         p.sampling_rates = SamplingRates { diffuse: 0.0, specular: 0.0, clearcoat: 0.0 };
     }));
     mats.push(extreme("principled eta 0", |p| p.eta = 0.0));
+    mats.extend(principled_thin_materials());
+    let thin = |name: &str, edit: fn(&mut PrincipledThin)| (name.to_string(), principled_thin(edit));
+    mats.push(thin("principledthin eta 0", |p| p.eta = grey(0.0)));
+    mats.push(thin("principledthin eta 0.3 roughness 0", |p| {
+        p.eta = grey(0.3);
+        p.roughness = grey(0.0);
+        p.spec_trans = grey(1.0);
+    }));
+    mats.push(thin("principledthin out of range", |p| {
+        p.diff_trans = grey(7.0);
+        p.spec_trans = grey(f32::NAN);
+        p.anisotropic = grey(-3.0);
+        p.sampling_rates = ThinSamplingRates {
+            specular_reflection: 0.0,
+            specular_transmission: 0.0,
+            diffuse_reflection: 0.0,
+            diffuse_transmission: 0.0,
+        };
+    }));
     let mut rng = seeded(99);
     let mut dirs = vec![
         Vec3::Z,
@@ -715,6 +816,37 @@ fn principled_energy_bounded() {
                     "{name}, wo = {w}: albedo {a} (standard error {se}) exceeds 1"
                 );
                 // Not black either: a grazing view of smooth diffuse still reflects half.
+                assert!(a.min_element() > 0.3, "{name}, wo = {w}: albedo {a}");
+            }
+        }
+    }
+    // principledthin: a white pane whose transmission has the reflection's roughness (the
+    // scale 0.65 η - 0.35 is 1 at η = 27/13), so that F + (1 - F) covers one GGX lobe, and a
+    // white smooth-diffuse sheet transmitting half, (1 - t) f_d + t ≤ 1.
+    let thin_mats = [
+        (
+            "white thin pane",
+            principled_thin(|p| {
+                p.base_color = white();
+                p.spec_trans = grey(1.0);
+                p.roughness = grey(0.4);
+                p.eta = grey(27.0 / 13.0);
+            }),
+        ),
+        (
+            "white thin diffuse",
+            principled_thin(|p| {
+                p.base_color = white();
+                p.roughness = grey(0.0);
+                p.diff_trans = grey(1.0);
+            }),
+        ),
+    ];
+    for (i, (name, m)) in thin_mats.iter().enumerate() {
+        for (j, wo) in front_directions().into_iter().enumerate() {
+            for w in [wo, flip(wo)] {
+                let (a, se) = albedo(m, w, 200_000, 9900 + 10 * i as u64 + j as u64, weight);
+                assert!((a - 4.0 * se).max_element() <= 1.0, "{name}, wo = {w}: albedo {a} ± {se} exceeds 1");
                 assert!(a.min_element() > 0.3, "{name}, wo = {w}: albedo {a}");
             }
         }
