@@ -66,7 +66,7 @@ fn defaults_and_adjustments() {
 fn errors_and_warnings_name_the_line() {
     let text = "<bsdf version=\"3.0.0\" type=\"principled\">\n    <float name=\"eta\" value=\"1.4\"/>\n    <float name=\"specular\" value=\"0.3\"/>\n</bsdf>\n";
     let (path, l) = load("both", text);
-    let e = l.err().expect("eta and specular together are an error").0;
+    let e = l.expect_err("eta and specular together are an error").0;
     assert_eq!((e.file.as_path(), e.line), (path.as_path(), Some(3)));
     assert!(e.message.contains("either \"eta\" or \"specular\""), "{}", e.message);
 
@@ -89,6 +89,6 @@ fn errors_and_warnings_name_the_line() {
 
     let text = "<bsdf version=\"3.0.0\" type=\"principledthin\">\n    <float name=\"diff_trans\" value=\"3\"/>\n    <float name=\"eta\" value=\"-1\"/>\n</bsdf>\n";
     let (_, l) = load("thin-eta", text);
-    let e = l.err().expect("negative eta").0;
+    let e = l.expect_err("negative eta").0;
     assert!(e.message.contains("must not be negative") && e.line == Some(3), "{e:?}");
 }

@@ -369,7 +369,7 @@ impl<'a> Builder<'a> {
             (Some(_), Some(s)) => return Err(s.elem.err(format!("{what}: give either \"eta\" or \"specular\", not both"))),
             (Some(prop), None) => {
                 let eta = p.float_value(prop)?;
-                if !(eta > 0.0) {
+                if eta.is_nan() || eta <= 0.0 {
                     return Err(prop.elem.err(format!("{what}: \"eta\" must be positive")));
                 }
                 if transmissive && eta == 1.0 {
@@ -425,7 +425,7 @@ impl<'a> Builder<'a> {
         let diff_trans = scalar("diff_trans", 0.0, 2.0)?;
         let eta = scalar("eta", 1.5, f32::INFINITY)?;
         if let Texture::Constant(c) = eta {
-            if !(c.x > 0.0) {
+            if c.x.is_nan() || c.x <= 0.0 {
                 let at = p.get("eta").map_or(p.plugin, |prop| prop.elem);
                 return Err(at.err(format!("{}: \"eta\" must be positive", p.plugin.describe())));
             }
