@@ -20,6 +20,8 @@ mod ior;
 mod microfacet;
 mod plastic;
 mod principled;
+mod quadrature;
+mod special_functions;
 pub mod texture;
 
 use glam::{Vec2, Vec3};
