@@ -106,6 +106,9 @@ fn check_case(name: &str) -> Vec<String> {
     };
     let mut failures = Vec::new();
     let (mut worst_value, mut worst_pdf, mut worst_albedo) = (0.0f64, 0.0f64, 0.0f64);
+    // A viewer from which Mitsuba's sampler never succeeds (behind a one-sided BSDF) has no
+    // meaningful pdf: Mitsuba's `principled` returns a density there that nothing samples.
+    let unsampled = |wo: Vec3| fixture.albedos.iter().any(|&(w, a, _)| w == wo && a == DVec3::ZERO);
     let rel = |a: f64, b: f64| if a.max(b).abs() > 1e-4 { (a - b).abs() / a.abs().max(b.abs()) } else { 0.0 };
     for &(wo, wi, value, pdf) in &fixture.evals {
         let ours = material.eval(fixture.uv, wo, wi).as_dvec3();
@@ -119,7 +122,7 @@ fn check_case(name: &str) -> Vec<String> {
         // Mitsuba's microfacet lobes report the density of samples it then discards (mirror
         // directions below the surface, where the value is zero); ours returns no such samples
         // and density zero there, which MIS never sees (the value is zero).
-        if ours_pdf == 0.0 && value == DVec3::ZERO && wo.z * wi.z < 0.0 {
+        if unsampled(wo) || (ours_pdf == 0.0 && value == DVec3::ZERO && wo.z * wi.z < 0.0) {
             continue;
         }
         worst_pdf = worst_pdf.max(rel(ours_pdf, pdf));

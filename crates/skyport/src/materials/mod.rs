@@ -21,6 +21,7 @@ mod fresnel;
 mod ior;
 mod microfacet;
 mod plastic;
+mod principled;
 mod quadrature;
 pub mod shading;
 mod special_functions;
@@ -36,6 +37,7 @@ pub use dielectric::{Dielectric, ThinDielectric};
 pub use diffuse::Diffuse;
 pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
+pub use principled::{eta_from_specular, Principled, PrincipledThin, SamplingRates, ThinSamplingRates};
 pub use shading::{LocalGeometry, Perturbation, ShadingMap, ShadingPoint};
 pub use texture::{Bitmap, Texture};
 
@@ -94,6 +96,11 @@ pub enum Bsdf {
     Plastic(Plastic),
     /// Linear blend of two nested materials (`blendbsdf`).
     Blend(Blend),
+    /// The Disney BSDF (`principled`): diffuse, sheen, GGX specular reflection and
+    /// transmission, clearcoat.
+    Principled(Principled),
+    /// The Disney BSDF for thin sheets (`principledthin`): the same from both faces.
+    PrincipledThin(PrincipledThin),
 }
 
 /// The shape every BSDF family shares: evaluation, density and sampling in the oriented local
@@ -302,7 +309,7 @@ impl Material {
             Bsdf::Conductor(m) => m.distribution.is_some(),
             Bsdf::Dielectric(m) => m.distribution.is_some(),
             Bsdf::ThinDielectric(_) => false,
-            Bsdf::Diffuse(_) | Bsdf::Plastic(_) => true,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::Principled(_) | Bsdf::PrincipledThin(_) => true,
             Bsdf::Blend(m) => m.has_smooth_component(),
         }
     }
@@ -368,9 +375,14 @@ fn flip_z(v: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
-    /// Dielectrics scatter from both faces by construction and are never flipped.
+    /// Dielectrics (and a transmissive `principled`, and `principledthin`) scatter from both faces by construction
+    /// and are never flipped.
     fn is_inherently_two_sided(&self) -> bool {
-        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
+        match self {
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::PrincipledThin(_) => true,
+            Bsdf::Principled(m) => m.has_transmission(),
+            _ => false,
+        }
     }
 }
 
@@ -384,6 +396,8 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.eval(uv, wo, wi),
             Bsdf::Plastic(m) => m.eval(uv, wo, wi),
             Bsdf::Blend(m) => m.eval(uv, wo, wi),
+            Bsdf::Principled(m) => m.eval(uv, wo, wi),
+            Bsdf::PrincipledThin(m) => m.eval(uv, wo, wi),
         }
     }
 
@@ -395,6 +409,8 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.pdf(uv, wo, wi),
             Bsdf::Plastic(m) => m.pdf(uv, wo, wi),
             Bsdf::Blend(m) => m.pdf(uv, wo, wi),
+            Bsdf::Principled(m) => m.pdf(uv, wo, wi),
+            Bsdf::PrincipledThin(m) => m.pdf(uv, wo, wi),
         }
     }
 
@@ -406,6 +422,8 @@ impl BsdfModel for Bsdf {
             Bsdf::ThinDielectric(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Plastic(m) => m.sample(uv, wo, u_lobe, u),
             Bsdf::Blend(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::Principled(m) => m.sample(uv, wo, u_lobe, u),
+            Bsdf::PrincipledThin(m) => m.sample(uv, wo, u_lobe, u),
         }
     }
 }
