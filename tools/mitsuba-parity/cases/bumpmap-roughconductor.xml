@@ -1,4 +1,5 @@
-<!-- bumpmap over an anisotropic Beckmann conductor: the 4x4 height field (make_maps.py), its bilinear uv gradient scaled by 0.05, on the table's unit parameterisation (dp_du = x, dp_dv = y). -->
+<!-- bumpmap over an anisotropic Beckmann conductor: the 4x4 height field (make_maps.py), its bilinear uv gradient scaled by 0.05, on the table's unit parameterisation (dp_du = x, dp_dv = y).
+     parity-tolerance: 7e-3 (Mitsuba's rational fit of Beckmann's masking, two factors of < 0.35%) -->
 <bsdf version="3.0.0" type="bumpmap">
     <texture type="bitmap">
         <string name="filename" value="height-4x4.exr"/>
