@@ -27,6 +27,8 @@ for name in "$@"; do
     # The case's <bsdf> without its version attribute (the scene carries it); comments dropped.
     bsdf="$(sed -e 's/<!--.*-->//' -e '/<!--/,/-->/d' -e "s/ $version//" "$case_file")"
     scene="$out/$name.xml"
+    # Texture files the case names, beside the scene.
+    find "$here/cases" -maxdepth 1 \( -name "*.png" -o -name "*.exr" \) -exec cp -f {} "$out/" \;
     cat > "$scene" <<XML
 <scene $version>
     <integrator type="path">

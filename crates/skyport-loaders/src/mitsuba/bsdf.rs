@@ -1,7 +1,7 @@
 //! BSDF and texture plugins: `diffuse`, `roughdiffuse` (approximated), `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
-//! `roughplastic`, `blendbsdf`, and the wrappers `twosided`, `mask`, `normalmap` and `bumpmap`;
-//! `bitmap` textures.
+//! `roughplastic`, `principled`, `principledthin`, `blendbsdf`, and the wrappers `twosided`,
+//! `mask`, `normalmap` and `bumpmap`; `bitmap` textures.
 
 use std::sync::Arc;
 
@@ -253,8 +253,8 @@ impl<'a> Builder<'a> {
             other => {
                 return Err(e.err(format!(
                     "unknown or unsupported bsdf type \"{other}\" (supported: diffuse, roughdiffuse, conductor, \
-                     roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic, blendbsdf, \
-                     twosided, mask, normalmap, bumpmap)"
+                     roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic, principled, \
+                     principledthin, blendbsdf, twosided, mask, normalmap, bumpmap)"
                 )))
             }
         };

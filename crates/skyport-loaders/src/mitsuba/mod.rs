@@ -10,9 +10,8 @@
 //! Sobol sampler, others as independent; all with their sample count), integrator `path` (others:
 //! their `max_depth`); shapes `obj`, `ply`, `rectangle`, `cube`, `sphere`; BSDFs `diffuse`,
 //! `roughdiffuse` (as Lambertian), `conductor`, `roughconductor`, `dielectric`,
-//! `roughdielectric`, `thindielectric`, `plastic`, `roughplastic`, `blendbsdf`, `twosided`,
-//! `mask` (`bumpmap`/`normalmap`
-//! ignored with a warning); texture `bitmap`; emitters `constant`, `envmap`, `area`, `portal`
+//! `roughdielectric`, `thindielectric`, `plastic`, `roughplastic`, `principled`,
+//! `principledthin`, `blendbsdf`, `twosided`, `mask`, `normalmap`, `bumpmap`; texture `bitmap`; emitters `constant`, `envmap`, `area`, `portal`
 //! (Mitsuba 3 PR #1953 syntax) and `sunsky` (only replaced through [`LoadOptions::env_override`]).
 
 mod bsdf;
