@@ -23,14 +23,20 @@ fn settings(scene: &Scene, spp: u32, seed: u64, threads: usize) -> RenderSetting
 }
 
 fn furnace_scene(material: Material) -> Scene {
+    sphere_under_white_dome("furnace", 24, 64, material, vec![])
+}
+
+/// A unit sphere of `material` at the origin (with `meshes` of the same material) under a white
+/// dome, seen from z = -4 on a `size`² film.
+fn sphere_under_white_dome(name: &str, size: u32, spp: u32, material: Material, meshes: Vec<MeshDesc>) -> Scene {
     let desc = SceneDescription {
-        source: "furnace".into(),
+        source: name.into(),
         camera: CameraDesc { to_world: look_at(Vec3::new(0.0, 0.0, -4.0), Vec3::ZERO, Vec3::Y), fov_degrees: 35.0, fov_axis: FovAxis::X },
-        film: FilmDesc { width: 24, height: 24, crop: None, filter: FilterDesc::Box },
-        spp: 64,
+        film: FilmDesc { width: size, height: size, crop: None, filter: FilterDesc::Box },
+        spp,
         integrator: IntegratorDesc { max_depth: -1, rr_depth: 5, hide_emitters: false },
         materials: vec![material],
-        meshes: vec![],
+        meshes,
         spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: false, material: 0, emission: None }],
         dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
         portals: vec![],
@@ -38,7 +44,7 @@ fn furnace_scene(material: Material) -> Scene {
         sampler: None,
         warnings: vec![],
     };
-    Scene::build(desc, &BuildOptions::default()).expect("furnace scene builds")
+    Scene::build(desc, &BuildOptions::default()).expect("sphere scene builds")
 }
 
 /// White furnace: a sphere of albedo 1 under a uniform dome of radiance 1 is invisible: every
@@ -217,22 +223,7 @@ fn masked_scene(alpha: f32, with_quad: bool) -> Scene {
     } else {
         vec![]
     };
-    let desc = SceneDescription {
-        source: "mask".into(),
-        camera: CameraDesc { to_world: look_at(Vec3::new(0.0, 0.0, -4.0), Vec3::ZERO, Vec3::Y), fov_degrees: 35.0, fov_axis: FovAxis::X },
-        film: FilmDesc { width: 8, height: 8, crop: None, filter: FilterDesc::Box },
-        spp: 1,
-        integrator: IntegratorDesc { max_depth: -1, rr_depth: 5, hide_emitters: false },
-        materials: vec![black],
-        meshes,
-        spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: false, material: 0, emission: None }],
-        dome: Some(DomeDesc::Constant { radiance: Rgb::ONE }),
-        portals: vec![],
-        portal_weight: None,
-        sampler: None,
-        warnings: vec![],
-    };
-    Scene::build(desc, &BuildOptions::default()).expect("mask scene builds")
+    sphere_under_white_dome("mask", 8, 1, black, meshes)
 }
 
 /// Masks are crossed with probability 1 - opacity at every crossing, on spheres (two
