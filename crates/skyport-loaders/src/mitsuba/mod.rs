@@ -58,19 +58,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneDescription, Scen
     let mut warnings = std::mem::take(&mut ctx.warnings);
     warnings.extend(ctx.unused_cli_params(path));
 
-    let mut b = Builder {
-        ids,
-        warnings,
-        materials: Vec::new(),
-        material_memo: HashMap::new(),
-        building: Vec::new(),
-        default_material: None,
-        textures: TextureRequests::default(),
-        options,
-        scene_dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
-        dome: None,
-        portals: Vec::new(),
-    };
+    let mut b = Builder::new(ids, warnings, options, path);
 
     // Step 1: interpret the XML.
     let mut integrator: Option<(IntegratorDesc, &Elem)> = None;
@@ -197,19 +185,7 @@ pub fn load_bsdf(path: &Path) -> Result<LoadedBsdf, SceneError> {
     let mut ids = Ids::new();
     values::collect_ids(&root, &mut ids)?;
     let options = LoadOptions::default();
-    let mut b = Builder {
-        ids,
-        warnings: std::mem::take(&mut ctx.warnings),
-        materials: Vec::new(),
-        material_memo: HashMap::new(),
-        building: Vec::new(),
-        default_material: None,
-        textures: TextureRequests::default(),
-        options: &options,
-        scene_dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
-        dome: None,
-        portals: Vec::new(),
-    };
+    let mut b = Builder::new(ids, std::mem::take(&mut ctx.warnings), &options, path);
     let id = b.material_id(&root.children[0])?;
     let (images, image_warnings) = std::mem::take(&mut b.textures).load()?;
     b.warnings.extend(image_warnings);
@@ -356,6 +332,23 @@ pub(super) struct Builder<'a> {
 }
 
 impl<'a> Builder<'a> {
+    /// A builder with nothing built yet for the file at `path`.
+    fn new(ids: Ids<'a>, warnings: Vec<Diagnostic>, options: &'a LoadOptions, path: &Path) -> Self {
+        Builder {
+            ids,
+            warnings,
+            materials: Vec::new(),
+            material_memo: HashMap::new(),
+            building: Vec::new(),
+            default_material: None,
+            textures: TextureRequests::default(),
+            options,
+            scene_dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+            dome: None,
+            portals: Vec::new(),
+        }
+    }
+
     /// Resolves a file name written in element `at`: relative to that element's file, then to
     /// the main scene's folder. A missing file is an error naming `at`.
     fn resolve_file(&self, at: &Elem, filename: &str, what: &str) -> Result<PathBuf, SceneError> {
