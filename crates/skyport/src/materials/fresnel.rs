@@ -245,4 +245,16 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn refraction_through_a_microfacet_obeys_snell() {
+        let m = Vec3::new(0.2, -0.1, 1.0).normalize();
+        let w = Vec3::new(-0.5, 0.3, 0.8).normalize();
+        let f = fresnel_dielectric(w.dot(m), 1.5);
+        let t = refract_about(w, m, f.cos_theta_t, f.eta_ti);
+        assert!((t.length() - 1.0).abs() < 1e-5);
+        let sin_i = w.cross(m).length();
+        let sin_t = t.cross(m).length();
+        assert!((sin_i - 1.5 * sin_t).abs() < 1e-5 && t.dot(m) < 0.0);
+    }
 }

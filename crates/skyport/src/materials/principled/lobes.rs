@@ -1,6 +1,6 @@
 //! The pieces of the Disney BSDF that Mitsuba 3's `principled` and `principledthin` share
 //! (Mitsuba's `principledhelpers.h`): Schlick's Fresnel approximation, the principled Fresnel
-//! blend, the GTR1 clearcoat distribution and its masking term, the roughness mapping, and
+//! blend, the GTR1 clearcoat distribution, the roughness mapping, and
 //! the side tests for micro- and macro-surface.
 //!
 //! Local shading frame, z = shading normal. `wo` is the viewer, `wi` the light, as everywhere
@@ -158,26 +158,6 @@ impl Gtr1 {
     }
 }
 
-/// Smith's GGX masking `2 / (1 + sqrt(1 + α² tan²θ))` of direction `v` for microfacet normal
-/// `m` (Walter et al. 2007, eq. 34), zero where `v` sees the back of `m`: the clearcoat's
-/// masking term with the fixed α = 0.25 (Burley 2012, §5.5).
-pub(super) fn smith_ggx1(v: Vec3, m: Vec3, alpha: f32) -> f32 {
-    if v.dot(m) * v.z <= 0.0 {
-        return 0.0;
-    }
-    if v.z == 1.0 {
-        return 1.0;
-    }
-    let cos2 = v.z * v.z;
-    let tan2 = (1.0 - cos2) / cos2;
-    let g = 2.0 / (1.0 + (1.0 + alpha * alpha * tan2).sqrt());
-    if g.is_finite() {
-        g
-    } else {
-        0.0
-    }
-}
-
 /// True when the microfacet `m` (upper hemisphere) is seen from the viewer's side by `wo`
 /// and, for reflection, by `wi` from the same side, for refraction from the other
 /// (Walter et al. 2007, the χ⁺ factors of eq. 23; Mitsuba 3 `mac_mic_compatibility`).
@@ -185,14 +165,6 @@ pub(super) fn smith_ggx1(v: Vec3, m: Vec3, alpha: f32) -> f32 {
 pub(super) fn facing(m: Vec3, wo: Vec3, wi: Vec3, reflection: bool) -> bool {
     let m = if wo.z < 0.0 { -m } else { m };
     wo.dot(m) > 0.0 && if reflection { wi.dot(m) > 0.0 } else { wi.dot(m) < 0.0 }
-}
-
-/// The direction refracted from `w` through the microfacet `m`, given the signed
-/// `cos_theta_t` and `eta_ti` of [`crate::materials::fresnel`]'s `fresnel_dielectric` for
-/// `w·m`: `(η_ti (w·m) + cos θt) m - η_ti w` (Walter et al. 2007, eq. 40).
-#[inline]
-pub(super) fn refract_about(w: Vec3, m: Vec3, cos_theta_t: f32, eta_ti: f32) -> Vec3 {
-    m * (w.dot(m) * eta_ti + cos_theta_t) - w * eta_ti
 }
 
 /// The relative index of refraction for a `specular` value: the inverse of Burley's
@@ -245,17 +217,5 @@ mod tests {
         let (ax, ay) = main_alphas(0.5, 1.0);
         assert!((ax - 0.25 / 0.1_f32.sqrt()).abs() < 1e-6 && (ay - 0.25 * 0.1_f32.sqrt()).abs() < 1e-6);
         assert_eq!(main_alphas(0.0, 0.5), (1e-3, 1e-3));
-    }
-
-    #[test]
-    fn refraction_through_a_microfacet_obeys_snell() {
-        let m = Vec3::new(0.2, -0.1, 1.0).normalize();
-        let w = Vec3::new(-0.5, 0.3, 0.8).normalize();
-        let f = crate::materials::fresnel::fresnel_dielectric(w.dot(m), 1.5);
-        let t = refract_about(w, m, f.cos_theta_t, f.eta_ti);
-        assert!((t.length() - 1.0).abs() < 1e-5);
-        let sin_i = w.cross(m).length();
-        let sin_t = t.cross(m).length();
-        assert!((sin_i - 1.5 * sin_t).abs() < 1e-5 && t.dot(m) < 0.0);
     }
 }

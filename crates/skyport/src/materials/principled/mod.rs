@@ -32,18 +32,17 @@ use std::f32::consts::FRAC_1_PI;
 use glam::{Vec2, Vec3};
 use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 
-use super::fresnel::{fresnel_dielectric, reflect_about};
+use super::fresnel::{fresnel_dielectric, reflect_about, refract_about};
 use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, MicrofacetKind, Texture};
 use crate::Rgb;
 use lobes::{
-    clearcoat_alpha, facing, lerp, main_alphas, principled_fresnel, refract_about, schlick, schlick_weight,
-    smith_ggx1, tint_colour, Gtr1,
+    clearcoat_alpha, facing, lerp, main_alphas, principled_fresnel, schlick, schlick_weight, tint_colour, Gtr1,
 };
 pub use lobes::eta_from_specular;
 pub use thin::{PrincipledThin, ThinSamplingRates};
 
-/// Masking roughness of the clearcoat (Burley 2012, §5.5: "a fixed roughness of 0.25").
-const CLEARCOAT_MASKING_ALPHA: f32 = 0.25;
+/// The clearcoat's masking: Smith GGX with "a fixed roughness of 0.25" (Burley 2012, §5.5).
+const CLEARCOAT_MASKING: Microfacet = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.25, alpha_v: 0.25 };
 
 /// Mitsuba 3's `principled` BSDF. Scalar parameters are grey textures (their first channel is
 /// read) and are clamped to [0, 1] where they are evaluated, as the model defines them there.
@@ -241,7 +240,7 @@ impl BsdfModel for Principled {
         if p.clearcoat > 0.0 && reflection_ok {
             let f_cc = schlick(Rgb::splat(0.04), wo.dot(h), self.eta).x;
             let d_cc = Gtr1::new(p.clearcoat_alpha).d(h);
-            let g_cc = smith_ggx1(wo, h, CLEARCOAT_MASKING_ALPHA) * smith_ggx1(wi, h, CLEARCOAT_MASKING_ALPHA);
+            let g_cc = CLEARCOAT_MASKING.g(wo, wi, h);
             value += Rgb::splat(0.25 * p.clearcoat * f_cc * d_cc * g_cc * cos_i.abs());
         }
         let cos_d = h.dot(wi);
