@@ -16,7 +16,7 @@ use portal_sampling::warp::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect, reflect_about};
+use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect, reflect_about, refract_about};
 use super::microfacet::half_vector;
 use super::quadrature::gauss_legendre;
 use super::{is_positive_finite, BsdfModel, BsdfSample, Microfacet, Texture};
@@ -79,14 +79,13 @@ struct Coating {
 }
 
 /// `E[g(m)]` over the visible normals `m` seen from `wo` (density `D_wo(m) = G1(wo, m)
-/// max(0, wo·m) D(m) / cos θo`, Heitz 2018 eq. 1), by an `n`² Gauss-Legendre rule over the
-/// visible-normal sampler's unit square (Mitsuba 3's `eval_reflectance` /
-/// `eval_transmittance`, which use the same parameterisation of the square).
-fn visible_normal_mean(distribution: &Microfacet, wo: Vec3, n: usize, g: impl Fn(Vec3) -> f32) -> f32 {
-    let rule = gauss_legendre(n);
+/// max(0, wo·m) D(m) / cos θo`, Heitz 2018 eq. 1), by the product of the Gauss-Legendre
+/// `rule` with itself over the visible-normal sampler's unit square (Mitsuba 3's
+/// `eval_reflectance` / `eval_transmittance`, which use the same parameterisation of the square).
+fn visible_normal_mean(distribution: &Microfacet, wo: Vec3, rule: &[(f64, f64)], g: impl Fn(Vec3) -> f32) -> f32 {
     let mut sum = 0.0f64;
-    for &(x, wx) in &rule {
-        for &(y, wy) in &rule {
+    for &(x, wx) in rule {
+        for &(y, wy) in rule {
             let u = Vec2::new((0.5 * x + 0.5) as f32, (0.5 * y + 0.5) as f32);
             let Some((m, _)) = distribution.sample_normal(wo, u) else { continue };
             let w = g(m);
@@ -110,8 +109,8 @@ fn nodes(eta: f32) -> usize {
 
 /// Directional albedo of a rough dielectric interface's reflection lobe seen from `wo`:
 /// `E[F(wo·m) G1(wr, m)]` over visible normals, `wr` the mirror direction about `m`.
-fn reflection_albedo(distribution: &Microfacet, wo: Vec3, eta: f32) -> f32 {
-    visible_normal_mean(distribution, wo, nodes(eta), |m| {
+fn reflection_albedo(distribution: &Microfacet, wo: Vec3, eta: f32, rule: &[(f64, f64)]) -> f32 {
+    visible_normal_mean(distribution, wo, rule, |m| {
         let wr = reflect_about(wo, m);
         if wr.z <= 0.0 {
             return 0.0;
@@ -123,12 +122,11 @@ fn reflection_albedo(distribution: &Microfacet, wo: Vec3, eta: f32) -> f32 {
 /// Directional albedo of a rough dielectric interface's transmission lobe seen from `wo`:
 /// `E[(1 - F(wo·m)) G1(wt, m)]` over visible normals, `wt` the refracted direction
 /// (Walter et al. 2007, eq. 40 integrated; Mitsuba 3's `eval_transmittance`).
-fn transmission_albedo(distribution: &Microfacet, wo: Vec3, eta: f32) -> f32 {
-    visible_normal_mean(distribution, wo, nodes(eta), |m| {
+fn transmission_albedo(distribution: &Microfacet, wo: Vec3, eta: f32, rule: &[(f64, f64)]) -> f32 {
+    visible_normal_mean(distribution, wo, rule, |m| {
         let cos_om = wo.dot(m);
         let f = fresnel_dielectric(cos_om, eta);
-        // Snell's law about m: wt = -eta_ti wo + (eta_ti cos - cos_t_abs) m with the sign of cos_t.
-        let wt = m * (cos_om * f.eta_ti + f.cos_theta_t) - wo * f.eta_ti;
+        let wt = refract_about(wo, m, f.cos_theta_t, f.eta_ti);
         if wt.z * wo.z >= 0.0 {
             return 0.0;
         }
@@ -145,15 +143,16 @@ impl Coating {
             Some(d) if eta_ok => {
                 let mu = |i: usize| (i as f32 / (TRANSMITTANCE_RES - 1) as f32).max(1e-6);
                 let dir = |mu: f32| Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
-                let nodes: Vec<(f32, f64)> = (0..TRANSMITTANCE_RES)
+                let (outside, inside) = (gauss_legendre(nodes(eta)), gauss_legendre(nodes(1.0 / eta)));
+                let (t, internal): (Vec<f32>, Vec<f64>) = (0..TRANSMITTANCE_RES)
                     .into_par_iter()
-                    .map(|i| (transmission_albedo(&d, dir(mu(i)), eta), f64::from(reflection_albedo(&d, dir(mu(i)), 1.0 / eta) * mu(i))))
-                    .collect();
-                let mut t = [0.0f32; TRANSMITTANCE_RES];
-                for (ti, node) in t.iter_mut().zip(&nodes) {
-                    *ti = node.0;
-                }
-                let internal: f64 = nodes.iter().map(|n| n.1).sum();
+                    .map(|i| {
+                        let t = transmission_albedo(&d, dir(mu(i)), eta, &outside);
+                        (t, f64::from(reflection_albedo(&d, dir(mu(i)), 1.0 / eta, &inside) * mu(i)))
+                    })
+                    .unzip();
+                let t: [f32; TRANSMITTANCE_RES] = t.try_into().expect("one value per node");
+                let internal: f64 = internal.iter().sum();
                 // Mitsuba 3's rule: twice the mean of R(μ, 1/η) μ over the same 64 nodes.
                 let internal_reflectance = (2.0 * internal / TRANSMITTANCE_RES as f64) as f32;
                 Self { eta, distribution, transmittance: Some(Arc::new(t)), internal_reflectance }
