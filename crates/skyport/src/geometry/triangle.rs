@@ -41,6 +41,13 @@ impl WatertightRay {
         Self { o, kx, ky, kz, sx: d[kx] / dz, sy: d[ky] / dz, sz: 1.0 / dz }
     }
 
+    /// The origin, the axis permutation (kx, ky, kz) and the shear (sx, sy, sz), for a
+    /// vectorised evaluation of the same test.
+    #[inline]
+    pub fn parts(&self) -> (Vec3, [usize; 3], [f32; 3]) {
+        (self.o, [self.kx, self.ky, self.kz], [self.sx, self.sy, self.sz])
+    }
+
     /// Intersects the triangle (p0, p1, p2) for t in (t_min, t_max).
     #[inline]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_min: f32, t_max: f32) -> Option<TriangleIntersection> {

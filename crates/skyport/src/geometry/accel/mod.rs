@@ -10,6 +10,7 @@
 //! `cargo bench -p skyport --bench accel [--features embree]` compares them on Sponza.
 
 mod obvhs;
+mod wide;
 #[cfg(feature = "embree")]
 mod embree;
 
@@ -23,6 +24,7 @@ use super::Ray;
 #[cfg(feature = "embree")]
 pub use self::embree::EmbreeAccel;
 pub use self::obvhs::{ObvhsAccel, ObvhsPreset};
+pub use self::wide::WideBvh;
 
 /// A hit on a triangle of the soup.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +48,8 @@ pub enum AccelKind {
     /// obvhs CWBVH (pure Rust).
     #[default]
     Obvhs,
+    /// skyport's 4-wide SIMD BVH over obvhs's binary build (pure Rust).
+    Bvh4,
     /// Intel Embree 3 (cargo feature `embree`).
     #[cfg(feature = "embree")]
     Embree,
@@ -55,6 +59,7 @@ impl AccelKind {
     /// The backends this build of skyport has, default first.
     pub const AVAILABLE: &'static [AccelKind] = &[
         AccelKind::Obvhs,
+        AccelKind::Bvh4,
         #[cfg(feature = "embree")]
         AccelKind::Embree,
     ];
@@ -63,6 +68,7 @@ impl AccelKind {
     pub fn name(self) -> &'static str {
         match self {
             AccelKind::Obvhs => "obvhs",
+            AccelKind::Bvh4 => "bvh4",
             #[cfg(feature = "embree")]
             AccelKind::Embree => "embree",
         }
@@ -157,6 +163,7 @@ pub fn try_build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> R
             }
             Box::new(accel)
         }
+        AccelKind::Bvh4 => Box::new(WideBvh::new(triangles, masked)?),
         #[cfg(feature = "embree")]
         AccelKind::Embree => Box::new(EmbreeAccel::new(triangles, masked)?),
     })
@@ -181,7 +188,7 @@ mod tests {
 
     fn builders() -> Vec<(&'static str, Builder)> {
         let b: Vec<(&'static str, Builder)> =
-            vec![("obvhs", Box::new(|t, m| Box::new(ObvhsAccel::new(t, m))))];
+            vec![("obvhs", Box::new(|t, m| Box::new(ObvhsAccel::new(t, m)))), ("bvh4", Box::new(|t, m| Box::new(WideBvh::new(t, m).unwrap())))];
         #[cfg(feature = "embree")]
         let b = {
             let mut b = b;
@@ -314,7 +321,21 @@ mod tests {
     fn obvhs_matches_brute_force() {
         let tris = soup(2000, 3);
         let masked: Vec<bool> = (0..tris.len()).map(|i| i % 3 == 0).collect();
-        let accel = ObvhsAccel::new(&tris, &masked);
+        matches_brute_force(&ObvhsAccel::new(&tris, &masked), &tris, &masked);
+    }
+
+    #[test]
+    fn bvh4_matches_brute_force() {
+        for (n, seed) in [(1, 5), (3, 6), (5, 7), (2000, 3), (20_000, 8)] {
+            let tris = soup(n, seed);
+            let masked: Vec<bool> = (0..tris.len()).map(|i| i % 3 == 0).collect();
+            matches_brute_force(&WideBvh::new(&tris, &masked).unwrap(), &tris, &masked);
+        }
+    }
+
+    /// Every closest hit and occlusion answer of `accel` is the brute-force one (the same
+    /// watertight test over every triangle; ties in t are not possible in a random soup).
+    fn matches_brute_force(accel: &dyn Accel, tris: &[[Vec3; 3]], masked: &[bool]) {
         for (ray, t_max) in random_rays(3000, 4) {
             let wray = crate::geometry::triangle::WatertightRay::new(ray.o, ray.d);
             let mut best: Option<TriangleHit> = None;

@@ -1,0 +1,432 @@
+//! skyport's own 4-wide BVH for the CPU: obvhs builds the binary tree (PLOC with
+//! reinsertion), which is collapsed to four children per node (Wald et al. 2008, "Getting
+//! rid of packets"; Dammertz et al. 2008, "Shallow bounding volume hierarchies"). The four
+//! child boxes of a node are stored as SIMD lanes (one `Vec4` per slab plane), so a ray
+//! tests all four with one set of SSE operations; the triangles of a leaf are stored four to
+//! a block, also as lanes, and tested four at a time.
+//!
+//! The triangle test is the watertight one of [`crate::geometry::triangle`], bit for bit: the
+//! SIMD pass evaluates its edge functions and distance with the same float operations in
+//! the same order, and only lanes it cannot reject (inside, within (0, t_max), or an edge
+//! function exactly zero) go through the scalar test, which decides. So this backend
+//! accepts exactly the hits the scalar test accepts.
+
+use std::time::{Duration, Instant};
+
+use glam::{BVec4A, Vec3, Vec3A, Vec4};
+use obvhs::bvh2::Bvh2;
+use obvhs::triangle::Triangle as BvhTriangle;
+use obvhs::BvhBuildParams;
+
+use super::{Accel, AccelError, HitFilter, TriangleHit};
+use crate::geometry::triangle::WatertightRay;
+use crate::geometry::Ray;
+
+/// Deepest tree (levels of 4-wide nodes below the root) the fixed traversal stack holds.
+pub const MAX_DEPTH: u32 = 64;
+/// Each level pushes at most three siblings beside the one it descends into.
+const STACK: usize = 3 * MAX_DEPTH as usize + 4;
+
+/// Child code: a leaf when the top bit is set (first block index above the low four bits,
+/// the block count in them), an inner node's index otherwise.
+const LEAF_BIT: u32 = 1 << 31;
+const EMPTY: u32 = u32::MAX;
+/// Blocks per leaf: the count is stored in four bits.
+const MAX_LEAF_BLOCKS: usize = 15;
+/// Triangles per leaf asked of obvhs's collapse: one block.
+const LEAF_TRIANGLES: u32 = 4;
+const MASKED_BIT: u32 = 1 << 31;
+
+/// Four child boxes as lanes: `planes[2 * axis]` the minima, `planes[2 * axis + 1]` the maxima.
+/// An empty slot has minima +inf and maxima -inf, which every ray misses.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Node {
+    planes: [Vec4; 6],
+    child: [u32; 4],
+}
+
+/// Four triangles as lanes: `p[vertex][axis]`. Unused lanes hold NaN, which no test accepts.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct TriangleBlock {
+    p: [[Vec4; 3]; 3],
+}
+
+/// The 4-wide BVH (see the module docs).
+pub struct WideBvh {
+    nodes: Vec<Node>,
+    blocks: Vec<TriangleBlock>,
+    /// Per block lane: the soup index, with the top bit set when masked (EMPTY when unused).
+    ids: Vec<u32>,
+    depth: u32,
+    build_time: Duration,
+}
+
+/// Per-ray constants of the box test.
+struct BoxRay {
+    o: [Vec4; 3],
+    inv_d: [Vec4; 3],
+    /// Plane index (into `Node::planes`) of the near and far slab of each axis.
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+impl BoxRay {
+    fn new(ray: &Ray) -> Self {
+        // A zero component becomes a tiny positive one, so that (plane - o) * inv_d is never
+        // 0 * inf = NaN; near/far planes follow the sign of that same value.
+        let safe = |d: f32| if d.abs() < 1e-30 { 1e-30 } else { d };
+        let d = [safe(ray.d.x), safe(ray.d.y), safe(ray.d.z)];
+        let o = [ray.o.x, ray.o.y, ray.o.z];
+        let near = [0, 1, 2].map(|a| 2 * a + usize::from(d[a] < 0.0));
+        let far = near.map(|n| n ^ 1);
+        Self { o: o.map(Vec4::splat), inv_d: d.map(|d| Vec4::splat(1.0 / d)), near, far }
+    }
+
+    /// Entry distances of the four children and the mask of those the ray enters before
+    /// `t_max`. The exit distance is enlarged by 2 gamma(3) so that rounding never loses a
+    /// box the ray grazes (pbrt-v4, section 6.8.2).
+    #[inline(always)]
+    fn hit(&self, node: &Node, t_max: f32) -> (Vec4, u32) {
+        let p = &node.planes;
+        let tn = |a: usize| (p[self.near[a]] - self.o[a]) * self.inv_d[a];
+        let tf = |a: usize| (p[self.far[a]] - self.o[a]) * self.inv_d[a];
+        let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
+        let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(t_max)) * Vec4::splat(1.0 + 2.0 * GAMMA3);
+        (t_near, t_near.cmple(t_far).bitmask())
+    }
+}
+
+const GAMMA3: f32 = 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Per-ray constants of the block test: the watertight shear (see [`WatertightRay`]).
+struct BlockRay {
+    o: [Vec4; 3],
+    k: [usize; 3],
+    sx: Vec4,
+    sy: Vec4,
+    sz: Vec4,
+}
+
+impl BlockRay {
+    fn new(w: &WatertightRay) -> Self {
+        let (o, [kx, ky, kz], [sx, sy, sz]) = w.parts();
+        Self { o: [o.x, o.y, o.z].map(Vec4::splat), k: [kx, ky, kz], sx: Vec4::splat(sx), sy: Vec4::splat(sy), sz: Vec4::splat(sz) }
+    }
+
+    /// Lanes of `b` the scalar test may accept below `t_max`: the same operations as
+    /// [`WatertightRay::intersect`] up to its distance, four lanes at once.
+    #[inline(always)]
+    fn candidates(&self, b: &TriangleBlock, t_max: f32) -> u32 {
+        let [kx, ky, kz] = self.k;
+        let rel = |v: usize, axis: usize| b.p[v][axis] - self.o[axis];
+        let (a_x, a_y, a_z) = (rel(0, kx), rel(0, ky), rel(0, kz));
+        let (b_x, b_y, b_z) = (rel(1, kx), rel(1, ky), rel(1, kz));
+        let (c_x, c_y, c_z) = (rel(2, kx), rel(2, ky), rel(2, kz));
+        let ax = a_x - self.sx * a_z;
+        let ay = a_y - self.sy * a_z;
+        let bx = b_x - self.sx * b_z;
+        let by = b_y - self.sy * b_z;
+        let cx = c_x - self.sx * c_z;
+        let cy = c_y - self.sy * c_z;
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        // Exactly zero edge functions are redone in double precision by the scalar test.
+        let any_zero = u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero);
+        let inside = (u.cmpge(zero) & v.cmpge(zero) & w.cmpge(zero)) | (u.cmple(zero) & v.cmple(zero) & w.cmple(zero));
+        let det = u + v + w;
+        let t_scaled = u * (self.sz * a_z) + v * (self.sz * b_z) + w * (self.sz * c_z);
+        let t = t_scaled * (Vec4::ONE / det);
+        let in_range: BVec4A = t.cmpgt(zero) & t.cmplt(Vec4::splat(t_max)) & det.cmpne(zero);
+        (any_zero | (inside & in_range)).bitmask()
+    }
+}
+
+impl WideBvh {
+    /// Builds the tree over `triangles`; `masked[i]` marks triangles whose hits must pass
+    /// the query's filter.
+    pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Self, AccelError> {
+        Self::with_params(triangles, masked, BvhBuildParams::fast_build())
+    }
+
+    /// Builds the tree from obvhs's binary build with `params` (its leaf size is replaced by
+    /// four triangles, one block).
+    pub fn with_params(triangles: &[[Vec3; 3]], masked: &[bool], params: BvhBuildParams) -> Result<Self, AccelError> {
+        assert!(triangles.len() < MASKED_BIT as usize, "too many triangles for 31-bit ids");
+        let start = Instant::now();
+        let mut bvh = Self { nodes: Vec::new(), blocks: Vec::new(), ids: Vec::new(), depth: 0, build_time: Duration::ZERO };
+        if !triangles.is_empty() {
+            let bvh_tris: Vec<BvhTriangle> = triangles
+                .iter()
+                .map(|t| BvhTriangle { v0: Vec3A::from(t[0]), v1: Vec3A::from(t[1]), v2: Vec3A::from(t[2]) })
+                .collect();
+            let params = BvhBuildParams { max_prims_per_leaf: LEAF_TRIANGLES, ..params };
+            let bvh2 = obvhs::bvh2::builder::build_bvh2_from_tris(&bvh_tris, params, &mut Duration::default());
+            let mut builder = Builder { bvh2: &bvh2, triangles, masked, out: &mut bvh };
+            builder.root()?;
+        }
+        bvh.build_time = start.elapsed();
+        Ok(bvh)
+    }
+
+    /// Levels of 4-wide nodes below the root.
+    pub fn depth(&self) -> u32 {
+        self.depth
+    }
+
+    #[inline(always)]
+    fn leaf_hits(
+        &self,
+        code: u32,
+        bray: &BlockRay,
+        wray: &WatertightRay,
+        t_max: f32,
+        filter: HitFilter<'_>,
+        mut accept: impl FnMut(TriangleHit) -> bool,
+    ) -> bool {
+        let first = ((code & !LEAF_BIT) >> 4) as usize;
+        let count = (code & 15) as usize;
+        let mut t_max = t_max;
+        for block in first..first + count {
+            let b = &self.blocks[block];
+            let mut lanes = bray.candidates(b, t_max);
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let slot = 4 * block + lane;
+                let [p0, p1, p2] = b.p.map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]));
+                let Some(h) = wray.intersect(p0, p1, p2, 0.0, t_max) else { continue };
+                let id = self.ids[slot];
+                let hit = TriangleHit { prim: id & !MASKED_BIT, t: h.t, b1: h.b1, b2: h.b2 };
+                if id & MASKED_BIT != 0 && !filter(&hit) {
+                    continue;
+                }
+                if accept(hit) {
+                    return true;
+                }
+                t_max = hit.t;
+            }
+        }
+        false
+    }
+}
+
+impl Accel for WideBvh {
+    fn name(&self) -> &'static str {
+        "skyport-bvh4"
+    }
+
+    fn intersect(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let wray = WatertightRay::new(ray.o, ray.d);
+        let bray = BlockRay::new(&wray);
+        let xray = BoxRay::new(ray);
+        let mut best: Option<TriangleHit> = None;
+        let mut t_best = t_max;
+        let mut stack = Stack::<(u32, f32)>::new((0, 0.0));
+        // A popped entry whose box starts beyond the best hit is skipped; the bound carries
+        // the box test's rounding allowance.
+        let slack = 1.0 + 2.0 * GAMMA3;
+        while let Some((code, t_entry)) = stack.pop() {
+            if t_entry > t_best * slack {
+                continue;
+            }
+            if code & LEAF_BIT != 0 {
+                self.leaf_hits(code, &bray, &wray, t_best, filter, |h| {
+                    t_best = h.t;
+                    best = Some(h);
+                    false
+                });
+                continue;
+            }
+            let node = &self.nodes[code as usize];
+            let (t_near, mut mask) = xray.hit(node, t_best);
+            // Push the entered children far to near, so the nearest is popped first.
+            let mut order = [(0f32, 0u32); 4];
+            let mut n = 0;
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let entry = (t_near[i], node.child[i]);
+                let mut j = n;
+                while j > 0 && order[j - 1].0 < entry.0 {
+                    order[j] = order[j - 1];
+                    j -= 1;
+                }
+                order[j] = entry;
+                n += 1;
+            }
+            for &(t, c) in &order[..n] {
+                stack.push((c, t));
+            }
+        }
+        best
+    }
+
+    fn occluded(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let wray = WatertightRay::new(ray.o, ray.d);
+        let bray = BlockRay::new(&wray);
+        let xray = BoxRay::new(ray);
+        let mut stack = Stack::<u32>::new(0);
+        while let Some(code) = stack.pop() {
+            if code & LEAF_BIT != 0 {
+                if self.leaf_hits(code, &bray, &wray, t_max, filter, |_| true) {
+                    return true;
+                }
+                continue;
+            }
+            let node = &self.nodes[code as usize];
+            let (_, mut mask) = xray.hit(node, t_max);
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                stack.push(node.child[i]);
+            }
+        }
+        false
+    }
+
+    fn build_time(&self) -> Duration {
+        self.build_time
+    }
+}
+
+/// The traversal stack: a fixed array, left uninitialised above its top (a ray's stack is
+/// mostly shallow, and zeroing all of it per ray costs as much as a node test).
+struct Stack<T: Copy> {
+    items: [std::mem::MaybeUninit<T>; STACK],
+    len: usize,
+}
+
+impl<T: Copy> Stack<T> {
+    #[inline(always)]
+    fn new(first: T) -> Self {
+        let mut items = [const { std::mem::MaybeUninit::uninit() }; STACK];
+        items[0].write(first);
+        Self { items, len: 1 }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, item: T) {
+        // The build bounds the depth (MAX_DEPTH), so that STACK entries always suffice.
+        self.items[self.len].write(item);
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<T> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        // SAFETY: entries below `len` were written by `new` or `push`.
+        Some(unsafe { self.items[self.len].assume_init() })
+    }
+}
+
+/// Collapses obvhs's binary tree into [`WideBvh`] nodes, depth first (parents before
+/// children, siblings' subtrees contiguous).
+struct Builder<'a> {
+    bvh2: &'a Bvh2,
+    triangles: &'a [[Vec3; 3]],
+    masked: &'a [bool],
+    out: &'a mut WideBvh,
+}
+
+impl Builder<'_> {
+    fn root(&mut self) -> Result<(), AccelError> {
+        let root = &self.bvh2.nodes[0];
+        if root.prim_count > 0 {
+            // A single leaf: a root node with one child.
+            self.out.nodes.push(empty_node());
+            let code = self.leaf(0);
+            set_child(&mut self.out.nodes[0], 0, self.bvh2, 0, code);
+            return Ok(());
+        }
+        self.inner(0, 0)?;
+        Ok(())
+    }
+
+    /// Emits the 4-wide node for binary inner node `n` at `depth` and returns its index.
+    fn inner(&mut self, n: usize, depth: u32) -> Result<u32, AccelError> {
+        if depth > MAX_DEPTH {
+            return Err(AccelError::TooDeep { depth, max: MAX_DEPTH });
+        }
+        self.out.depth = self.out.depth.max(depth);
+        let nodes = &self.bvh2.nodes;
+        let first = nodes[n].first_index as usize;
+        let mut children = vec![first, first + 1];
+        // Open the largest inner child until there are four (surface-area order, as in
+        // Dammertz et al.'s collapse).
+        while children.len() < 4 {
+            let widest = children
+                .iter()
+                .enumerate()
+                .filter(|(_, &c)| nodes[c].prim_count == 0)
+                .max_by(|a, b| nodes[*a.1].aabb.half_area().total_cmp(&nodes[*b.1].aabb.half_area()));
+            let Some((i, &c)) = widest else { break };
+            let f = nodes[c].first_index as usize;
+            children[i] = f;
+            children.push(f + 1);
+        }
+        let index = self.out.nodes.len();
+        self.out.nodes.push(empty_node());
+        for (slot, &c) in children.iter().enumerate() {
+            let code = if nodes[c].prim_count > 0 { self.leaf(c) } else { self.inner(c, depth + 1)? };
+            set_child(&mut self.out.nodes[index], slot, self.bvh2, c, code);
+        }
+        Ok(index as u32)
+    }
+
+    /// Emits the triangle blocks of binary leaf `n` and returns its child code.
+    fn leaf(&mut self, n: usize) -> u32 {
+        let node = &self.bvh2.nodes[n];
+        let prims = &self.bvh2.primitive_indices[node.first_index as usize..(node.first_index + node.prim_count) as usize];
+        let first = self.out.blocks.len();
+        let count = prims.len().div_ceil(4);
+        // obvhs collapses leaves to at most LEAF_TRIANGLES triangles, one block.
+        assert!(count <= MAX_LEAF_BLOCKS && first + count < 1 << 27, "leaf of {count} blocks at block {first}");
+        for chunk in prims.chunks(4) {
+            let mut block = TriangleBlock { p: [[Vec4::NAN; 3]; 3] };
+            for lane in 0..4 {
+                let Some(&i) = chunk.get(lane) else {
+                    self.out.ids.push(EMPTY);
+                    continue;
+                };
+                let t = self.triangles[i as usize];
+                for (v, p) in t.iter().enumerate() {
+                    for axis in 0..3 {
+                        block.p[v][axis][lane] = p[axis];
+                    }
+                }
+                let masked = self.masked.get(i as usize).copied().unwrap_or(false);
+                self.out.ids.push(if masked { i | MASKED_BIT } else { i });
+            }
+            self.out.blocks.push(block);
+        }
+        LEAF_BIT | ((first as u32) << 4) | count as u32
+    }
+}
+
+fn empty_node() -> Node {
+    let lo = Vec4::INFINITY;
+    let hi = Vec4::NEG_INFINITY;
+    Node { planes: [lo, hi, lo, hi, lo, hi], child: [EMPTY; 4] }
+}
+
+fn set_child(node: &mut Node, slot: usize, bvh2: &Bvh2, n: usize, code: u32) {
+    let b = &bvh2.nodes[n].aabb;
+    for axis in 0..3 {
+        node.planes[2 * axis][slot] = b.min[axis];
+        node.planes[2 * axis + 1][slot] = b.max[axis];
+    }
+    node.child[slot] = code;
+}
