@@ -45,13 +45,14 @@ pub struct PathIntegrator {
 }
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
-struct PrevVertex<'a> {
+struct PrevVertex {
     p: Vec3,
     bsdf_pdf: f32,
     delta: bool,
-    /// The dome techniques there, kept from next-event estimation (computing them again
-    /// for the escaped ray's pdf costs as much, for portal-masked sampling, as sampling).
-    mixture: Option<PointMixture<'a>>,
+    /// Which of the path's two mixture slots holds the dome techniques there, kept from
+    /// next-event estimation (computing them again for the escaped ray's pdf costs as much,
+    /// for portal-masked sampling, as sampling).
+    mixture: Option<usize>,
 }
 
 /// A shading point where next-event estimation runs, as a [`VertexObserver`] sees it
@@ -121,6 +122,10 @@ impl PathIntegrator {
         let mut eta = 1.0f32;
         let mut depth = 0u32;
         let mut prev: Option<PrevVertex> = None;
+        // The dome techniques at this vertex and at the previous one, updated in place (a
+        // mixture holds every portal's view, kilobytes that moving per vertex would copy).
+        let mut mixtures = [PointMixture::empty(), PointMixture::empty()];
+        let mut slot = 0;
         loop {
             counters.rays += 1;
             let show_emitters = depth > 0 || !self.hide_emitters;
@@ -128,7 +133,7 @@ impl PathIntegrator {
                 if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.as_ref(), ray.d))
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.map(|i| &mixtures[i]), ray.d))
                         }
                         _ => 1.0,
                     };
@@ -161,11 +166,15 @@ impl PathIntegrator {
             // used, so that each path consumes its stream in the same pattern.
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
             let mask_seed = sampler.next_u64();
-            let mut mixture = None;
+            let mut kept = None;
             if material.has_smooth_component() {
-                mixture = scene.lights.dome.as_ref().map(|_| self.dome_sampling.at(si.p));
-                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture: mixture.as_ref() });
-                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture.as_ref(), u_light, u_light_extra, u_light2) {
+                if scene.lights.dome.is_some() {
+                    self.dome_sampling.update(&mut mixtures[slot], si.p);
+                    kept = Some(slot);
+                }
+                let mixture = kept.map(|i| &mixtures[i]);
+                observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture });
+                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
@@ -188,7 +197,8 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta, mixture });
+            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
+            slot ^= 1;
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;
 

@@ -244,6 +244,14 @@ pub(crate) struct PointMixture<'a> {
     dome_only: bool,
 }
 
+impl PointMixture<'_> {
+    /// A mixture with no technique (the dome's own sampling alone), to be filled by
+    /// [`DomeSampling::update`].
+    pub(crate) fn empty() -> Self {
+        Self { probabilities: [0.0; MAX_MIXTURE], views: std::array::from_fn(|_| None), dome_only: true }
+    }
+}
+
 impl DomeSampling {
     /// The dome's own sampling.
     pub fn dome() -> Self {
@@ -319,8 +327,15 @@ impl DomeSampling {
 
     /// The techniques at `p`: which can sample there, and their probabilities.
     pub(crate) fn at(&self, p: Vec3) -> PointMixture<'_> {
-        let mut views: [Option<TechniqueView>; MAX_MIXTURE] = std::array::from_fn(|_| None);
-        let mut probabilities = [0.0; MAX_MIXTURE];
+        let mut point = PointMixture::empty();
+        self.update(&mut point, p);
+        point
+    }
+
+    /// [`at`](Self::at), written into `point` (in place: a mixture is large).
+    pub(crate) fn update<'a>(&'a self, point: &mut PointMixture<'a>, p: Vec3) {
+        let PointMixture { probabilities, views, dome_only } = point;
+        *probabilities = [0.0; MAX_MIXTURE];
         for (i, (technique, weight)) in self.members.iter().enumerate() {
             views[i] = technique.view(p);
             if views[i].is_some() {
@@ -328,9 +343,9 @@ impl DomeSampling {
             }
         }
         let total: f32 = probabilities.iter().sum();
-        let dome_only = if total > 0.0 {
+        *dome_only = if total > 0.0 {
             probabilities.iter_mut().for_each(|w| *w /= total);
-            self.members.iter().zip(&probabilities).any(|((t, _), &w)| t.kind() == TechniqueKind::Dome && w == 1.0)
+            self.members.iter().zip(probabilities.iter()).any(|((t, _), &w)| t.kind() == TechniqueKind::Dome && w == 1.0)
         } else {
             // Where no technique can sample, the dome's own sampling takes over.
             if let Some(i) = self.members.iter().position(|(t, _)| t.kind() == TechniqueKind::Dome) {
@@ -338,7 +353,6 @@ impl DomeSampling {
             }
             true
         };
-        PointMixture { probabilities, views, dome_only }
     }
 
     /// Samples member `i` alone at `point` (if it can sample there): the direction and
