@@ -43,8 +43,17 @@ impl Bitmap {
         let fx = x - x0;
         let fy = y - y0;
         let (x0, y0) = (x0 as i64, y0 as i64);
-        let a = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
-        let b = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        let (w, h) = (self.width as i64, self.height as i64);
+        // The four texels; the wrap-around (a division) only where the square crosses an edge.
+        let [t00, t10, t01, t11] = if x0 >= 0 && y0 >= 0 && x0 + 1 < w && y0 + 1 < h {
+            let i = y0 as usize * self.width as usize + x0 as usize;
+            let row = self.width as usize;
+            [self.texels[i], self.texels[i + 1], self.texels[i + row], self.texels[i + row + 1]]
+        } else {
+            [self.texel(x0, y0), self.texel(x0 + 1, y0), self.texel(x0, y0 + 1), self.texel(x0 + 1, y0 + 1)]
+        };
+        let a = t00.lerp(t10, fx);
+        let b = t01.lerp(t11, fx);
         a.lerp(b, fy)
     }
 
