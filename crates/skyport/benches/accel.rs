@@ -24,7 +24,7 @@ use portal_sampling::rng::hash_u64s;
 use portal_sampling::warp::sample_cosine_hemisphere;
 use portal_sampling::{Frame, Pcg32};
 use rayon::prelude::*;
-use skyport::geometry::accel::{Accel, ObvhsAccel, ObvhsPreset, TriangleHit, WideBvh};
+use skyport::geometry::accel::{Accel, ObvhsAccel, ObvhsPreset, TriangleHit, NodeWidth, WideBvh};
 use skyport::geometry::ray::offset_ray_origin;
 use skyport::geometry::Ray;
 use skyport_loaders::mitsuba::{self, LoadOptions};
@@ -206,10 +206,9 @@ fn main() {
         let backends: Vec<(String, Builder)> = vec![
             ("obvhs CWBVH `fast_build` (default)".into(), Box::new(|| Box::new(ObvhsAccel::with_preset(tris, &masked, ObvhsPreset::Fast)))),
             ("obvhs CWBVH `medium_build`".into(), Box::new(|| Box::new(ObvhsAccel::with_preset(tris, &masked, ObvhsPreset::Medium)))),
-            ("skyport BVH4 (SSE)".into(), Box::new(|| Box::new(WideBvh::new(tris, &masked).expect("bvh4")))),
-            ("skyport BVH4 medium".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::medium_build()).expect("bvh4")))),
-            ("skyport BVH4 slow (pre-split)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::slow_build()).expect("bvh4")))),
-            ("skyport BVH4 fast+pre-split".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams { pre_split: true, ..obvhs::BvhBuildParams::fast_build() }).expect("bvh4")))),
+            ("skyport BVH4 (SSE)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Four).expect("bvh4")))),
+            ("skyport BVH8 (AVX2)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Eight).expect("bvh8")))),
+            ("skyport BVH8 medium".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::medium_build(), NodeWidth::Eight).expect("bvh8")))),
         ];
         #[cfg(feature = "embree")]
         let (backends, embree_version) = {

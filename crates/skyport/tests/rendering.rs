@@ -276,3 +276,47 @@ fn masked_black_sphere_transmits_one_minus_opacity_squared() {
     let expected = f64::from((1.0 - alpha) * (1.0 - alpha));
     assert!((mean - expected).abs() < 4.0 * se, "{mean} ± {se}, expected {expected}");
 }
+
+/// Renders `desc` with every accelerator of this build at `spp` (portal solid angle where the
+/// scene has portals) and checks each against obvhs: the backends share the triangle test,
+/// so the paths are the same but where a ray meets two triangles at exactly the same distance
+/// (coincident geometry): at least `identical` of the pixels must be bit for bit the same,
+/// and every 8x8 grid block's mean must agree within 4 combined standard errors.
+fn assert_accelerators_agree(name: &str, desc: SceneDescription, spp: u32, identical: f64) {
+    use skyport::geometry::AccelKind;
+    use skyport::integrator::DomeStrategy;
+    let render_with = |accel: AccelKind| {
+        let scene = Scene::build(desc.clone(), &BuildOptions { accel }).unwrap();
+        let strategy = if scene.portals.is_empty() { DomeStrategy::DOME } else { DomeStrategy::PORTAL_SOLID_ANGLE };
+        common::render_with_strategy(&scene, strategy, spp, 5)
+    };
+    let reference = render_with(AccelKind::Obvhs);
+    for &accel in AccelKind::AVAILABLE.iter().filter(|&&k| k != AccelKind::Obvhs) {
+        let img = render_with(accel);
+        let same = img.pixels.iter().zip(&reference.pixels).filter(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)).count();
+        let share = same as f64 / img.pixels.len() as f64;
+        assert!(share >= identical, "{name}: {accel} renders {share:.4} of the pixels as obvhs does, expected {identical}");
+        for channel in 0..3 {
+            for (k, ((a, sa), (b, sb))) in common::block_means(&img, 8, channel).into_iter().zip(common::block_means(&reference, 8, channel)).enumerate() {
+                let tolerance = 4.0 * (sa * sa + sb * sb).sqrt() + 1e-6 * b.abs();
+                assert!((a - b).abs() <= tolerance, "{name}: {accel} block {k} channel {channel}: {a} vs obvhs {b} (tolerance {tolerance})");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_accelerator_renders_box_room_and_the_demo_as_obvhs_does() {
+    assert_accelerators_agree("box-room", common::box_room::box_room(64, 48), 8, 0.999);
+    assert_accelerators_agree("demo", demo_scene(64, 48), 8, 0.999);
+}
+
+#[test]
+#[ignore = "needs ../shared/scenes"]
+fn every_accelerator_renders_sponza_as_obvhs_does() {
+    let mut desc = mitsuba::load(&common::shared_scenes().join("sponza/scene-with-portals.xml"), &LoadOptions::default()).expect("sponza loads");
+    desc.film.width = 96;
+    desc.film.height = 54;
+    desc.film.crop = None;
+    assert_accelerators_agree("sponza", desc, 4, 0.99);
+}

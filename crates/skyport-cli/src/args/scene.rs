@@ -86,9 +86,10 @@ pub struct SceneOptions {
     /// (normal into the room). May be repeated.
     #[arg(long, value_name = "12 NUMBERS", allow_negative_numbers = true)]
     pub portal: Vec<String>,
-    /// Acceleration structure: obvhs (default, pure Rust) or embree (a build with
-    /// `--features embree`, which needs libembree-dev).
-    #[arg(long, default_value = "obvhs")]
+    /// Acceleration structure: bvh (default: skyport's SIMD BVH, pure Rust), obvhs (obvhs's
+    /// CWBVH, pure Rust) or embree (a build with `--features embree`, which needs
+    /// libembree-dev).
+    #[arg(long, default_value = "bvh")]
     pub accel: AccelKind,
 }
 

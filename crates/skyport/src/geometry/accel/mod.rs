@@ -1,9 +1,15 @@
 //! The acceleration structure behind one trait, so that every backend gives the same hits.
 //!
 //! Backends ([`AccelKind`]):
-//! * `obvhs` (default): obvhs's compressed wide BVH (CWBVH, 8-wide), pure Rust. The primitive
-//!   test is ours (watertight, [`crate::geometry::triangle`]), so results do not depend on
-//!   the library's own triangle test. See [`ObvhsAccel`].
+//! * `bvh` (default): our wide BVH over obvhs's binary build, eight SoA child boxes per node
+//!   tested with AVX2 (four with SSE on a CPU without it), triangles tested four at a time;
+//!   pure Rust. See [`WideBvh`].
+//! * `obvhs`: obvhs's compressed wide BVH (CWBVH, 8-wide), pure Rust, the reference the
+//!   others are tested against.
+//!
+//! Both pure-Rust backends use our triangle test (watertight, [`crate::geometry::triangle`]),
+//! so they accept the same hits; they differ only where two triangles are hit at exactly the
+//! same distance.
 //! * `embree` (cargo feature `embree`, needs the system Embree 3): Intel Embree 3 in robust
 //!   mode; 2-3x faster per core. See `EmbreeAccel` (with the `embree` feature).
 //!
@@ -24,7 +30,7 @@ use super::Ray;
 #[cfg(feature = "embree")]
 pub use self::embree::EmbreeAccel;
 pub use self::obvhs::{ObvhsAccel, ObvhsPreset};
-pub use self::wide::WideBvh;
+pub use self::wide::{NodeWidth, WideBvh};
 
 /// A hit on a triangle of the soup.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,11 +51,12 @@ pub type HitFilter<'a> = &'a dyn Fn(&TriangleHit) -> bool;
 /// Which acceleration structure to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum AccelKind {
-    /// obvhs CWBVH (pure Rust).
+    /// skyport's wide SIMD BVH over obvhs's binary build (pure Rust; eight children per
+    /// node with AVX2, four with SSE).
     #[default]
+    Bvh,
+    /// obvhs CWBVH (pure Rust).
     Obvhs,
-    /// skyport's 4-wide SIMD BVH over obvhs's binary build (pure Rust).
-    Bvh4,
     /// Intel Embree 3 (cargo feature `embree`).
     #[cfg(feature = "embree")]
     Embree,
@@ -58,17 +65,17 @@ pub enum AccelKind {
 impl AccelKind {
     /// The backends this build of skyport has, default first.
     pub const AVAILABLE: &'static [AccelKind] = &[
+        AccelKind::Bvh,
         AccelKind::Obvhs,
-        AccelKind::Bvh4,
         #[cfg(feature = "embree")]
         AccelKind::Embree,
     ];
 
-    /// The name [`FromStr`] accepts: `obvhs` or `embree`.
+    /// The name [`FromStr`] accepts: `bvh`, `obvhs` or `embree`.
     pub fn name(self) -> &'static str {
         match self {
             AccelKind::Obvhs => "obvhs",
-            AccelKind::Bvh4 => "bvh4",
+            AccelKind::Bvh => "bvh",
             #[cfg(feature = "embree")]
             AccelKind::Embree => "embree",
         }
@@ -96,7 +103,7 @@ impl std::error::Error for ParseAccelKindError {}
 impl FromStr for AccelKind {
     type Err = ParseAccelKindError;
 
-    /// Parses `obvhs` or `embree` (case-insensitive).
+    /// Parses `bvh`, `obvhs` or `embree` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let s = s.trim().to_ascii_lowercase();
         if let Some(&k) = AccelKind::AVAILABLE.iter().find(|k| k.name() == s) {
@@ -115,9 +122,9 @@ impl FromStr for AccelKind {
 /// Why an acceleration structure could not be built.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum AccelError {
-    /// The obvhs BVH came out deeper than its traversal can handle (typically many
-    /// coincident triangles).
-    #[error("the geometry makes a BVH {depth} levels deep, more than obvhs traverses ({max}): are many triangles coincident? (--accel embree may cope)")]
+    /// The BVH came out deeper than its traversal can handle (typically many coincident
+    /// triangles).
+    #[error("the geometry makes a BVH {depth} levels deep, more than the traversal handles ({max}): are many triangles coincident? (--accel embree may cope)")]
     TooDeep {
         /// Depth of the built BVH.
         depth: u32,
@@ -163,7 +170,7 @@ pub fn try_build(kind: AccelKind, triangles: &[[Vec3; 3]], masked: &[bool]) -> R
             }
             Box::new(accel)
         }
-        AccelKind::Bvh4 => Box::new(WideBvh::new(triangles, masked)?),
+        AccelKind::Bvh => Box::new(WideBvh::new(triangles, masked)?),
         #[cfg(feature = "embree")]
         AccelKind::Embree => Box::new(EmbreeAccel::new(triangles, masked)?),
     })
@@ -188,7 +195,7 @@ mod tests {
 
     fn builders() -> Vec<(&'static str, Builder)> {
         let b: Vec<(&'static str, Builder)> =
-            vec![("obvhs", Box::new(|t, m| Box::new(ObvhsAccel::new(t, m)))), ("bvh4", Box::new(|t, m| Box::new(WideBvh::new(t, m).unwrap())))];
+            vec![("obvhs", Box::new(|t, m| Box::new(ObvhsAccel::new(t, m)))), ("bvh4", Box::new(|t, m| Box::new(bvh(t, m, NodeWidth::Four)))), ("bvh8", Box::new(|t, m| Box::new(bvh(t, m, NodeWidth::Eight))))];
         #[cfg(feature = "embree")]
         let b = {
             let mut b = b;
@@ -324,12 +331,22 @@ mod tests {
         matches_brute_force(&ObvhsAccel::new(&tris, &masked), &tris, &masked);
     }
 
+    fn bvh(tris: &[[Vec3; 3]], masked: &[bool], width: NodeWidth) -> WideBvh {
+        WideBvh::with_params(tris, masked, ::obvhs::BvhBuildParams::fast_build(), width).unwrap()
+    }
+
     #[test]
-    fn bvh4_matches_brute_force() {
-        for (n, seed) in [(1, 5), (3, 6), (5, 7), (2000, 3), (20_000, 8)] {
-            let tris = soup(n, seed);
-            let masked: Vec<bool> = (0..tris.len()).map(|i| i % 3 == 0).collect();
-            matches_brute_force(&WideBvh::new(&tris, &masked).unwrap(), &tris, &masked);
+    fn bvh_matches_brute_force_at_both_widths() {
+        for width in [NodeWidth::Four, NodeWidth::Eight] {
+            for (n, seed) in [(1, 5), (3, 6), (5, 7), (2000, 3), (20_000, 8)] {
+                let tris = soup(n, seed);
+                let masked: Vec<bool> = (0..tris.len()).map(|i| i % 3 == 0).collect();
+                let accel = bvh(&tris, &masked, width);
+                if width == NodeWidth::Eight {
+                    assert_eq!(accel.width(), NodeWidth::best(), "eight-wide where the CPU has AVX2");
+                }
+                matches_brute_force(&accel, &tris, &masked);
+            }
         }
     }
 
@@ -363,12 +380,12 @@ mod tests {
             assert_eq!(k.to_string(), k.name());
         }
         assert_eq!(" OBVHS ".parse::<AccelKind>(), Ok(AccelKind::Obvhs));
-        assert!("bvh".parse::<AccelKind>().unwrap_err().to_string().contains("unknown accelerator"));
+        assert!("bvh2".parse::<AccelKind>().unwrap_err().to_string().contains("unknown accelerator"));
         #[cfg(not(feature = "embree"))]
         assert!("embree".parse::<AccelKind>().unwrap_err().to_string().contains("--features embree"));
         #[cfg(feature = "embree")]
         assert_eq!("embree".parse::<AccelKind>(), Ok(AccelKind::Embree));
-        assert_eq!(build(AccelKind::default(), &floor(), &[false; 2]).name(), "obvhs-cwbvh");
+        assert!(build(AccelKind::default(), &floor(), &[false; 2]).name().starts_with("skyport-bvh"));
     }
 
     /// Embree against obvhs on the same random soup and 100k random rays: same closest
@@ -458,10 +475,23 @@ mod tests {
         let skipped = soup.push_mesh(&mesh, crate::geometry::mesh::NO_EMITTER);
         assert_eq!((skipped.invalid, skipped.degenerate), (0, 400), "399 repeats and one point skipped");
         assert_eq!(soup.len(), 1);
-        let copies = vec![tri; 600];
-        let e = try_build(AccelKind::Obvhs, &copies, &vec![false; 600]).err().expect("600 coincident triangles are refused");
-        assert!(matches!(e, AccelError::TooDeep { .. }) && e.to_string().contains("levels deep"), "{e}");
-        let accel = try_build(AccelKind::Obvhs, &floor(), &[false, false]).unwrap();
-        assert!(accel.intersect(&Ray::new(Vec3::new(1.0, 1.0, 1.0), -Vec3::Y), f32::INFINITY, &accept_all).is_some());
+        for kind in [AccelKind::Obvhs, AccelKind::Bvh] {
+            // Copies are a chain in the binary tree (PLOC cannot separate them); collapsing
+            // it to wide nodes divides the depth by two or three, so more copies are needed.
+            for copies in [600, 3000] {
+                let copies = vec![tri; copies];
+                match try_build(kind, &copies, &vec![false; copies.len()]) {
+                    Err(e) => assert!(matches!(e, AccelError::TooDeep { .. }) && e.to_string().contains("levels deep"), "{kind}: {e}"),
+                    Ok(accel) => {
+                        let ray = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+                        assert_eq!(accel.intersect(&ray, f32::INFINITY, &accept_all).map(|h| h.t), Some(1.0), "{kind}: {} copies", copies.len());
+                    }
+                }
+            }
+            let e = try_build(kind, &vec![tri; 3000], &vec![false; 3000]).err().expect("3000 coincident triangles are refused");
+            assert!(matches!(e, AccelError::TooDeep { .. }), "{kind}: {e}");
+            let accel = try_build(kind, &floor(), &[false, false]).unwrap();
+            assert!(accel.intersect(&Ray::new(Vec3::new(1.0, 1.0, 1.0), -Vec3::Y), f32::INFINITY, &accept_all).is_some());
+        }
     }
 }

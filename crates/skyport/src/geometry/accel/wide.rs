@@ -1,9 +1,10 @@
-//! skyport's own 4-wide BVH for the CPU: obvhs builds the binary tree (PLOC with
-//! reinsertion), which is collapsed to four children per node (Wald et al. 2008, "Getting
-//! rid of packets"; Dammertz et al. 2008, "Shallow bounding volume hierarchies"). The four
-//! child boxes of a node are stored as SIMD lanes (one `Vec4` per slab plane), so a ray
-//! tests all four with one set of SSE operations; the triangles of a leaf are stored four to
-//! a block, also as lanes, and tested four at a time.
+//! skyport's own wide BVH for the CPU: obvhs builds the binary tree (PLOC with
+//! reinsertion), which is collapsed to eight children per node where the CPU has AVX2, four
+//! otherwise (Wald et al. 2008, "Getting rid of packets"; Dammertz et al. 2008, "Shallow
+//! bounding volume hierarchies"). The child boxes of a node are stored as SIMD lanes (one
+//! vector per slab plane), so a ray tests all of them with one set of AVX or SSE
+//! operations; the triangles of a leaf are stored four to a block, also as lanes, and tested
+//! four at a time.
 //!
 //! The triangle test is the watertight one of [`crate::geometry::triangle`], bit for bit: the
 //! SIMD pass evaluates its edge functions and distance with the same float operations in
@@ -22,10 +23,10 @@ use super::{Accel, AccelError, HitFilter, TriangleHit};
 use crate::geometry::triangle::WatertightRay;
 use crate::geometry::Ray;
 
-/// Deepest tree (levels of 4-wide nodes below the root) the fixed traversal stack holds.
+/// Deepest tree (levels of nodes below the root) the fixed traversal stack holds.
 pub const MAX_DEPTH: u32 = 64;
-/// Each level pushes at most three siblings beside the one it descends into.
-const STACK: usize = 3 * MAX_DEPTH as usize + 4;
+/// Each level pushes at most seven siblings beside the one it descends into.
+const STACK: usize = 7 * MAX_DEPTH as usize + 8;
 
 /// Child code: a leaf when the top bit is set (first block index above the low four bits,
 /// the block count in them), an inner node's index otherwise.
@@ -37,13 +38,40 @@ const MAX_LEAF_BLOCKS: usize = 15;
 const LEAF_TRIANGLES: u32 = 4;
 const MASKED_BIT: u32 = 1 << 31;
 
-/// Four child boxes as lanes: `planes[2 * axis]` the minima, `planes[2 * axis + 1]` the maxima.
-/// An empty slot has minima +inf and maxima -inf, which every ray misses.
+/// `W` child boxes as lanes: `planes[2 * axis]` the minima, `planes[2 * axis + 1]` the
+/// maxima. An empty slot has minima +inf and maxima -inf, which every ray misses.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
-struct Node {
-    planes: [Vec4; 6],
-    child: [u32; 4],
+#[repr(C, align(32))]
+struct Node<const W: usize> {
+    planes: [[f32; W]; 6],
+    child: [u32; W],
+}
+
+/// How many children a node has: eight needs AVX2 (checked when the tree is built).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeWidth {
+    /// Four children, SSE (every x86-64 CPU; portable elsewhere through glam's fallback).
+    Four,
+    /// Eight children, AVX2 (x86-64 only).
+    Eight,
+}
+
+impl NodeWidth {
+    /// Eight where this CPU has AVX2, four otherwise.
+    pub fn best() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return NodeWidth::Eight;
+        }
+        NodeWidth::Four
+    }
+}
+
+/// The nodes, of one width.
+enum Nodes {
+    Four(Vec<Node<4>>),
+    #[cfg(target_arch = "x86_64")]
+    Eight(Vec<Node<8>>),
 }
 
 /// Four triangles as lanes: `p[vertex][axis]`. Unused lanes hold NaN, which no test accepts.
@@ -53,9 +81,9 @@ struct TriangleBlock {
     p: [[Vec4; 3]; 3],
 }
 
-/// The 4-wide BVH (see the module docs).
+/// The wide BVH (see the module docs).
 pub struct WideBvh {
-    nodes: Vec<Node>,
+    nodes: Nodes,
     blocks: Vec<TriangleBlock>,
     /// Per block lane: the soup index, with the top bit set when masked (EMPTY when unused).
     ids: Vec<u32>,
@@ -88,13 +116,66 @@ impl BoxRay {
     /// `t_max`. The exit distance is enlarged by 2 gamma(3) so that rounding never loses a
     /// box the ray grazes (pbrt-v4, section 6.8.2).
     #[inline(always)]
-    fn hit(&self, node: &Node, t_max: f32) -> (Vec4, u32) {
-        let p = &node.planes;
-        let tn = |a: usize| (p[self.near[a]] - self.o[a]) * self.inv_d[a];
-        let tf = |a: usize| (p[self.far[a]] - self.o[a]) * self.inv_d[a];
+    fn hit4(&self, node: &Node<4>, t_max: f32) -> ([f32; 4], u32) {
+        let p = |i: usize| Vec4::from_array(node.planes[i]);
+        let tn = |a: usize| (p(self.near[a]) - self.o[a]) * self.inv_d[a];
+        let tf = |a: usize| (p(self.far[a]) - self.o[a]) * self.inv_d[a];
         let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
         let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(t_max)) * Vec4::splat(1.0 + 2.0 * GAMMA3);
-        (t_near, t_near.cmple(t_far).bitmask())
+        (t_near.to_array(), t_near.cmple(t_far).bitmask())
+    }
+}
+
+/// [`BoxRay::hit4`] for eight children, in AVX registers.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use std::arch::x86_64::*;
+
+    use super::{BoxRay, Node, GAMMA3};
+
+    /// The ray's constants splatted to eight lanes.
+    pub(super) struct BoxRay8 {
+        o: [__m256; 3],
+        inv_d: [__m256; 3],
+        near: [usize; 3],
+        far: [usize; 3],
+    }
+
+    impl BoxRay8 {
+        /// # Safety
+        /// The CPU must have AVX.
+        #[inline(always)]
+        pub(super) unsafe fn new(r: &BoxRay) -> Self {
+            unsafe {
+                Self {
+                    o: r.o.map(|v| _mm256_set1_ps(v.x)),
+                    inv_d: r.inv_d.map(|v| _mm256_set1_ps(v.x)),
+                    near: r.near,
+                    far: r.far,
+                }
+            }
+        }
+
+        /// # Safety
+        /// The CPU must have AVX.
+        #[inline(always)]
+        pub(super) unsafe fn hit8(&self, node: &Node<8>, t_max: f32) -> ([f32; 8], u32) {
+            unsafe {
+                // Node is 32-byte aligned and each plane is 32 bytes: aligned loads.
+                let p = |i: usize| _mm256_load_ps(node.planes[i].as_ptr());
+                let tn = |a: usize| _mm256_mul_ps(_mm256_sub_ps(p(self.near[a]), self.o[a]), self.inv_d[a]);
+                let tf = |a: usize| _mm256_mul_ps(_mm256_sub_ps(p(self.far[a]), self.o[a]), self.inv_d[a]);
+                let t_near = _mm256_max_ps(_mm256_max_ps(tn(0), tn(1)), _mm256_max_ps(tn(2), _mm256_setzero_ps()));
+                let t_far = _mm256_mul_ps(
+                    _mm256_min_ps(_mm256_min_ps(tf(0), tf(1)), _mm256_min_ps(tf(2), _mm256_set1_ps(t_max))),
+                    _mm256_set1_ps(1.0 + 2.0 * GAMMA3),
+                );
+                let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far)) as u32;
+                let mut out = [0f32; 8];
+                _mm256_storeu_ps(out.as_mut_ptr(), t_near);
+                (out, mask)
+            }
+        }
     }
 }
 
@@ -146,37 +227,68 @@ impl BlockRay {
 }
 
 impl WideBvh {
-    /// Builds the tree over `triangles`; `masked[i]` marks triangles whose hits must pass
-    /// the query's filter.
+    /// Builds the tree over `triangles` (eight children per node where the CPU has AVX2);
+    /// `masked[i]` marks triangles whose hits must pass the query's filter.
     pub fn new(triangles: &[[Vec3; 3]], masked: &[bool]) -> Result<Self, AccelError> {
-        Self::with_params(triangles, masked, BvhBuildParams::fast_build())
+        Self::with_params(triangles, masked, BvhBuildParams::fast_build(), NodeWidth::best())
     }
 
     /// Builds the tree from obvhs's binary build with `params` (its leaf size is replaced by
-    /// four triangles, one block).
-    pub fn with_params(triangles: &[[Vec3; 3]], masked: &[bool], params: BvhBuildParams) -> Result<Self, AccelError> {
+    /// four triangles, one block), with `width` children per node ([`NodeWidth::Eight`]
+    /// falls back to four on a CPU without AVX2).
+    pub fn with_params(triangles: &[[Vec3; 3]], masked: &[bool], params: BvhBuildParams, width: NodeWidth) -> Result<Self, AccelError> {
         assert!(triangles.len() < MASKED_BIT as usize, "too many triangles for 31-bit ids");
         let start = Instant::now();
-        let mut bvh = Self { nodes: Vec::new(), blocks: Vec::new(), ids: Vec::new(), depth: 0, build_time: Duration::ZERO };
-        if !triangles.is_empty() {
+        let width = if width == NodeWidth::Eight && NodeWidth::best() == NodeWidth::Eight { NodeWidth::Eight } else { NodeWidth::Four };
+        let mut blocks = Vec::new();
+        let mut ids = Vec::new();
+        let (nodes, depth) = if triangles.is_empty() {
+            (Nodes::Four(Vec::new()), 0)
+        } else {
             let bvh_tris: Vec<BvhTriangle> = triangles
                 .iter()
                 .map(|t| BvhTriangle { v0: Vec3A::from(t[0]), v1: Vec3A::from(t[1]), v2: Vec3A::from(t[2]) })
                 .collect();
             let params = BvhBuildParams { max_prims_per_leaf: LEAF_TRIANGLES, ..params };
             let bvh2 = obvhs::bvh2::builder::build_bvh2_from_tris(&bvh_tris, params, &mut Duration::default());
-            let mut builder = Builder { bvh2: &bvh2, triangles, masked, out: &mut bvh };
-            builder.root()?;
-        }
-        bvh.build_time = start.elapsed();
-        Ok(bvh)
+            match width {
+                NodeWidth::Four => {
+                    let mut b = Builder::<4> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, ids: &mut ids, depth: 0 };
+                    b.root()?;
+                    (Nodes::Four(b.nodes), b.depth)
+                }
+                NodeWidth::Eight => {
+                    #[cfg(target_arch = "x86_64")]
+                    {
+                        let mut b = Builder::<8> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, ids: &mut ids, depth: 0 };
+                        b.root()?;
+                        (Nodes::Eight(b.nodes), b.depth)
+                    }
+                    #[cfg(not(target_arch = "x86_64"))]
+                    unreachable!("NodeWidth::best is Four off x86-64")
+                }
+            }
+        };
+        Ok(Self { nodes, blocks, ids, depth, build_time: start.elapsed() })
     }
 
-    /// Levels of 4-wide nodes below the root.
+    /// Levels of nodes below the root.
     pub fn depth(&self) -> u32 {
         self.depth
     }
 
+    /// Children per node.
+    pub fn width(&self) -> NodeWidth {
+        match self.nodes {
+            Nodes::Four(_) => NodeWidth::Four,
+            #[cfg(target_arch = "x86_64")]
+            Nodes::Eight(_) => NodeWidth::Eight,
+        }
+    }
+
+    /// Tests the blocks of leaf `code` for hits below `t_max` that pass `filter`, handing each
+    /// to `accept` (in the order found, each nearer than the one before); stops and returns
+    /// true when `accept` does.
     #[inline(always)]
     fn leaf_hits(
         &self,
@@ -212,20 +324,20 @@ impl WideBvh {
         }
         false
     }
-}
 
-impl Accel for WideBvh {
-    fn name(&self) -> &'static str {
-        "skyport-bvh4"
-    }
-
-    fn intersect(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
-        if self.nodes.is_empty() {
-            return None;
-        }
+    /// Closest-hit traversal of `nodes`, whose boxes `hit` tests (front to back: the
+    /// entered children are pushed far to near).
+    #[inline(always)]
+    fn closest<const W: usize>(
+        &self,
+        nodes: &[Node<W>],
+        ray: &Ray,
+        t_max: f32,
+        filter: HitFilter<'_>,
+        hit: impl Fn(&Node<W>, f32) -> ([f32; W], u32),
+    ) -> Option<TriangleHit> {
         let wray = WatertightRay::new(ray.o, ray.d);
         let bray = BlockRay::new(&wray);
-        let xray = BoxRay::new(ray);
         let mut best: Option<TriangleHit> = None;
         let mut t_best = t_max;
         let mut stack = Stack::<(u32, f32)>::new((0, 0.0));
@@ -244,10 +356,9 @@ impl Accel for WideBvh {
                 });
                 continue;
             }
-            let node = &self.nodes[code as usize];
-            let (t_near, mut mask) = xray.hit(node, t_best);
-            // Push the entered children far to near, so the nearest is popped first.
-            let mut order = [(0f32, 0u32); 4];
+            let node = &nodes[code as usize];
+            let (t_near, mut mask) = hit(node, t_best);
+            let mut order = [(0f32, 0u32); W];
             let mut n = 0;
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
@@ -268,13 +379,18 @@ impl Accel for WideBvh {
         best
     }
 
-    fn occluded(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool {
-        if self.nodes.is_empty() {
-            return false;
-        }
+    /// Any-hit traversal of `nodes` (stops at the first accepted hit).
+    #[inline(always)]
+    fn any<const W: usize>(
+        &self,
+        nodes: &[Node<W>],
+        ray: &Ray,
+        t_max: f32,
+        filter: HitFilter<'_>,
+        hit: impl Fn(&Node<W>, f32) -> ([f32; W], u32),
+    ) -> bool {
         let wray = WatertightRay::new(ray.o, ray.d);
         let bray = BlockRay::new(&wray);
-        let xray = BoxRay::new(ray);
         let mut stack = Stack::<u32>::new(0);
         while let Some(code) = stack.pop() {
             if code & LEAF_BIT != 0 {
@@ -283,8 +399,8 @@ impl Accel for WideBvh {
                 }
                 continue;
             }
-            let node = &self.nodes[code as usize];
-            let (_, mut mask) = xray.hit(node, t_max);
+            let node = &nodes[code as usize];
+            let (_, mut mask) = hit(node, t_max);
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
@@ -292,6 +408,67 @@ impl Accel for WideBvh {
             }
         }
         false
+    }
+
+    /// [`closest`](Self::closest) over eight-wide nodes, compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (checked when the tree was built with eight-wide nodes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn closest8(&self, nodes: &[Node<8>], ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
+        let xray = BoxRay::new(ray);
+        // SAFETY: this function runs only on a CPU with AVX2.
+        let r8 = unsafe { avx::BoxRay8::new(&xray) };
+        self.closest(nodes, ray, t_max, filter, |n, t| unsafe { r8.hit8(n, t) })
+    }
+
+    /// [`any`](Self::any) over eight-wide nodes, compiled for AVX2.
+    ///
+    /// # Safety
+    /// As [`closest8`](Self::closest8).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn any8(&self, nodes: &[Node<8>], ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool {
+        let xray = BoxRay::new(ray);
+        // SAFETY: this function runs only on a CPU with AVX2.
+        let r8 = unsafe { avx::BoxRay8::new(&xray) };
+        self.any(nodes, ray, t_max, filter, |n, t| unsafe { r8.hit8(n, t) })
+    }
+}
+
+impl Accel for WideBvh {
+    fn name(&self) -> &'static str {
+        match self.width() {
+            NodeWidth::Four => "skyport-bvh4-sse",
+            NodeWidth::Eight => "skyport-bvh8-avx2",
+        }
+    }
+
+    fn intersect(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> Option<TriangleHit> {
+        match &self.nodes {
+            Nodes::Four(nodes) if nodes.is_empty() => None,
+            Nodes::Four(nodes) => {
+                let xray = BoxRay::new(ray);
+                self.closest(nodes, ray, t_max, filter, |n, t| xray.hit4(n, t))
+            }
+            // SAFETY: eight-wide nodes are only built where the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            Nodes::Eight(nodes) => unsafe { self.closest8(nodes, ray, t_max, filter) },
+        }
+    }
+
+    fn occluded(&self, ray: &Ray, t_max: f32, filter: HitFilter<'_>) -> bool {
+        match &self.nodes {
+            Nodes::Four(nodes) if nodes.is_empty() => false,
+            Nodes::Four(nodes) => {
+                let xray = BoxRay::new(ray);
+                self.any(nodes, ray, t_max, filter, |n, t| xray.hit4(n, t))
+            }
+            // SAFETY: as in `intersect`.
+            #[cfg(target_arch = "x86_64")]
+            Nodes::Eight(nodes) => unsafe { self.any8(nodes, ray, t_max, filter) },
+        }
     }
 
     fn build_time(&self) -> Duration {
@@ -332,41 +509,44 @@ impl<T: Copy> Stack<T> {
     }
 }
 
-/// Collapses obvhs's binary tree into [`WideBvh`] nodes, depth first (parents before
+/// Collapses obvhs's binary tree into `W`-wide nodes, depth first (parents before
 /// children, siblings' subtrees contiguous).
-struct Builder<'a> {
+struct Builder<'a, const W: usize> {
     bvh2: &'a Bvh2,
     triangles: &'a [[Vec3; 3]],
     masked: &'a [bool],
-    out: &'a mut WideBvh,
+    nodes: Vec<Node<W>>,
+    blocks: &'a mut Vec<TriangleBlock>,
+    ids: &'a mut Vec<u32>,
+    depth: u32,
 }
 
-impl Builder<'_> {
+impl<const W: usize> Builder<'_, W> {
     fn root(&mut self) -> Result<(), AccelError> {
         let root = &self.bvh2.nodes[0];
         if root.prim_count > 0 {
             // A single leaf: a root node with one child.
-            self.out.nodes.push(empty_node());
+            self.nodes.push(empty_node());
             let code = self.leaf(0);
-            set_child(&mut self.out.nodes[0], 0, self.bvh2, 0, code);
+            set_child(&mut self.nodes[0], 0, self.bvh2, 0, code);
             return Ok(());
         }
         self.inner(0, 0)?;
         Ok(())
     }
 
-    /// Emits the 4-wide node for binary inner node `n` at `depth` and returns its index.
+    /// Emits the node for binary inner node `n` at `depth` and returns its index.
     fn inner(&mut self, n: usize, depth: u32) -> Result<u32, AccelError> {
         if depth > MAX_DEPTH {
             return Err(AccelError::TooDeep { depth, max: MAX_DEPTH });
         }
-        self.out.depth = self.out.depth.max(depth);
+        self.depth = self.depth.max(depth);
         let nodes = &self.bvh2.nodes;
         let first = nodes[n].first_index as usize;
         let mut children = vec![first, first + 1];
-        // Open the largest inner child until there are four (surface-area order, as in
+        // Open the largest inner child until there are W (surface-area order, as in
         // Dammertz et al.'s collapse).
-        while children.len() < 4 {
+        while children.len() < W {
             let widest = children
                 .iter()
                 .enumerate()
@@ -377,11 +557,11 @@ impl Builder<'_> {
             children[i] = f;
             children.push(f + 1);
         }
-        let index = self.out.nodes.len();
-        self.out.nodes.push(empty_node());
+        let index = self.nodes.len();
+        self.nodes.push(empty_node());
         for (slot, &c) in children.iter().enumerate() {
             let code = if nodes[c].prim_count > 0 { self.leaf(c) } else { self.inner(c, depth + 1)? };
-            set_child(&mut self.out.nodes[index], slot, self.bvh2, c, code);
+            set_child(&mut self.nodes[index], slot, self.bvh2, c, code);
         }
         Ok(index as u32)
     }
@@ -390,7 +570,7 @@ impl Builder<'_> {
     fn leaf(&mut self, n: usize) -> u32 {
         let node = &self.bvh2.nodes[n];
         let prims = &self.bvh2.primitive_indices[node.first_index as usize..(node.first_index + node.prim_count) as usize];
-        let first = self.out.blocks.len();
+        let first = self.blocks.len();
         let count = prims.len().div_ceil(4);
         // obvhs collapses leaves to at most LEAF_TRIANGLES triangles, one block.
         assert!(count <= MAX_LEAF_BLOCKS && first + count < 1 << 27, "leaf of {count} blocks at block {first}");
@@ -398,31 +578,30 @@ impl Builder<'_> {
             let mut block = TriangleBlock { p: [[Vec4::NAN; 3]; 3] };
             for lane in 0..4 {
                 let Some(&i) = chunk.get(lane) else {
-                    self.out.ids.push(EMPTY);
+                    self.ids.push(EMPTY);
                     continue;
                 };
-                let t = self.triangles[i as usize];
-                for (v, p) in t.iter().enumerate() {
+                for (v, p) in self.triangles[i as usize].iter().enumerate() {
                     for axis in 0..3 {
                         block.p[v][axis][lane] = p[axis];
                     }
                 }
                 let masked = self.masked.get(i as usize).copied().unwrap_or(false);
-                self.out.ids.push(if masked { i | MASKED_BIT } else { i });
+                self.ids.push(if masked { i | MASKED_BIT } else { i });
             }
-            self.out.blocks.push(block);
+            self.blocks.push(block);
         }
         LEAF_BIT | ((first as u32) << 4) | count as u32
     }
 }
 
-fn empty_node() -> Node {
-    let lo = Vec4::INFINITY;
-    let hi = Vec4::NEG_INFINITY;
-    Node { planes: [lo, hi, lo, hi, lo, hi], child: [EMPTY; 4] }
+fn empty_node<const W: usize>() -> Node<W> {
+    let lo = [f32::INFINITY; W];
+    let hi = [f32::NEG_INFINITY; W];
+    Node { planes: [lo, hi, lo, hi, lo, hi], child: [EMPTY; W] }
 }
 
-fn set_child(node: &mut Node, slot: usize, bvh2: &Bvh2, n: usize, code: u32) {
+fn set_child<const W: usize>(node: &mut Node<W>, slot: usize, bvh2: &Bvh2, n: usize, code: u32) {
     let b = &bvh2.nodes[n].aabb;
     for axis in 0..3 {
         node.planes[2 * axis][slot] = b.min[axis];
