@@ -62,7 +62,7 @@ SCENES = {
         ],
         size=(320, 180),
         spp=64,
-        ref_spp=4096,
+        ref_spp=2048,
     ),
     "livingroom-sun": dict(
         folder="living-room",
@@ -73,7 +73,7 @@ SCENES = {
         ],
         size=(320, 180),
         spp=64,
-        ref_spp=4096,
+        ref_spp=2048,
     ),
 }
 
