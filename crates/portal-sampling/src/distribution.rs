@@ -75,17 +75,27 @@ fn cell_of(x: f32, n: usize) -> usize {
 /// given non-negative values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Distribution1D {
-    values: Vec<f64>,
-    /// `cdf[i]` = probability of cells `< i`; `cdf[0] = 0`, `cdf[n] = 1` (all zero if `total == 0`).
-    cdf: Vec<f64>,
+    /// `n + 1` entries, interleaved so that a sample touches few cache lines: in a row of
+    /// a large environment map, the guide entry of `u` and the CDF entries it points to are
+    /// usually in the same line.
+    entries: Vec<Entry>,
     total: f64,
     inv_integral: f64,
     inv_total: f64,
+}
+
+/// Entry `k` of a [`Distribution1D`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Entry {
+    /// Probability of the cells `< k`: `cdf[0] = 0`, `cdf[n] = 1` (all zero if the total is 0).
+    cdf: f64,
+    /// Cell `k`'s value (0 for `k = n`).
+    value: f64,
     /// Guide table (Chen and Asau 1974, "On generating random variates from an empirical
-    /// distribution"): `guide[j]` is the cell holding `u = j / n`, so the cell of any `u`
-    /// lies between two neighbouring entries and the search touches a few cache lines,
-    /// not a binary search's worth of a large map's rows.
-    guide: Vec<u32>,
+    /// distribution"): the cell holding `u = k / n`, so the cell of any `u` lies between two
+    /// neighbouring entries and the search touches a few cache lines, not a binary search's
+    /// worth of a large map's rows.
+    guide: u32,
 }
 
 impl Distribution1D {
@@ -94,13 +104,16 @@ impl Distribution1D {
     /// returns `None`.
     pub fn new(values: &[f32]) -> Result<Self, DistributionError> {
         validate(values)?;
-        Ok(Self::from_validated(
-            values.iter().map(|&v| f64::from(v)).collect(),
-        ))
+        Ok(Self::from_validated(values))
     }
 
     /// Builds from finite, non-negative, non-empty values.
-    fn from_validated(values: Vec<f64>) -> Self {
+    fn from_validated(values: &[f32]) -> Self {
+        Self::from_values(values.iter().map(|&v| f64::from(v)).collect())
+    }
+
+    /// Builds from finite, non-negative, non-empty values.
+    fn from_values(values: Vec<f64>) -> Self {
         let n = values.len();
         let mut cdf = Vec::with_capacity(n + 1);
         let mut running = 0.0f64;
@@ -128,24 +141,37 @@ impl Distribution1D {
             }
             guide.push(i as u32);
         }
+        let entries = (0..=n)
+            .map(|k| Entry { cdf: cdf[k], value: values.get(k).copied().unwrap_or(0.0), guide: guide[k] })
+            .collect();
         Self {
-            values,
-            cdf,
+            entries,
             total,
             inv_integral,
             inv_total,
-            guide,
         }
     }
 
     /// Number of cells.
     pub fn len(&self) -> usize {
-        self.values.len()
+        self.entries.len() - 1
     }
 
     /// Always false: construction rejects empty input.
     pub fn is_empty(&self) -> bool {
-        self.values.is_empty()
+        self.len() == 0
+    }
+
+    /// `cdf[k]`.
+    #[inline]
+    fn cdf(&self, k: usize) -> f64 {
+        self.entries[k].cdf
+    }
+
+    /// Cell `i`'s value.
+    #[inline]
+    fn value(&self, i: usize) -> f64 {
+        self.entries[i].value
     }
 
     /// Integral over `[0, 1]` of the piecewise-constant function (the mean value).
@@ -155,9 +181,10 @@ impl Distribution1D {
 
     /// Probability of cell `i` (0 out of range or when the integral is 0).
     pub fn pmf(&self, i: usize) -> f32 {
-        self.values
-            .get(i)
-            .map_or(0.0, |&v| (v * self.inv_total) as f32)
+        if i >= self.len() {
+            return 0.0;
+        }
+        (self.value(i) * self.inv_total) as f32
     }
 
     /// Density at `x ∈ [0, 1]` (0 outside, or when the integral is 0).
@@ -171,7 +198,7 @@ impl Distribution1D {
     /// Density inside cell `i` (in range).
     #[inline]
     fn density(&self, i: usize) -> f32 {
-        (self.values[i] * self.inv_integral) as f32
+        (self.value(i) * self.inv_integral) as f32
     }
 
     /// Largest `i` with `cdf[i] <= u` (for `u ∈ [0, 1)`): as `cdf[n] = 1 > u`, also
@@ -181,11 +208,11 @@ impl Distribution1D {
     fn cell_of_u(&self, u: f64) -> usize {
         let n = self.len();
         let j = ((u * n as f64) as usize).min(n - 1);
-        let (lo, hi) = (self.guide[j] as usize, self.guide[j + 1] as usize);
-        if self.cdf[lo] <= u && u < self.cdf[hi + 1] {
-            lo + self.cdf[lo + 1..=hi].partition_point(|&c| c <= u)
+        let (lo, hi) = (self.entries[j].guide as usize, self.entries[j + 1].guide as usize);
+        if self.cdf(lo) <= u && u < self.cdf(hi + 1) {
+            lo + self.entries[lo + 1..=hi].partition_point(|e| e.cdf <= u)
         } else {
-            (self.cdf.partition_point(|&c| c <= u) - 1).min(n - 1)
+            (self.entries.partition_point(|e| e.cdf <= u) - 1).min(n - 1)
         }
     }
 
@@ -198,9 +225,9 @@ impl Distribution1D {
         }
         let u = f64::from(unit_interval(u));
         let i = self.cell_of_u(u);
-        let width = self.cdf[i + 1] - self.cdf[i];
+        let width = self.cdf(i + 1) - self.cdf(i);
         let offset = if width > 0.0 {
-            (u - self.cdf[i]) / width
+            (u - self.cdf(i)) / width
         } else {
             0.0
         };
@@ -239,11 +266,11 @@ impl Distribution1D {
         }
         let n = self.len();
         let i = cell_of(x, n);
-        if self.values[i] == 0.0 {
+        if self.value(i) == 0.0 {
             return None;
         }
         let offset = (f64::from(x) * n as f64 - i as f64).clamp(0.0, 1.0);
-        let u = self.cdf[i] + offset * (self.cdf[i + 1] - self.cdf[i]);
+        let u = self.cdf(i) + offset * (self.cdf(i + 1) - self.cdf(i));
         Some((u as f32).min(ONE_MINUS_EPSILON))
     }
 }
@@ -276,9 +303,9 @@ impl Distribution2D {
         validate(values)?;
         let rows: Vec<Distribution1D> = values
             .chunks_exact(width)
-            .map(|row| Distribution1D::from_validated(row.iter().map(|&v| f64::from(v)).collect()))
+            .map(Distribution1D::from_validated)
             .collect();
-        let marginal = Distribution1D::from_validated(rows.iter().map(|r| r.integral()).collect());
+        let marginal = Distribution1D::from_values(rows.iter().map(|r| r.integral()).collect());
         let integral = marginal.integral();
         let inv_integral = if integral > 0.0 { 1.0 / integral } else { 0.0 };
         Ok(Self {
@@ -322,7 +349,7 @@ impl Distribution2D {
     /// Density inside cell `(row, column)` (in range).
     #[inline]
     fn density(&self, row: usize, column: usize) -> f32 {
-        (self.rows[row].values[column] * self.inv_integral) as f32
+        (self.rows[row].value(column) * self.inv_integral) as f32
     }
 
     /// Inverse of [`sample`](Self::sample), or `None` if `uv` is outside `[0, 1]^2` or in a
@@ -353,9 +380,10 @@ mod tests {
         }
         values[500] = 1e7;
         let d = Distribution1D::new(&values).unwrap();
-        let full = |u: f64| (d.cdf.partition_point(|&c| c <= u) - 1).min(d.len() - 1);
+        let cdf: Vec<f64> = (0..=d.len()).map(|k| d.cdf(k)).collect();
+        let full = |u: f64| (cdf.partition_point(|&c| c <= u) - 1).min(d.len() - 1);
         let mut us: Vec<f64> = (0..100_000).map(|k| k as f64 / 100_000.0).collect();
-        for &c in &d.cdf {
+        for &c in &cdf {
             for u in [c, f64::from(next_down(c as f32)), f64::from(next_up(c as f32))] {
                 if (0.0..1.0).contains(&u) {
                     us.push(u);
