@@ -158,8 +158,11 @@ impl EnvMap {
         let (fx, fy) = (x - x0, y - y0);
         let (x0, y0) = (x0 as i64, y0 as i64);
         let y1 = (y0 + 1).min(h - 1);
-        let t = |x: i64, y: i64| self.image.texels[(y * w + x.rem_euclid(w)) as usize];
-        t(x0, y0).lerp(t(x0 + 1, y0), fx).lerp(t(x0, y1).lerp(t(x0 + 1, y1), fx), fy)
+        // Columns x0 and x0 + 1, wrapped (one division, and none inside the image).
+        let xa = if (0..w).contains(&x0) { x0 } else { x0.rem_euclid(w) };
+        let xb = if xa + 1 == w { 0 } else { xa + 1 };
+        let t = |x: i64, y: i64| self.image.texels[(y * w + x) as usize];
+        t(xa, y0).lerp(t(xb, y0), fx).lerp(t(xa, y1).lerp(t(xb, y1), fx), fy)
     }
 
     /// Samples a direction proportionally to luminance (per solid angle).
