@@ -1,8 +1,10 @@
-//! Acceleration-structure benchmark on Crytek Sponza: build time and traversal speed of every
-//! backend on the same ray sets, printed as a Markdown table.
+//! Acceleration-structure benchmark: first how the cost per ray grows with the triangle count
+//! (synthetic lumpy spheres, 2k to 2M triangles), then build time and traversal speed of every
+//! backend on the same ray sets of Crytek Sponza, printed as Markdown tables.
 //!
-//! `cargo bench -p skyport --bench accel [--features embree]`. Needs `../shared/scenes`
-//! (next to the workspace, or `SKYPORT_SHARED=<dir>`); skips with a message otherwise.
+//! `cargo bench -p skyport --bench accel [--features embree]`. The Sponza part needs
+//! `../shared/scenes` (next to the workspace, or `SKYPORT_SHARED=<dir>`) and is skipped with a
+//! message otherwise.
 //!
 //! Ray sets (1M each, 2 rayon threads, chunks of 1024 rays):
 //! (a) primary: camera rays in scanline order, jittered, about 4.3 per pixel;
@@ -181,16 +183,70 @@ fn measure(label: &str, scene: &Scene, rays: &Rays, build: &dyn Fn() -> Box<dyn 
     Row { label: label.to_string(), build_ms: median(build_ms), build_cpu_ms: median(build_cpu_ms), speed: [(pw, pc), (dw, dc), (sw, sc)], closest: hits, occluded: occ }
 }
 
+/// A UV sphere of radius about 1 with `k` x `k` quads (2k² triangles), its radius displaced
+/// by a few sines so that the surface is not a convex shell (the survey's "lumpy sphere").
+fn lumpy_sphere(k: usize) -> Vec<[Vec3; 3]> {
+    let p = |i: usize, j: usize| {
+        let (theta, phi) = (std::f32::consts::PI * i as f32 / k as f32, std::f32::consts::TAU * j as f32 / k as f32);
+        let r = 1.0 + 0.05 * (7.0 * theta).sin() * (5.0 * phi).cos() + 0.02 * (23.0 * phi).sin();
+        Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * r
+    };
+    let mut tris = Vec::with_capacity(2 * k * k);
+    for i in 0..k {
+        for j in 0..k {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            tris.push([a, b, c]);
+            tris.push([a, c, d]);
+        }
+    }
+    tris
+}
+
+/// How traversal cost grows with the triangle count: lumpy spheres of 2k to 2M triangles,
+/// 500k rays from random points inside in random directions (closest hit, every ray hits).
+fn scaling_table() {
+    const SCALING_RAYS: usize = 500_000;
+    println!("## Cost against triangle count (lumpy sphere, {SCALING_RAYS} incoherent rays from inside, closest hit)\n");
+    println!("| triangles | backend | build ms | Mrays/CPU-s | CPU ns per ray |");
+    println!("|---:|---|---:|---:|---:|");
+    let rays: Vec<Ray> = (0..SCALING_RAYS)
+        .map(|i| {
+            let mut rng = Pcg32::new(hash_u64s(&[9, i as u64]), 0);
+            let o = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0) * 0.5;
+            Ray::new(o, portal_sampling::warp::sample_uniform_sphere(rng.next_vec2()))
+        })
+        .collect();
+    for k in [32, 100, 316, 1000] {
+        let tris = lumpy_sphere(k);
+        let masked = vec![false; tris.len()];
+        type Builder<'a> = Box<dyn Fn() -> Box<dyn Accel> + 'a>;
+        let backends: Vec<(&str, Builder)> = vec![
+            ("skyport BVH8 (AVX2)", Box::new(|| Box::new(WideBvh::with_params(&tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Eight).expect("bvh8")))),
+            ("obvhs CWBVH `fast_build`", Box::new(|| Box::new(ObvhsAccel::with_preset(&tris, &masked, ObvhsPreset::Fast)))),
+        ];
+        for (label, build) in &backends {
+            let accel = build();
+            let (_, cpu, hits) = time(rays.len(), || {
+                rays.par_chunks(CHUNK).map(|c| c.iter().filter(|r| accel.intersect(r, f32::INFINITY, &|_| true).is_some()).count()).sum::<usize>()
+            });
+            assert!(hits as f64 > 0.99 * rays.len() as f64, "rays from inside must hit the sphere: {hits}");
+            println!("| {} | {label} | {:.0} | {cpu:.2} | {:.0} |", tris.len(), accel.build_time().as_secs_f64() * 1e3, 1e3 / cpu);
+        }
+    }
+    println!();
+}
+
 fn main() {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(THREADS).build().expect("thread pool");
+    pool.install(scaling_table);
     let shared = std::env::var_os("SKYPORT_SHARED")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
     let path = shared.join("scenes/sponza/scene.xml");
     if !path.exists() {
-        println!("accel bench skipped: {} not found (set SKYPORT_SHARED to the shared folder)", path.display());
+        println!("Sponza part skipped: {} not found (set SKYPORT_SHARED to the shared folder)", path.display());
         return;
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(THREADS).build().expect("thread pool");
     pool.install(|| {
         let t0 = Instant::now();
         let desc = mitsuba::load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()));
@@ -231,6 +287,12 @@ fn main() {
         println!("* Embree: {}", embree_version.as_deref().map_or("not built (run with `--features embree`)".to_string(), |v| format!("system libembree3 {v} via the `embree` crate's sys bindings")));
         println!();
 
+        for (label, params) in [("fast_build", obvhs::BvhBuildParams::fast_build()), ("medium_build", obvhs::BvhBuildParams::medium_build())] {
+            let b = WideBvh::with_params(tris, &masked, params, NodeWidth::Eight).expect("bvh8");
+            let (n, blocks, filled) = b.stats();
+            println!("* skyport BVH8 over obvhs `{label}`: {n} nodes, {blocks} triangle blocks ({:.2} triangles a block), depth {}", filled as f64 / blocks as f64, b.depth());
+        }
+        println!();
         let rows: Vec<Row> = backends.iter().map(|(label, b)| measure(label, &scene, &rays, b.as_ref())).collect();
 
         println!("| backend | build ms | build CPU ms | primary Mrays/s | primary Mrays/CPU-s | diffuse Mrays/s | diffuse Mrays/CPU-s | shadow Mrays/s | shadow Mrays/CPU-s |");

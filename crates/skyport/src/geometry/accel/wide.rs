@@ -277,6 +277,16 @@ impl WideBvh {
         self.depth
     }
 
+    /// Node count, triangle blocks and filled triangle slots (for the bench).
+    pub fn stats(&self) -> (usize, usize, usize) {
+        let nodes = match &self.nodes {
+            Nodes::Four(n) => n.len(),
+            #[cfg(target_arch = "x86_64")]
+            Nodes::Eight(n) => n.len(),
+        };
+        (nodes, self.blocks.len(), self.ids.iter().filter(|&&i| i != EMPTY).count())
+    }
+
     /// Children per node.
     pub fn width(&self) -> NodeWidth {
         match self.nodes {
