@@ -117,11 +117,26 @@ impl EnvMap {
         if !to_world.is_finite() || (to_world.determinant().abs() - 1.0).abs() > 1e-3 {
             return Err(EnvMapError::NotRotation);
         }
+        // The radiance is the bilinear interpolant of the texels, so a cell next to a bright
+        // texel (the sun) sees up to half of it; weighting cells by their own texel alone
+        // gives those directions a tiny pdf and the renders fireflies. Each cell's weight is
+        // instead the integral of the interpolated luminance over it: the texel's with
+        // weights (1/8, 3/4, 1/8) on each axis (wrapping in u, clamped in v as `lookup`).
+        let lum: Vec<f32> = image.texels.iter().map(|&t| luminance(t).max(0.0)).collect();
+        let blur_u: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (y, x) = (i / w, i % w);
+                let (l, r) = ((x + w - 1) % w, (x + 1) % w);
+                0.125 * lum[y * w + l] + 0.75 * lum[i] + 0.125 * lum[y * w + r]
+            })
+            .collect();
         let mut weights = Vec::with_capacity(w * h);
         for y in 0..h {
             let sin_theta = ((y as f32 + 0.5) / h as f32 * PI).sin();
+            let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
             for x in 0..w {
-                weights.push(luminance(image.texels[y * w + x]).max(0.0) * sin_theta);
+                let cell = 0.125 * blur_u[up * w + x] + 0.75 * blur_u[y * w + x] + 0.125 * blur_u[down * w + x];
+                weights.push(cell * sin_theta);
             }
         }
         let distribution = Distribution2D::new(&weights, w, h).map_err(EnvMapError::Distribution)?;
@@ -196,5 +211,44 @@ impl EnvMap {
     /// The map-to-world rotation.
     pub fn to_world(&self) -> Mat3 {
         self.to_world
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use portal_sampling::Pcg32;
+
+    /// A sun of one texel: the radiance (bilinear) over the pdf stays within a small factor of
+    /// the sky's power in every direction, also in the cells beside the sun that the
+    /// interpolation makes bright. Weighting each cell by its own texel (the sampling before
+    /// this test) gave ratios of 10^4 there: the fireflies of the sunny living room.
+    #[test]
+    fn radiance_over_pdf_is_bounded_beside_a_one_texel_sun() {
+        let (w, h) = (64u32, 32u32);
+        let sun = (20 * w + 40) as usize;
+        let texels = (0..(w * h) as usize).map(|i| Rgb::splat(if i == sun { 1e4 } else { 1e-3 })).collect();
+        let map = EnvMap::new(Arc::new(Bitmap { width: w, height: h, texels }), 1.0, Mat3::IDENTITY).unwrap();
+        // The power: the mean of radiance / pdf over the map's own samples (its expectation).
+        let mut rng = Pcg32::new(3, 5);
+        let n = 200_000;
+        let power: f64 = (0..n).filter_map(|_| map.sample(rng.next_vec2())).map(|s| f64::from(s.radiance.x / s.pdf)).sum::<f64>() / n as f64;
+        // Directions over the sun's 5 x 5 texel neighbourhood and everywhere else.
+        let mut worst = 0.0f64;
+        for k in 0..400_000 {
+            let uv = if k % 2 == 0 {
+                Vec2::new((37.5 + 5.0 * rng.next_f32()) / w as f32, (17.5 + 5.0 * rng.next_f32()) / h as f32)
+            } else {
+                rng.next_vec2()
+            };
+            let d = EnvMap::uv_to_direction(uv);
+            let pdf = map.pdf(d);
+            if pdf > 0.0 {
+                worst = worst.max(f64::from(map.radiance(d).x / pdf));
+            }
+        }
+        // Bilinear interpolation can put a quarter of the sun into a diagonal neighbour whose
+        // cell integral holds 1/64 of it: 16, times the spread of sin(theta) across a cell.
+        assert!(worst < 20.0 * power, "max radiance/pdf {worst} against a power of {power}");
     }
 }
