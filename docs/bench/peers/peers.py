@@ -74,6 +74,9 @@ SCENES = {
         size=(320, 180),
         spp=64,
         ref_spp=2048,
+        # Under this sun Mitsuba's 2048-spp reference is not converged where sunlight comes
+        # through the plant's masked leaves (README.md): a skyport reference as well.
+        skyport_ref=("scene-sun-320x180.xml", [], 2048),
     ),
 }
 
@@ -215,6 +218,20 @@ def reference(name, cfg, scene, params, size, ref_spp, chunk_spp, threads, work,
     return out, cpu
 
 
+def skyport_reference(name, cfg, folder, size, threads, skyport, work, log):
+    """The cached skyport reference of cfg['skyport_ref'] = (file, options, spp), seed 1000."""
+    file, extra, spp = cfg["skyport_ref"]
+    out = work / "refs" / f"{name}-skyport-{Path(file).stem}-{size[0]}x{size[1]}-{spp}spp.exr"
+    if out.exists():
+        print(f"  skyport reference {out} (cached)")
+        return out, spp, None
+    tmp = out.with_name("partial-" + out.name)
+    r = skyport_render(skyport, folder / file, tmp, size, spp, 1000, threads, extra, log)
+    tmp.rename(out)
+    print(f"  skyport reference {out}: {spp} spp, {r['cpu']:.1f} CPU s")
+    return out, spp, r["cpu"]
+
+
 def fmt(x, f):
     return "" if x is None else format(x, f)
 
@@ -255,7 +272,7 @@ def main():
     started = datetime.datetime.now().astimezone()
     load_start = os.getloadavg()
 
-    rows, refs = [], []
+    rows, refs, sky_refs = [], [], []
     for name in names:
         cfg = SCENES[name]
         size = (w, h) if w else cfg["size"]
@@ -269,16 +286,23 @@ def main():
             f"Mitsuba rendered {m_scene.relative_to(work)} (the file with its film set to {size[0]}x{size[1]} and absolute paths)"
         ref, ref_cpu = reference(name, cfg, m_scene, m_params, size, ref_spp, min(chunk_spp, ref_spp), threads, work, log)
         refs.append((name, cfg, ref, ref_spp, ref_cpu))
+        sky_ref = skyport_reference(name, cfg, folder, size, threads, skyport, work, log) if "skyport_ref" in cfg else None
+        if sky_ref:
+            sky_refs.append((name, *sky_ref))
         pixels = size[0] * size[1]
 
         def add(renderer, label, file, result, image):
             result.update(compare(skyport, image, ref, log))
+            if sky_ref:
+                result["relmse_skyref"] = compare(skyport, image, sky_ref[0], log)["relmse"]
             rows.append(dict(scene=name, file=f"{cfg['folder']}/{file}", renderer=renderer, strategy=label,
                              reported=result["reported"], width=size[0], height=size[1], spp=spp, cpu_s=result["cpu"],
                              wall_s=result["wall"], setup_cpu_s=result["setup_cpu"],
                              samples_per_cpu_s=pixels * spp / result["cpu"], relmse=result["relmse"],
                              mse=result["mse"], mean_ratio=result["mean_ratio"], nonfinite=result["nonfinite"],
-                             ttuv=result["relmse"] * result["cpu"], ref_spp=ref_spp, notes=result["notes"]))
+                             ttuv=result["relmse"] * result["cpu"], ref_spp=ref_spp, notes=result["notes"],
+                             relmse_skyref=result.get("relmse_skyref"),
+                             ttuv_skyref=result["relmse_skyref"] * result["cpu"] if sky_ref else None))
 
         img = run_dir / "images" / f"{name}-mitsuba.exr"
         add("Mitsuba 3", "path (NEE + MIS)", cfg["mitsuba"],
@@ -291,6 +315,8 @@ def main():
             if r["scene"] == name:
                 r["speed_vs_mitsuba"] = r["samples_per_cpu_s"] / mitsuba_row["samples_per_cpu_s"]
                 r["ttuv_vs_mitsuba"] = r["ttuv"] / mitsuba_row["ttuv"] if mitsuba_row["ttuv"] > 0 else None
+                if r.get("ttuv_skyref") is not None and mitsuba_row.get("ttuv_skyref"):
+                    r["ttuv_skyref_vs_mitsuba"] = r["ttuv_skyref"] / mitsuba_row["ttuv_skyref"]
         for r in rows[-1 - len(cfg["skyport"]):]:
             print(f"  {r['renderer']:9} {r['strategy']:24} {r['cpu_s']:8.2f} CPU s  {r['samples_per_cpu_s']:.3e} samples/CPU-s"
                   f"  relMSE {r['relmse']:.3e}  TTUV {r['ttuv']:.3e}", flush=True)
@@ -298,7 +324,7 @@ def main():
     load_end = os.getloadavg()
     fields = ["scene", "file", "renderer", "strategy", "reported", "width", "height", "spp", "cpu_s", "wall_s",
               "setup_cpu_s", "samples_per_cpu_s", "speed_vs_mitsuba", "mse", "relmse", "mean_ratio", "nonfinite",
-              "ttuv", "ttuv_vs_mitsuba", "ref_spp", "notes"]
+              "ttuv", "ttuv_vs_mitsuba", "ref_spp", "relmse_skyref", "ttuv_skyref", "ttuv_skyref_vs_mitsuba", "notes"]
     with open(table_dir / "table.csv", "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=fields)
         wr.writeheader()
@@ -318,7 +344,8 @@ def main():
         f"- Mitsuba {mi.__version__} (Dr.Jit {dr.__version__}), variant `llvm_ad_rgb`, {threads} threads",
         f"- skyport: `{sky_version}`, git `{rev}` (binary `{skyport}`), {threads} threads",
         "- references: Mitsuba 3 at high spp (seeds 1000+, the renders use seed 0): "
-        + "; ".join(f"{n} {s} spp" + (f" ({c:.1f} CPU s)" if c is not None else " (cached)") for n, _, _, s, c in refs),
+        + "; ".join(f"{n} {s} spp" + (f" ({c:.1f} CPU s)" if c is not None else " (cached)") for n, _, _, s, c in refs)
+        + "".join(f"; and for {n} a skyport reference, {s} spp (seed 1000)" for n, _, s, _ in sky_refs),
         "",
         "CPU s: the render only (loading, BVH building, Mitsuba's JIT warm-up and skyport's dome-sampling setup "
         "excluded; the setup is its own column). samples/CPU-s = width x height x spp / CPU s. "
@@ -326,8 +353,9 @@ def main():
         "the scene's Mitsuba row: samples/CPU-s higher = faster, TTUV lower = less noise per CPU second.",
         "",
         "| scene | file | renderer | strategy (reported) | size | spp | CPU s | setup CPU s | samples/CPU-s | "
-        "samples/CPU-s ours/Mitsuba | relMSE | mean ratio | TTUV | TTUV ours/Mitsuba |",
-        "|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "samples/CPU-s ours/Mitsuba | relMSE | mean ratio | TTUV | TTUV ours/Mitsuba | "
+        "relMSE vs skyport ref | TTUV ours/Mitsuba vs skyport ref |",
+        "|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         strategy = r["strategy"] if r["renderer"] != "skyport" else f"{r['strategy']} ({r['reported']})"
@@ -335,7 +363,8 @@ def main():
             f"| {r['scene']} | `{r['file']}` | {r['renderer']} | {strategy} | {r['width']}x{r['height']} | {r['spp']} | "
             f"{r['cpu_s']:.2f} | {fmt(r['setup_cpu_s'], '.2f')} | {r['samples_per_cpu_s']:.3e} | "
             f"{r['speed_vs_mitsuba']:.2f} | {r['relmse']:.3e} | {r['mean_ratio']:.4f} | {r['ttuv']:.3e} | "
-            f"{fmt(r['ttuv_vs_mitsuba'], '.2f')} |"
+            f"{fmt(r['ttuv_vs_mitsuba'], '.2f')} | {fmt(r.get('relmse_skyref'), '.3e')} | "
+            f"{fmt(r.get('ttuv_skyref_vs_mitsuba'), '.2f')} |"
         )
     notes = [f"- {r['scene']}, {r['strategy']}: {r['notes']}" for r in rows if r["notes"]]
     nonfinite = [f"- {r['scene']}, {r['renderer']} {r['strategy']}: {r['nonfinite']} non-finite pixels" for r in rows if r["nonfinite"]]

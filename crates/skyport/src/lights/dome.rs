@@ -120,26 +120,45 @@ impl EnvMap {
         // The radiance is the bilinear interpolant of the texels, so a cell next to a bright
         // texel (the sun) sees up to half of it; weighting cells by their own texel alone
         // gives those directions a tiny pdf and the renders fireflies. Each cell's weight is
-        // instead the integral of the interpolated luminance over it: the texel's with
-        // weights (1/8, 3/4, 1/8) on each axis (wrapping in u, clamped in v as `lookup`).
+        // instead the integral of the interpolated luminance over it. Maps of up to 2^20
+        // texels get two cells per texel on each axis, which follow the interpolant closer
+        // (radiance over pdf at most 4x its mean in a cell, against 16x with one).
+        let s = if w * h <= 1 << 20 { 2 } else { 1 };
         let lum: Vec<f32> = image.texels.iter().map(|&t| luminance(t).max(0.0)).collect();
-        let blur_u: Vec<f32> = (0..w * h)
-            .map(|i| {
-                let (y, x) = (i / w, i % w);
-                let (l, r) = ((x + w - 1) % w, (x + 1) % w);
-                0.125 * lum[y * w + l] + 0.75 * lum[i] + 0.125 * lum[y * w + r]
-            })
-            .collect();
-        let mut weights = Vec::with_capacity(w * h);
+        // The integral over sub-cell `k` of `s` of a texel, as weights of (previous, this,
+        // next) texel: the interpolant is linear between texel centres.
+        let kernel = |k: usize| -> [f32; 3] {
+            match (s, k) {
+                (1, _) => [0.125, 0.75, 0.125],
+                (_, 0) => [0.25, 0.75, 0.0],
+                _ => [0.0, 0.75, 0.25],
+            }
+        };
+        // Along u (wrapping), then along v (clamped, as `lookup`).
+        let mut along_u = vec![0.0f32; s * w * h];
         for y in 0..h {
-            let sin_theta = ((y as f32 + 0.5) / h as f32 * PI).sin();
-            let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
             for x in 0..w {
-                let cell = 0.125 * blur_u[up * w + x] + 0.75 * blur_u[y * w + x] + 0.125 * blur_u[down * w + x];
-                weights.push(cell * sin_theta);
+                let (l, r) = ((x + w - 1) % w, (x + 1) % w);
+                for k in 0..s {
+                    let [a, b, c] = kernel(k);
+                    along_u[y * s * w + s * x + k] = a * lum[y * w + l] + b * lum[y * w + x] + c * lum[y * w + r];
+                }
             }
         }
-        let distribution = Distribution2D::new(&weights, w, h).map_err(EnvMapError::Distribution)?;
+        let (cw, ch) = (s * w, s * h);
+        let mut weights = Vec::with_capacity(cw * ch);
+        for y in 0..h {
+            let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
+            for k in 0..s {
+                let [a, b, c] = kernel(k);
+                let sin_theta = (((s * y + k) as f32 + 0.5) / ch as f32 * PI).sin();
+                for x in 0..cw {
+                    let cell = a * along_u[up * cw + x] + b * along_u[y * cw + x] + c * along_u[down * cw + x];
+                    weights.push(cell * sin_theta);
+                }
+            }
+        }
+        let distribution = Distribution2D::new(&weights, cw, ch).map_err(EnvMapError::Distribution)?;
         Ok(EnvMap { image, scale, to_world, to_local: to_world.inverse(), distribution })
     }
 
@@ -247,8 +266,8 @@ mod tests {
                 worst = worst.max(f64::from(map.radiance(d).x / pdf));
             }
         }
-        // Bilinear interpolation can put a quarter of the sun into a diagonal neighbour whose
-        // cell integral holds 1/64 of it: 16, times the spread of sin(theta) across a cell.
-        assert!(worst < 20.0 * power, "max radiance/pdf {worst} against a power of {power}");
+        // With two cells per texel, the interpolant over a cell beside the sun varies from 0
+        // to twice its mean on each axis: 4, times the spread of sin(theta) across a cell.
+        assert!(worst < 5.0 * power, "max radiance/pdf {worst} against a power of {power}");
     }
 }
