@@ -260,10 +260,10 @@ fn main() {
 
         type Builder<'a> = Box<dyn Fn() -> Box<dyn Accel> + 'a>;
         let backends: Vec<(String, Builder)> = vec![
-            ("obvhs CWBVH `fast_build` (default)".into(), Box::new(|| Box::new(ObvhsAccel::with_preset(tris, &masked, ObvhsPreset::Fast)))),
+            ("obvhs CWBVH `fast_build`".into(), Box::new(|| Box::new(ObvhsAccel::with_preset(tris, &masked, ObvhsPreset::Fast)))),
             ("obvhs CWBVH `medium_build`".into(), Box::new(|| Box::new(ObvhsAccel::with_preset(tris, &masked, ObvhsPreset::Medium)))),
             ("skyport BVH4 (SSE)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Four).expect("bvh4")))),
-            ("skyport BVH8 (AVX2)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Eight).expect("bvh8")))),
+            ("skyport BVH8 (AVX2, default)".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::fast_build(), NodeWidth::Eight).expect("bvh8")))),
             ("skyport BVH8 medium".into(), Box::new(|| Box::new(WideBvh::with_params(tris, &masked, obvhs::BvhBuildParams::medium_build(), NodeWidth::Eight).expect("bvh8")))),
         ];
         #[cfg(feature = "embree")]
