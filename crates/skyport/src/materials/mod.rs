@@ -196,15 +196,10 @@ impl Material {
     pub fn eval_at(&self, sp: &ShadingPoint, wo: Vec3, wi: Vec3) -> Rgb {
         let value = match self.perturbed_view(sp, wo) {
             None => self.eval_oriented(sp.uv, wo, wi, self.two_sided),
-            Some(v) => {
-                let (wo, wi) = v.mirror(wo, wi);
-                let (wo_p, wi_p) = (v.frame.to_local(wo), v.frame.to_local(wi));
-                if wi.z * wi_p.z > 0.0 {
-                    self.eval_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided) * v.perturbation.shadowing(v.frame.n, wi)
-                } else {
-                    Rgb::ZERO
-                }
-            }
+            Some(v) => match v.to_local(wo, wi) {
+                Some((wo_p, wi_p, wi)) => self.eval_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided) * v.perturbation.shadowing(v.frame.n, wi),
+                None => Rgb::ZERO,
+            },
         };
         if value.is_finite() {
             value.max(Rgb::ZERO)
@@ -218,15 +213,10 @@ impl Material {
     pub fn pdf_at(&self, sp: &ShadingPoint, wo: Vec3, wi: Vec3) -> f32 {
         let pdf = match self.perturbed_view(sp, wo) {
             None => self.pdf_oriented(sp.uv, wo, wi, self.two_sided),
-            Some(v) => {
-                let (wo, wi) = v.mirror(wo, wi);
-                let (wo_p, wi_p) = (v.frame.to_local(wo), v.frame.to_local(wi));
-                if wi.z * wi_p.z > 0.0 {
-                    self.pdf_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided)
-                } else {
-                    0.0
-                }
-            }
+            Some(v) => match v.to_local(wo, wi) {
+                Some((wo_p, wi_p, _)) => self.pdf_oriented(sp.uv, wo_p, wi_p, v.nested_two_sided),
+                None => 0.0,
+            },
         };
         if is_positive_finite(pdf) {
             pdf
@@ -359,6 +349,16 @@ impl PerturbedView<'_> {
         } else {
             (a, b)
         }
+    }
+
+    /// `wo` and `wi` in the perturbed frame, with `wi` as mirrored (for the shadowing term);
+    /// `None` where `wi` lies on different sides of the unperturbed and the perturbed surface
+    /// (Mitsuba's `PerturbedBSDF` evaluates nothing there).
+    #[inline]
+    fn to_local(&self, wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
+        let (wo, wi) = self.mirror(wo, wi);
+        let (wo_p, wi_p) = (self.frame.to_local(wo), self.frame.to_local(wi));
+        (wi.z * wi_p.z > 0.0).then_some((wo_p, wi_p, wi))
     }
 }
 
