@@ -429,3 +429,24 @@ fn fuzz_every_truncation_of_a_valid_file_never_panics() {
         must_not_panic(&bytes[..cut], &format!("truncation at byte {cut}"));
     }
 }
+
+/// pbrt-v4's `Sampler` is read as what it names: `independent` as independent, pbrt's
+/// Sobol samplers as ours, its other stratified and low-discrepancy designs as ours with a
+/// warning; no `Sampler` leaves the choice to the renderer (its default, Sobol).
+#[test]
+fn sampler_types_map_to_sampler_kinds() {
+    use skyport::sampler::SamplerKind;
+    for (line, expected, warning) in [
+        (r#"Sampler "independent" "integer pixelsamples" 8"#, Some(SamplerKind::Independent), false),
+        (r#"Sampler "zsobol" "integer pixelsamples" 8"#, Some(SamplerKind::Sobol), false),
+        (r#"Sampler "halton" "integer pixelsamples" 8"#, Some(SamplerKind::Sobol), true),
+        (r#"Sampler "stratified" "integer xsamples" 2 "integer ysamples" 4"#, Some(SamplerKind::Sobol), true),
+        ("", None, false),
+    ] {
+        let d = load_text(&format!("{line}\nWorldBegin\nShape \"trianglemesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0]\n")).expect("loads");
+        assert_eq!(d.sampler, expected, "{line}");
+        assert_eq!(d.spp, if line.is_empty() { 16 } else { 8 }, "{line}");
+        let warned = d.warnings.iter().any(|w| w.message.contains("Sampler \""));
+        assert_eq!(warned, warning, "{line}: {:?}", d.warnings);
+    }
+}

@@ -196,7 +196,7 @@ pub struct SceneDescription {
     /// mixture strategy.
     pub portal_weight: Option<f32>,
     /// The sampler the scene names, if it names one the renderer has (else the renderer's
-    /// default, [`SamplerKind::Independent`]).
+    /// default, [`SamplerKind::Sobol`]).
     pub sampler: Option<SamplerKind>,
     /// Warnings collected while loading (unknown parameters, approximations).
     pub warnings: Vec<Diagnostic>,

@@ -2,8 +2,9 @@
 //! the order of the draws, so images are bit-identical for any thread count and any split of
 //! the samples into passes.
 //!
-//! Two kinds ([`SamplerKind`]): the independent sampler (a PCG32 stream per pixel sample, the
-//! default) and an Owen-scrambled Sobol sampler (Burley 2020, [`portal_sampling::sobol`]):
+//! Two kinds ([`SamplerKind`]): the independent sampler (a PCG32 stream per pixel sample) and
+//! the Owen-scrambled Sobol sampler (the default, as pbrt-v4's `ZSobolSampler` and Cycles'
+//! Sobol-Burley are theirs) (Burley 2020, [`portal_sampling::sobol`]):
 //! each call of [`Sampler::next_1d`] or [`Sampler::next_2d`] is the next decision along the
 //! path and takes its own group of Sobol dimensions (1 or 2 of them), seeded by (seed, pixel,
 //! group number): the pixel's samples `0 .. 2^k` are stratified in each 1D decision and a
@@ -18,9 +19,10 @@ use portal_sampling::sobol;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SamplerKind {
     /// Independent uniform numbers per pixel sample (PCG32).
-    #[default]
     Independent,
-    /// Owen-scrambled Sobol points per pixel, one dimension group per decision.
+    /// Owen-scrambled Sobol points per pixel, one dimension group per decision (the
+    /// default: at equal cost 1.4-2x less error than independent numbers, docs/bench/sampler).
+    #[default]
     Sobol,
 }
 
@@ -186,6 +188,6 @@ mod tests {
         assert_ne!(draw(1, 2, 3, 4), draw(1, 3, 2, 4));
         assert_ne!(draw(1, 2, 3, 4), draw(1, 2, 3, 5));
         assert_eq!(SamplerKind::from_name("sobol"), Some(SamplerKind::Sobol));
-        assert_eq!(SamplerKind::default(), SamplerKind::Independent);
+        assert_eq!(SamplerKind::default(), SamplerKind::Sobol);
     }
 }

@@ -50,6 +50,7 @@ use self::params::{FloatValue, Loc, ParamList, SpectrumValue};
 use self::parser::{LightRecord, ParsedScene, Record, ShapeRecord, TextureKind, Transform};
 use skyport::image_io::ColorEncoding;
 use skyport::materials::Bitmap;
+use skyport::sampler::SamplerKind;
 use skyport::description::{
     CameraDesc, CropWindow, DomeDesc, FilmDesc, FilterDesc, FovAxis, IntegratorDesc, MeshDesc, PortalDesc, SceneDescription,
     SphereDesc,
@@ -150,7 +151,7 @@ fn build(mut scene: ParsedScene, path: &Path, options: &LoadOptions) -> Result<S
     let film = film(scene.film.as_ref(), scene.filter.as_ref(), &mut warnings)?;
     let imaging_ratio = imaging_ratio(scene.film.as_ref(), camera_params, &mut warnings)?;
     let camera = camera(scene.camera.as_ref(), &film, path, &mut warnings)?;
-    let spp = sampler(scene.sampler.as_ref(), &mut warnings)?;
+    let (spp, sampler_kind) = sampler(scene.sampler.as_ref(), &mut warnings)?;
     let integrator = integrator(scene.integrator.as_ref(), &mut warnings)?;
 
     let mut mb = MaterialBuilder::new(&scene, &tex_images);
@@ -192,7 +193,7 @@ fn build(mut scene: ParsedScene, path: &Path, options: &LoadOptions) -> Result<S
         dome,
         portals,
         portal_weight: None,
-        sampler: None,
+        sampler: sampler_kind,
         warnings,
     })
 }
@@ -339,8 +340,12 @@ fn imaging_ratio(film: Option<&Record>, camera: Option<&ParamList>, warnings: &m
     Ok(ratio)
 }
 
-fn sampler(rec: Option<&Record>, warnings: &mut Vec<Diagnostic>) -> Result<u32, SceneError> {
-    let Some(rec) = rec else { return Ok(16) };
+/// pbrt-v4's `Sampler`: its sample count and the kind it names (`independent` as
+/// independent; pbrt's stratified and low-discrepancy samplers as the Owen-scrambled Sobol
+/// sampler, with a warning where the points differ; no `Sampler` leaves the choice to the
+/// renderer).
+fn sampler(rec: Option<&Record>, warnings: &mut Vec<Diagnostic>) -> Result<(u32, Option<SamplerKind>), SceneError> {
+    let Some(rec) = rec else { return Ok((16, None)) };
     let p = &rec.params;
     let spp = if rec.ty == "stratified" {
         let x = p.int("xsamples")?.map_or(4, |(v, _)| v);
@@ -354,8 +359,20 @@ fn sampler(rec: Option<&Record>, warnings: &mut Vec<Diagnostic>) -> Result<u32, 
     if !(1..=1 << 24).contains(&spp) {
         return Err(rec.loc.err(format!("Sampler: {spp} samples per pixel is invalid (1 ..= 16777216)")));
     }
-    let _ = warnings;
-    Ok(spp as u32)
+    let kind = match rec.ty.as_str() {
+        "independent" => SamplerKind::Independent,
+        // pbrt-v4's default, Owen-scrambled Sobol points as ours.
+        "zsobol" | "sobol" | "paddedsobol" => SamplerKind::Sobol,
+        "halton" | "stratified" | "pmj02bn" => {
+            warnings.push(rec.loc.diag(format!("Sampler \"{}\" approximated by the Owen-scrambled Sobol sampler", rec.ty)));
+            SamplerKind::Sobol
+        }
+        other => {
+            warnings.push(rec.loc.diag(format!("Sampler \"{other}\" not supported: using the Owen-scrambled Sobol sampler")));
+            SamplerKind::Sobol
+        }
+    };
+    Ok((spp as u32, Some(kind)))
 }
 
 fn integrator(rec: Option<&Record>, warnings: &mut Vec<Diagnostic>) -> Result<IntegratorDesc, SceneError> {
