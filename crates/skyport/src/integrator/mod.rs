@@ -3,6 +3,7 @@
 //! [`setup()`](setup::setup) builds a ready integrator from options and a scene.
 
 pub mod dome_sampling;
+pub mod guiding;
 mod light_sampler;
 pub mod mixture_tuning;
 pub mod path;

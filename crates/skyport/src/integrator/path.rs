@@ -5,17 +5,21 @@
 // `!(x > 0.0)` is meant: it is also true for NaN, which must end a path or drop a sample.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use std::sync::Arc;
+
 use glam::Vec3;
 use portal_sampling::frame::Frame;
 use portal_sampling::mis::power_heuristic;
 
 use super::dome_sampling::PointMixture;
+use super::guiding::quadtree::DirectionalQuadtree;
+use super::guiding::{orientation, Guide, PathRecorder, GUIDE_FRACTION};
 use super::light_sampler::{emitter_pdf, escaped_pdf, sample_light};
 use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::materials::{LocalGeometry, Material, ShadingPoint};
+use crate::materials::{BsdfSample, LocalGeometry, Material, ShadingPoint};
 use crate::sampler::Sampler;
 use crate::description::IntegratorDesc;
 use crate::scene::Scene;
@@ -42,6 +46,8 @@ pub struct PathIntegrator {
     pub hide_emitters: bool,
     /// How next-event estimation samples the dome.
     pub dome_sampling: DomeSampling,
+    /// The trained guide of the bounces ([`super::guiding`]), if guiding is on.
+    pub guide: Option<Arc<Guide>>,
 }
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
@@ -96,6 +102,7 @@ impl PathIntegrator {
             rr_depth: desc.rr_depth,
             hide_emitters: desc.hide_emitters,
             dome_sampling: DomeSampling::dome(),
+            guide: None,
         }
     }
 
@@ -108,10 +115,35 @@ impl PathIntegrator {
     pub fn li_observed<O: VertexObserver>(
         &self,
         scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut PathCounters,
+        observer: &mut O,
+    ) -> Rgb {
+        self.trace(scene, ray, sampler, counters, observer, &mut ())
+    }
+
+    /// [`li`](Self::li), showing `recorder` the guided vertices and every contribution (the
+    /// guide's training).
+    pub fn li_recorded<R: PathRecorder>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut PathCounters,
+        recorder: &mut R,
+    ) -> Rgb {
+        self.trace(scene, ray, sampler, counters, &mut (), recorder)
+    }
+
+    fn trace<O: VertexObserver, R: PathRecorder>(
+        &self,
+        scene: &Scene,
         mut ray: Ray,
         sampler: &mut Sampler,
         counters: &mut PathCounters,
         observer: &mut O,
+        recorder: &mut R,
     ) -> Rgb {
         let max_depth = self.max_depth.unwrap_or(u32::MAX);
         let mut l = Rgb::ZERO;
@@ -137,7 +169,9 @@ impl PathIntegrator {
                         }
                         _ => 1.0,
                     };
-                    l += beta * radiance * weight;
+                    let c = beta * radiance * weight;
+                    recorder.contribution(c);
+                    l += c;
                 }
                 break;
             };
@@ -151,7 +185,9 @@ impl PathIntegrator {
                         }
                         _ => 1.0,
                     };
-                    l += beta * le * weight;
+                    let c = beta * le * weight;
+                    recorder.contribution(c);
+                    l += c;
                 }
             }
             if depth + 1 >= max_depth {
@@ -161,6 +197,11 @@ impl PathIntegrator {
             let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);
             let sp = shading_point(material, &si, &frame);
+            // The guide's distribution here, where the material may be guided (it reflects
+            // only, and not only by delta lobes).
+            let guidable = material.has_smooth_component() && !material.has_transmission();
+            let class = orientation(if si.ng.dot(wo_world) < 0.0 { -si.ng } else { si.ng });
+            let guide: Option<&DirectionalQuadtree> = self.guide.as_deref().filter(|_| guidable).and_then(|g| g.at(si.p, class));
 
             // Next-event estimation. The random numbers are drawn whether or not they are
             // used, so that each path consumes its stream in the same pattern.
@@ -181,16 +222,50 @@ impl PathIntegrator {
                     if f != Rgb::ZERO {
                         counters.shadow_rays += 1;
                         if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
-                            let weight = power_heuristic(1.0, ls.pdf, 1.0, material.pdf_at(&sp, wo, wi));
-                            l += beta * f * ls.radiance * (weight / ls.pdf);
+                            let bsdf_pdf = material.pdf_at(&sp, wo, wi);
+                            let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
+                            let c = beta * f * ls.radiance * (weight / ls.pdf);
+                            recorder.contribution(c);
+                            l += c;
                         }
                     }
                 }
             }
 
-            // BSDF sampling.
+            // BSDF sampling, or where a guide is, the one-sample mixture of the guide and the
+            // BSDF (Müller et al. 2017, sec. 4): the guide drawn with `GUIDE_FRACTION`, each
+            // direction weighted by the mixture's pdf; a delta lobe, which only the BSDF
+            // draws, by its probability `1 - GUIDE_FRACTION` of being drawn at all.
+            let u_guide = if self.guide.is_some() { sampler.next_1d() } else { 1.0 };
             let (u_lobe, u_bsdf) = (sampler.next_1d(), sampler.next_2d());
-            let Some(bs) = material.sample_at(&sp, wo, u_lobe, u_bsdf) else { break };
+            let bs = match guide {
+                Some(q) if u_guide < GUIDE_FRACTION => {
+                    let Some((wi_world, _)) = q.sample(u_bsdf) else { break };
+                    let wi = frame.to_local(wi_world);
+                    if !same_side_consistent(&si, wo_world, wi_world, wo, wi) {
+                        break;
+                    }
+                    let f = material.eval_at(&sp, wo, wi);
+                    let pdf = guided_pdf(guide, material.pdf_at(&sp, wo, wi), wi_world);
+                    if f == Rgb::ZERO || !(pdf > 0.0) {
+                        break;
+                    }
+                    BsdfSample { wi, weight: f / pdf, pdf, delta: false, eta: 1.0 }
+                }
+                _ => {
+                    let Some(mut bs) = material.sample_at(&sp, wo, u_lobe, u_bsdf) else { break };
+                    if guide.is_some() {
+                        if bs.delta {
+                            bs.weight /= 1.0 - GUIDE_FRACTION;
+                        } else {
+                            let pdf = guided_pdf(guide, bs.pdf, frame.to_world(bs.wi));
+                            bs.weight *= bs.pdf / pdf;
+                            bs.pdf = pdf;
+                        }
+                    }
+                    bs
+                }
+            };
             let wi_world = frame.to_world(bs.wi);
             if !same_side_consistent(&si, wo_world, wi_world, wo, bs.wi) {
                 break;
@@ -215,8 +290,21 @@ impl PathIntegrator {
                 }
                 beta /= q;
             }
+            if guidable && !bs.delta {
+                recorder.vertex(si.p, class, wi_world, bs.pdf, beta);
+            }
         }
         l
+    }
+}
+
+/// The density of the direction `d` (world space) at a vertex whose BSDF gives it
+/// `bsdf_pdf`: that alone without a guide, the guide mixture's with one.
+#[inline]
+fn guided_pdf(guide: Option<&DirectionalQuadtree>, bsdf_pdf: f32, d: Vec3) -> f32 {
+    match guide {
+        Some(q) => GUIDE_FRACTION * q.pdf(d) + (1.0 - GUIDE_FRACTION) * bsdf_pdf,
+        None => bsdf_pdf,
     }
 }
 

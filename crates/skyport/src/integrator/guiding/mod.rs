@@ -1,0 +1,403 @@
+//! Path guiding of the bounces (Müller, Gross, Novák 2017, "Practical Path Guiding for
+//! Efficient Light-Transport Simulation"): an SD-tree of the incident radiance, a binary
+//! tree over positions ([`spatial`]) whose leaves are directional quadtrees ([`quadtree`]),
+//! trained by rounds of camera paths before the image and then frozen.
+//!
+//! - Orientation: one SD-tree per [`orientation`] class of the surface (the dominant axis of
+//!   its normal on the side the path arrives from, and its sign; 6 classes). A spatial leaf
+//!   of Müller et al.'s single tree that holds a floor and a wall learns the union of their
+//!   hemispheres, and half its samples go below one of them and are lost; split by
+//!   orientation, the floor's and the wall's guides are learned apart (at most 6x the memory).
+//!
+//! - Training: round `r` renders `2^r` samples per pixel (not kept) with the guide of the
+//!   previous round, recording at every guided vertex the luminance of the radiance the rest
+//!   of the path brought back along the sampled direction over that direction's pdf; after
+//!   the round the tree is refined (spatially where a leaf saw more than `c √(2^r)` vertices,
+//!   until each part would have seen fewer; directionally where a quadrant holds more than 1% of its leaf's energy) and the
+//!   recorded energies become the next guide. The seeds are fixed by the render's seed and
+//!   the round, the sums fixed-point integers: the same scene, settings and seed give the
+//!   same tree on any number of threads, so every pass of a split render trains the same
+//!   guide and passes merge bit for bit.
+//! - Rendering: at a vertex whose material reflects without transmission and has a
+//!   non-delta component, the next direction comes from the one-sample mixture
+//!   `GUIDE_FRACTION · guide + (1 - GUIDE_FRACTION) · BSDF` (Müller et al.'s fixed 50/50;
+//!   the BSDF keeps its share, so the estimator stays unbiased wherever the guide is wrong
+//!   or empty), and that mixture's pdf is the BSDF pdf in every MIS weight: next-event
+//!   estimation's and that of a BSDF ray that escapes to the dome or hits an emitter.
+//!
+//! Memory is bounded by [`GuidingOptions::max_bytes`] (spatial splits stop at the bound)
+//! and reported in [`GuideStats`].
+
+pub mod quadtree;
+pub mod spatial;
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{Vec2, Vec3};
+use portal_sampling::hash_u64s;
+use rayon::prelude::*;
+
+use self::quadtree::{DirectionalQuadtree, QuadtreeRecorder};
+use self::spatial::{LeafRecorder, SpatialTree};
+use super::path::{PathCounters, PathIntegrator};
+use crate::cpu_time::process_cpu_time;
+use crate::film::PixelFilter;
+use crate::sampler::{Sampler, SamplerKind};
+use crate::scene::Scene;
+use crate::spectrum::luminance;
+use crate::Rgb;
+
+/// The guide's default memory bound: 64 MiB.
+pub const DEFAULT_MAX_BYTES: usize = 64 << 20;
+
+/// Training rounds of a render given a time budget, whose sample count is not known in
+/// advance: 15 spp of training, as for a 64 spp render.
+pub const TIME_BUDGET_ROUNDS: u32 = 4;
+
+/// Probability of sampling the guide rather than the BSDF at a guided vertex.
+pub const GUIDE_FRACTION: f32 = 0.5;
+
+/// Müller et al.'s spatial subdivision constant `c` (sec. 3.3): a leaf that saw more than
+/// `c √(2^r)` vertices in round `r` is split.
+pub const SPATIAL_SPLIT: f64 = 12_000.0;
+
+/// Most nodes of one directional quadtree.
+const MAX_QUADTREE_NODES: usize = 4096;
+
+/// Tells the training seeds from the render's.
+const TRAINING_TAG: u64 = 0x6775_6964_655f_7472;
+
+/// Whether to guide the bounces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Guiding {
+    /// BSDF sampling only.
+    #[default]
+    Off,
+    /// Train an SD-tree before the image and sample from it.
+    On,
+}
+
+impl Guiding {
+    /// Every setting.
+    pub const ALL: [Guiding; 2] = [Guiding::Off, Guiding::On];
+
+    /// The name on the command line and in headers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Guiding::Off => "off",
+            Guiding::On => "on",
+        }
+    }
+
+    /// The setting of a [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|g| g.name() == name)
+    }
+}
+
+/// How to train the guide.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuidingOptions {
+    /// Training rounds (round `r` renders `2^r` samples per pixel).
+    pub rounds: u32,
+    /// The render's seed (the training's seeds derive from it).
+    pub seed: u64,
+    /// The random numbers of the training paths.
+    pub sampler: SamplerKind,
+    /// Worker threads (0 = all cores); the guide does not depend on it.
+    pub threads: usize,
+    /// Bound on the guide's memory in bytes.
+    pub max_bytes: usize,
+    /// The spatial subdivision constant `c` ([`SPATIAL_SPLIT`]; smaller splits sooner).
+    pub spatial_split: f64,
+}
+
+impl GuidingOptions {
+    /// `rounds` rounds seeded by `seed` with `sampler` on `threads` threads, within
+    /// [`DEFAULT_MAX_BYTES`], splitting space by [`SPATIAL_SPLIT`].
+    pub fn new(rounds: u32, seed: u64, sampler: SamplerKind, threads: usize) -> Self {
+        GuidingOptions { rounds, seed, sampler, threads, max_bytes: DEFAULT_MAX_BYTES, spatial_split: SPATIAL_SPLIT }
+    }
+
+    /// The default number of rounds for a render of `spp` samples per pixel: as many as
+    /// keep training within a quarter of the render (`2^rounds - 1 <= spp / 4`), 1 to 6.
+    pub fn rounds_for(spp: u32) -> u32 {
+        (spp / 4 + 1).max(1).ilog2().clamp(1, 6)
+    }
+}
+
+/// What training built and cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuideStats {
+    /// Rounds trained.
+    pub rounds: u32,
+    /// Samples per pixel rendered in training, all rounds.
+    pub training_spp: u32,
+    /// Leaves of the spatial tree.
+    pub spatial_leaves: usize,
+    /// Directional nodes, all leaves.
+    pub quadtree_nodes: usize,
+    /// Memory of the frozen guide.
+    pub bytes: usize,
+    /// Wall-clock time of training.
+    pub time: Duration,
+    /// CPU time of the process during training (`None` where unknown).
+    pub cpu_time: Option<Duration>,
+}
+
+impl std::fmt::Display for GuideStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "guide trained in {} rounds ({} spp) in {:.2} s",
+            self.rounds,
+            self.training_spp,
+            self.time.as_secs_f64()
+        )?;
+        if let Some(cpu) = self.cpu_time {
+            write!(f, ", {:.2} CPU s", cpu.as_secs_f64())?;
+        }
+        write!(
+            f,
+            ": {} spatial leaves, {} directional nodes, {:.1} MiB (default bound {} MiB)",
+            self.spatial_leaves,
+            self.quadtree_nodes,
+            self.bytes as f64 / (1 << 20) as f64,
+            DEFAULT_MAX_BYTES >> 20
+        )
+    }
+}
+
+/// Orientation classes of a surface ([`orientation`]).
+pub const ORIENTATIONS: usize = 6;
+
+/// The orientation class of a surface whose normal, turned to the side the path arrives
+/// from, is `n`: `2 * axis + (negative)` of its largest component.
+#[inline]
+pub fn orientation(n: Vec3) -> usize {
+    let a = n.abs();
+    let axis = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    2 * axis + usize::from(n[axis] < 0.0)
+}
+
+/// A trained, frozen guide.
+#[derive(Debug)]
+pub struct Guide {
+    /// One tree per orientation class.
+    trees: [SpatialTree<Option<DirectionalQuadtree>>; ORIENTATIONS],
+    /// What training built and cost.
+    pub stats: GuideStats,
+}
+
+/// Why a guide cannot be trained.
+#[derive(Debug, thiserror::Error)]
+pub enum GuidingError {
+    /// The worker threads could not be started.
+    #[error("cannot start the guide's training threads: {0}")]
+    Threads(rayon::ThreadPoolBuildError),
+}
+
+impl Guide {
+    /// The directional distribution at `p` on a surface of orientation class `class`
+    /// ([`orientation`]), if its leaf learned any energy.
+    #[inline]
+    pub fn at(&self, p: Vec3, class: usize) -> Option<&DirectionalQuadtree> {
+        self.trees[class].leaf(p).as_ref()
+    }
+}
+
+/// Bytes of a frozen guide with `leaves` spatial leaves and `nodes` quadtree nodes.
+fn guide_bytes(spatial_nodes: usize, leaves: usize, nodes: usize) -> usize {
+    spatial_nodes * 12 + leaves * (std::mem::size_of::<Option<DirectionalQuadtree>>() + 4) + nodes * 32
+}
+
+/// The scene's bounding box, grown by a little so that no surface lies on its border.
+fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for tri in &scene.triangles.positions {
+        for v in tri {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+    }
+    for s in &scene.spheres {
+        lo = lo.min(s.center - Vec3::splat(s.radius));
+        hi = hi.max(s.center + Vec3::splat(s.radius));
+    }
+    if !(lo.cmple(hi).all()) {
+        return (Vec3::splat(-1.0), Vec3::splat(2.0));
+    }
+    let margin = (hi - lo).max_element().max(1e-3) * 1e-3;
+    (lo - Vec3::splat(margin), hi - lo + Vec3::splat(2.0 * margin))
+}
+
+/// Trains a guide for `integrator` in `scene` (whose own guide, if any, is ignored).
+pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOptions) -> Result<Guide, GuidingError> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(GuidingError::Threads)?;
+    let start = Instant::now();
+    let cpu_start = process_cpu_time();
+    let (min, size) = scene_bounds(scene);
+    let mut recorders: [SpatialTree<LeafRecorder>; ORIENTATIONS] = std::array::from_fn(|_| SpatialTree::new(min, size, LeafRecorder::new(QuadtreeRecorder::root())));
+    let mut guide: Option<Arc<Guide>> = None;
+    let mut training_spp = 0;
+    let rounds = options.rounds.max(1);
+    for round in 0..rounds {
+        let spp = 1u32 << round;
+        training_spp += spp;
+        let mut tracer = integrator.clone();
+        tracer.guide = guide.clone();
+        let seed = hash_u64s(&[options.seed, TRAINING_TAG, u64::from(round)]);
+        pool.install(|| record_round(scene, &tracer, &recorders, options.sampler, seed, spp));
+        let filled = recorders.each_ref().map(SpatialTree::finish);
+        let frozen = filled.each_ref().map(|f| f.map_split(|(q, _)| ((q.energy() > 0.0).then(|| q.clone()), 0)));
+        let nodes: usize = frozen.iter().flat_map(|t| t.leaves().flatten()).map(DirectionalQuadtree::node_count).sum();
+        let leaves: usize = frozen.iter().map(|t| t.leaves().count()).sum();
+        let spatial_nodes: usize = frozen.iter().map(SpatialTree::node_count).sum();
+        let stats = GuideStats {
+            rounds: round + 1,
+            training_spp,
+            spatial_leaves: leaves,
+            quadtree_nodes: nodes,
+            bytes: guide_bytes(spatial_nodes, leaves, nodes),
+            ..GuideStats::default()
+        };
+        guide = Some(Arc::new(Guide { trees: frozen, stats }));
+        if round + 1 < rounds {
+            // The next round's topology: split where many vertices were seen, while the
+            // refined guide stays within the memory bound.
+            let threshold = options.spatial_split * f64::from(spp).sqrt();
+            let levels = |n: u64| if n as f64 > threshold { (n as f64 / threshold).log2().ceil() as u32 } else { 0 };
+            let refined = filled.each_ref().map(|f| f.leaves().map(|(q, _)| q.refined(MAX_QUADTREE_NODES)).collect::<Vec<QuadtreeRecorder>>());
+            let all_leaves = || filled.iter().flat_map(|f| f.leaves());
+            let new_leaves: usize = all_leaves().map(|(_, n)| 1usize << levels(*n)).sum();
+            let refined_nodes: usize = all_leaves().zip(refined.iter().flatten()).map(|((_, n), q)| q.node_count() << levels(*n)).sum();
+            let may_split = guide_bytes(spatial_nodes + 2 * new_leaves, new_leaves, refined_nodes) <= options.max_bytes;
+            let mut refined = refined.into_iter();
+            recorders = filled.each_ref().map(|f| {
+                let mut next = refined.next().expect("one refined set per orientation").into_iter();
+                f.map_split(|(_, n)| {
+                    let q = next.next().expect("one refined quadtree per leaf");
+                    (LeafRecorder::new(q), if may_split { levels(*n) } else { 0 })
+                })
+            });
+        }
+    }
+    let guide = Arc::try_unwrap(guide.expect("at least one round")).expect("the training tracers are gone");
+    let cpu_time = match (cpu_start, process_cpu_time()) {
+        (Some(a), Some(b)) => Some(b.saturating_sub(a)),
+        _ => None,
+    };
+    Ok(Guide { stats: GuideStats { time: start.elapsed(), cpu_time, ..guide.stats }, ..guide })
+}
+
+/// One training round: `spp` camera paths per pixel traced with `tracer`'s guide, each
+/// guided vertex recorded into the recorder of its orientation class.
+fn record_round(scene: &Scene, tracer: &PathIntegrator, recorders: &[SpatialTree<LeafRecorder>; ORIENTATIONS], sampler: SamplerKind, seed: u64, spp: u32) {
+    let (x0, y0, width, height) = scene.settings.film.region();
+    let filter = PixelFilter::new(scene.settings.film.filter);
+    (0..height).into_par_iter().for_each(|row| {
+        let y = y0 + row;
+        let mut counters = PathCounters::default();
+        let mut path = PathRecord { trees: recorders, vertices: Vec::new() };
+        for x in x0..x0 + width {
+            for s in 0..spp {
+                let mut sampler = Sampler::new(sampler, seed, x, y, s);
+                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
+                let ray = scene.camera.generate_ray(pos);
+                path.vertices.clear();
+                tracer.li_recorded(scene, ray, &mut sampler, &mut counters, &mut path);
+                path.flush();
+            }
+        }
+    });
+}
+
+/// Sees a path's guided vertices and the radiance it gathers, for training.
+pub trait PathRecorder {
+    /// A guided vertex at `p` on a surface of orientation class `class` sampled the
+    /// direction `d` with pdf `pdf`; the path's throughput after it (the BSDF weight and any
+    /// Russian roulette included) is `beta`.
+    fn vertex(&mut self, p: Vec3, class: usize, d: Vec3, pdf: f32, beta: Rgb);
+    /// The path's estimate grew by `contribution` (throughput included).
+    fn contribution(&mut self, contribution: Rgb);
+}
+
+impl PathRecorder for () {
+    #[inline(always)]
+    fn vertex(&mut self, _p: Vec3, _class: usize, _d: Vec3, _pdf: f32, _beta: Rgb) {}
+    #[inline(always)]
+    fn contribution(&mut self, _contribution: Rgb) {}
+}
+
+struct RecordedVertex {
+    p: Vec3,
+    class: usize,
+    d: Vec3,
+    pdf: f32,
+    beta: Rgb,
+    radiance: Rgb,
+}
+
+/// The vertices of one training path.
+struct PathRecord<'t> {
+    trees: &'t [SpatialTree<LeafRecorder>; ORIENTATIONS],
+    vertices: Vec<RecordedVertex>,
+}
+
+impl PathRecord<'_> {
+    /// Records every vertex's incident radiance over its pdf (Müller et al., sec. 5.2).
+    fn flush(&mut self) {
+        for v in self.vertices.drain(..) {
+            let energy = luminance(v.radiance) / v.pdf;
+            self.trees[v.class].record(v.p, v.d, if energy.is_finite() { energy } else { 0.0 });
+        }
+    }
+}
+
+impl PathRecorder for PathRecord<'_> {
+    fn vertex(&mut self, p: Vec3, class: usize, d: Vec3, pdf: f32, beta: Rgb) {
+        if pdf > 0.0 && beta.is_finite() {
+            self.vertices.push(RecordedVertex { p, class, d, pdf, beta, radiance: Rgb::ZERO });
+        }
+    }
+
+    fn contribution(&mut self, contribution: Rgb) {
+        for v in &mut self.vertices {
+            // Radiance arriving at the vertex: the contribution without the throughput
+            // up to and including the vertex.
+            let per = |c: f32, b: f32| if b > 0.0 { c / b } else { 0.0 };
+            v.radiance += Rgb::new(per(contribution.x, v.beta.x), per(contribution.y, v.beta.y), per(contribution.z, v.beta.z));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_rounds_stay_within_a_quarter_of_the_render() {
+        for spp in [1, 4, 16, 32, 64, 256, 1 << 20] {
+            let rounds = GuidingOptions::rounds_for(spp);
+            assert!((1..=6).contains(&rounds));
+            assert!(rounds == 1 || (1u32 << rounds) - 1 <= spp / 4, "{spp} spp: {rounds} rounds");
+        }
+        assert_eq!(GuidingOptions::rounds_for(64), 4);
+        assert_eq!(Guiding::from_name("on"), Some(Guiding::On));
+    }
+
+    #[test]
+    fn orientation_classes_are_the_dominant_axis_and_its_sign() {
+        let classes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z].map(orientation);
+        assert_eq!(classes, [0, 1, 2, 3, 4, 5]);
+        assert_eq!(orientation(Vec3::new(0.3, -0.9, 0.3).normalize()), 3);
+        assert!((0..1000).all(|i| orientation(Vec3::new((i as f32).sin(), (i as f32 * 1.7).cos(), (i as f32 * 0.3).sin())) < ORIENTATIONS));
+    }
+}

@@ -1,0 +1,143 @@
+//! Path guiding is unbiased: guided renders agree with unguided ones within their standard
+//! errors on box-room (either sampler) and with the exact radiance of an interior furnace;
+//! training is independent of the thread count, so guided renders are too.
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use skyport::demo::look_at;
+use skyport::description::*;
+use skyport::film::Image;
+use skyport::integrator::guiding::{train, GuidingOptions};
+use skyport::integrator::{DomeStrategy, PathIntegrator};
+use skyport::materials::Material;
+use skyport::render::{render, NoProgress, RenderSettings};
+use skyport::sampler::SamplerKind;
+use skyport::scene::{BuildOptions, Scene};
+use skyport::Rgb;
+
+use common::box_room::box_room;
+
+/// As in tests/sobol.rs: Owen's bound on the variance of a scrambled net's mean over the
+/// i.i.d. formula the render stores (1 for the independent sampler).
+fn variance_bound(sampler: SamplerKind) -> f64 {
+    match sampler {
+        SamplerKind::Independent => 1.0,
+        SamplerKind::Sobol => 3.0,
+    }
+}
+
+/// `integrator` with a guide trained for it in `rounds` rounds on `threads` threads.
+fn guided(scene: &Scene, mut integrator: PathIntegrator, rounds: u32, sampler: SamplerKind, seed: u64, threads: usize) -> PathIntegrator {
+    // A small split constant: these test images are far smaller than the renders
+    // `SPATIAL_SPLIT` is made for, and the spatial tree must split to be tested.
+    let options = GuidingOptions { spatial_split: 200.0, ..GuidingOptions::new(rounds, seed, sampler, threads) };
+    let guide = train(scene, &integrator, &options).expect("the guide trains");
+    assert!(guide.stats.spatial_leaves > 1 && guide.stats.quadtree_nodes > guide.stats.spatial_leaves, "the guide must have learned something: {}", guide.stats);
+    integrator.guide = Some(Arc::new(guide));
+    integrator
+}
+
+fn render_image(scene: &Scene, integrator: PathIntegrator, sampler: SamplerKind, spp: u32, seed: u64, threads: usize) -> Image {
+    render(scene, &RenderSettings { spp, seed, threads, integrator, sampler }, &NoProgress).unwrap().0
+}
+
+/// `test` agrees with `reference` (independent samples) in every block of a 4 x 4 grid and
+/// in the image mean within 4.5 standard errors of the difference, and those errors are
+/// small enough to mean something.
+fn assert_agree(name: &str, test: &Image, test_sampler: SamplerKind, reference: &Image) {
+    let bound = variance_bound(test_sampler);
+    for channel in 0..3 {
+        let (mt, mr) = (common::block_means(test, 4, channel), common::block_means(reference, 4, channel));
+        for (k, ((xt, st), (xr, sr))) in mt.iter().zip(&mr).enumerate() {
+            let se = (sr * sr + bound * st * st).sqrt();
+            let z = (xt - xr) / se;
+            assert!(z.abs() < 4.5, "{name}, channel {channel}, block {k}: {xt:.5} vs {xr:.5} (z = {z:.2}, se {se:.2e})");
+            assert!(se < 0.012 * xr.abs().max(1e-3), "{name}, channel {channel}, block {k}: standard error {se:.2e} too large to be useful ({xr:.4})");
+        }
+    }
+    let (mean_t, mean_r) = (test.mean(), reference.mean());
+    let se = (reference.mean_standard_error().powi(2) + bound * test.mean_standard_error().powi(2)).sqrt();
+    assert!((mean_t - mean_r).abs() < 4.5 * se, "{name}: image means {mean_t} vs {mean_r} (se {se:.2e})");
+}
+
+/// Guided box-room (portals mixed with the dome, two diffuse bounces and more) converges to
+/// the unguided image, with the independent and with the Sobol sampler.
+#[test]
+fn guided_box_room_converges_to_the_unguided_image() {
+    let scene = Scene::build(box_room(48, 36), &BuildOptions::default()).unwrap();
+    let plain = common::integrator_with_strategy(&scene, DomeStrategy::Mix);
+    let reference = render_image(&scene, plain.clone(), SamplerKind::Independent, 1024, 1, 0);
+    for (sampler, seed) in [(SamplerKind::Independent, 2), (SamplerKind::Sobol, 3)] {
+        let integrator = guided(&scene, plain.clone(), 4, sampler, seed, 0);
+        let image = render_image(&scene, integrator, sampler, 512, seed, 0);
+        assert_agree(&format!("guided box-room ({})", sampler.name()), &image, sampler, &reference);
+    }
+}
+
+/// The radiance everywhere inside a closed sphere that emits `le` inwards and reflects
+/// diffusely with albedo `a`: `L = le + a L`, so `L = le / (1 - a)`.
+fn interior_furnace(albedo: f32, le: f32) -> Scene {
+    let desc = SceneDescription {
+        source: "<interior furnace>".into(),
+        camera: CameraDesc { to_world: look_at(Vec3::new(0.3, -0.2, 0.1), Vec3::new(1.0, 0.4, 0.6), Vec3::Y), fov_degrees: 80.0, fov_axis: FovAxis::X },
+        film: FilmDesc { width: 16, height: 12, crop: None, filter: FilterDesc::Box },
+        spp: 64,
+        integrator: IntegratorDesc { max_depth: -1, rr_depth: 5, hide_emitters: false },
+        materials: vec![Material::diffuse(Rgb::splat(albedo))],
+        meshes: vec![],
+        spheres: vec![SphereDesc { center: Vec3::ZERO, radius: 1.0, flip_normals: true, material: 0, emission: Some(Rgb::splat(le)) }],
+        dome: None,
+        portals: vec![],
+        portal_weight: None,
+        sampler: None,
+        warnings: vec![],
+    };
+    Scene::build(desc, &BuildOptions::default()).expect("the interior furnace builds")
+}
+
+/// Inside the furnace every pixel sees `le / (1 - a)`: guided renders with either sampler
+/// match it per pixel and in the image mean. A wrong mixture pdf (the BSDF's alone) fails
+/// this: the guide's directions would be weighted as if the BSDF had drawn them.
+#[test]
+fn guided_interior_furnace_matches_its_exact_radiance() {
+    let (albedo, le) = (0.5, 1.0);
+    let exact = f64::from(le / (1.0 - albedo));
+    let scene = interior_furnace(albedo, le);
+    let plain = PathIntegrator::from_desc(&scene.settings.integrator);
+    for (sampler, seed) in [(SamplerKind::Independent, 21), (SamplerKind::Sobol, 22)] {
+        let integrator = guided(&scene, plain.clone(), 3, sampler, seed, 0);
+        let image = render_image(&scene, integrator, sampler, 1024, seed, 0);
+        let bound = variance_bound(sampler);
+        let mut worst = 0.0f64;
+        for (p, v) in image.pixels.iter().zip(&image.variance) {
+            for k in 0..3 {
+                let se = (bound * v[k] as f64).sqrt();
+                worst = worst.max((p[k] as f64 - exact).abs() / se);
+            }
+        }
+        // 16 * 12 * 3 pixel channels: 5.5 sigma has probability ~4e-8 each.
+        assert!(worst < 5.5, "{}: a pixel is {worst:.1} standard errors from {exact}", sampler.name());
+        let (mean, se) = (image.mean(), bound.sqrt() * image.mean_standard_error());
+        assert!((mean - exact).abs() < 4.0 * se, "{}: image mean {mean} is not {exact} (se {se:.2e})", sampler.name());
+        assert!(se < 0.002 * exact, "{}: standard error {se:.2e} too large for a useful test", sampler.name());
+    }
+}
+
+/// The same training on 1 and on 3 threads gives the same guide and so the same image bit for
+/// bit; that image differs from the unguided one (the guide is in effect).
+#[test]
+fn guided_images_do_not_depend_on_the_thread_count() {
+    let scene = Scene::build(box_room(20, 14), &BuildOptions::default()).unwrap();
+    let plain = common::integrator_with_strategy(&scene, DomeStrategy::Mix);
+    let one = guided(&scene, plain.clone(), 3, SamplerKind::Sobol, 5, 1);
+    let three = guided(&scene, plain.clone(), 3, SamplerKind::Sobol, 5, 3);
+    let (s1, s3) = (&one.guide.as_ref().unwrap().stats, &three.guide.as_ref().unwrap().stats);
+    assert_eq!((s1.spatial_leaves, s1.quadtree_nodes, s1.bytes), (s3.spatial_leaves, s3.quadtree_nodes, s3.bytes));
+    let image_one = render_image(&scene, one, SamplerKind::Sobol, 8, 5, 1);
+    let image_three = render_image(&scene, three, SamplerKind::Sobol, 8, 5, 3);
+    assert!(image_one == image_three, "guided renders differ between 1 and 3 threads");
+    assert!(image_one != render_image(&scene, plain, SamplerKind::Sobol, 8, 5, 1), "the guide changed nothing");
+}
