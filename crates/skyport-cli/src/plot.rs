@@ -1,12 +1,12 @@
 //! The convergence plot of a bench: relMSE against samples per pixel and against seconds,
-//! log-log, one line per strategy, drawn with plotters into an RGB buffer and written as PNG.
+//! log-log, one line per technique (strategy, sampler, guiding), drawn with plotters into an RGB buffer and written as PNG.
 
 use std::ops::Range;
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use plotters::prelude::*;
-use skyport::experiment::StrategyRun;
+use skyport::experiment::{compares_samplers_or_guiding, StrategyRun, Technique};
 use skyport::integrator::DomeStrategy;
 
 use crate::font::{self, FAMILY};
@@ -131,23 +131,26 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| anyhow::anyhow!("cannot draw the axes: {e}"))?;
-    let mut strategies: Vec<DomeStrategy> = Vec::new();
+    let mut techniques: Vec<Technique> = Vec::new();
     for r in &points {
-        if !strategies.contains(&r.strategy) {
-            strategies.push(r.strategy);
+        if !techniques.contains(&r.technique()) {
+            techniques.push(r.technique());
         }
     }
-    for s in strategies {
-        let color = strategy_color(s);
+    // A fixed colour per strategy, unless the plot compares samplers or guiding: then one
+    // per technique, in order.
+    let full = compares_samplers_or_guiding(&techniques);
+    for (k, &t) in techniques.iter().enumerate() {
+        let color = if full { PALETTE[k % PALETTE.len()] } else { strategy_color(t.strategy) };
         // Joined in order of samples in both panels: timings on a shared machine are noisy,
         // and a line through the runs as they gain samples shows that honestly.
-        let mut own: Vec<&StrategyRun> = points.iter().copied().filter(|r| r.strategy == s).collect();
+        let mut own: Vec<&StrategyRun> = points.iter().copied().filter(|r| r.technique() == t).collect();
         own.sort_by_key(|a| (a.spp, a.stats.time));
         let line: Vec<(f64, f64)> = own.iter().map(|r| (x_axis.to_axis(x_of(r)), y_axis.to_axis(r.metrics.rel_mse))).collect();
         chart
             .draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
             .map_err(|e| anyhow::anyhow!("cannot draw a line: {e}"))?
-            .label(s.name())
+            .label(t.label(full))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
         chart
             .draw_series(line.iter().map(|&p| Circle::new(p, 5, color.filled())))

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use skyport::compare::{error_map, REL_MSE_EPSILON};
-use skyport::experiment::StrategyRun;
+use skyport::experiment::{compares_samplers_or_guiding, StrategyRun};
 use skyport::film::Image;
 use skyport::spectrum::linear_to_srgb;
 use skyport::Rgb;
@@ -26,6 +26,7 @@ const DETAIL_PX: u32 = 17;
 /// are scaled by `2^exposure` before display encoding, error maps are not.
 pub fn comparison_strip(path: &Path, runs: &[&StrategyRun], reference: &Image, reference_label: &str, exposure: f32) -> Result<()> {
     font::register()?;
+    let full = compares_samplers_or_guiding(&runs.iter().map(|r| r.technique()).collect::<Vec<_>>());
     let (tw, th) = (reference.width, reference.height);
     let columns = runs.len() as u32 + 1;
     let width = columns * tw + (columns + 1) * GAP;
@@ -50,7 +51,7 @@ pub fn comparison_strip(path: &Path, runs: &[&StrategyRun], reference: &Image, r
         };
         for (c, r) in runs.iter().enumerate() {
             let x = column_x(c as u32) + tw / 2;
-            text(r.strategy.name(), x, 8, TITLE_PX, HPos::Center)?;
+            text(&r.label(full), x, 8, TITLE_PX, HPos::Center)?;
             text(&format!("{}, relMSE {:.2e}", spp_label(r), r.metrics.rel_mse), x, 34, DETAIL_PX, HPos::Center)?;
         }
         text("reference", last + tw / 2, 8, TITLE_PX, HPos::Center)?;

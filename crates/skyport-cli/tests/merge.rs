@@ -51,6 +51,26 @@ fn merged_passes_equal_the_single_render_bit_for_bit() {
     }
 }
 
+/// Guided passes train the same guide (its seeds come from the render's seed and settings,
+/// not the pass), so they merge into the guided single render bit for bit; a pass with
+/// another number of training rounds is refused.
+#[test]
+fn guided_passes_merge_into_the_guided_render() {
+    let dir = scratch("guided");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let guided = ["--guiding", "on", "--dome-sampling", "dome"];
+    ok(&render(("24", "16"), "7", &[&guided[..], &["-o", &p("full.exr")]].concat()));
+    for i in 1..=2 {
+        ok(&render(("24", "16"), "7", &[&guided[..], &["--pass", &format!("{i}/2"), "-o", &p(&format!("p{i}.exr"))]].concat()));
+    }
+    ok(&skyport(&["merge", &p("p2.exr"), &p("p1.exr"), "-o", &p("merged.exr")]));
+    assert_eq!(pixels(&dir.join("merged.exr")), pixels(&dir.join("full.exr")), "merged guided passes != guided render");
+    ok(&render(("24", "16"), "7", &["--dome-sampling", "dome", "-o", &p("plain.exr")]));
+    assert_ne!(pixels(&dir.join("plain.exr")), pixels(&dir.join("full.exr")), "the guide is in effect");
+    ok(&render(("24", "16"), "7", &[&guided[..], &["--guiding-rounds", "3", "--pass", "2/2", "-o", &p("other.exr")]].concat()));
+    refused(&skyport(&["merge", &p("p1.exr"), &p("other.exr"), "-o", &p("m.exr")]), &["different settings", "guiding"]);
+}
+
 #[test]
 fn merge_refuses_renders_that_do_not_belong_together() {
     let dir = scratch("refuse");
@@ -86,7 +106,7 @@ fn sobol_passes_merge_exactly_and_not_with_independent_ones() {
     }
     ok(&skyport(&["merge", &p("p2.exr"), &p("p1.exr"), "-o", &p("merged.exr")]));
     assert_eq!(pixels(&dir.join("merged.exr")), pixels(&dir.join("full.exr")), "merged sobol passes != single render");
-    ok(&render(("24", "16"), "7", &["--pass", "2/2", "-o", &p("independent.exr")]));
+    ok(&render(("24", "16"), "7", &["--sampler", "independent", "--pass", "2/2", "-o", &p("independent.exr")]));
     assert_ne!(pixels(&dir.join("independent.exr")), pixels(&dir.join("p2.exr")), "--sampler is in effect");
     refused(&skyport(&["merge", &p("p1.exr"), &p("independent.exr"), "-o", &p("m.exr")]), &["different settings", "sampler"]);
     let out = render(("24", "16"), "7", &["--sampler", "halton", "-o", &p("bad.exr")]);

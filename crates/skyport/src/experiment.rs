@@ -3,10 +3,12 @@
 //! are built on this.
 
 use std::fmt::Write as _;
+use std::sync::Arc;
 use std::time::Duration;
 
 use crate::compare::{compare, CompareError, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
+use crate::integrator::guiding::{self, Guiding, GuidingError, GuidingOptions};
 use crate::integrator::{setup, DomeSamplingError, DomeStrategy, IntegratorOptions, PortalPick};
 use crate::render::{image_size, render, render_for, Progress, RenderError, RenderSettings, RenderStats};
 use crate::sampler::SamplerKind;
@@ -22,6 +24,9 @@ pub enum ExperimentError {
     /// The render could not run.
     #[error(transparent)]
     Render(#[from] RenderError),
+    /// The guide could not be trained.
+    #[error(transparent)]
+    Guiding(#[from] GuidingError),
     /// The image could not be compared with the reference.
     #[error(transparent)]
     Compare(#[from] CompareError),
@@ -56,6 +61,10 @@ pub enum ExperimentError {
 pub struct StrategyRun {
     /// The strategy.
     pub strategy: DomeStrategy,
+    /// The sampler.
+    pub sampler: SamplerKind,
+    /// Whether the bounces were guided.
+    pub guiding: Guiding,
     /// Samples per pixel (reached, for a time budget).
     pub spp: u32,
     /// What the run was given: the sample count, or the time budget.
@@ -69,6 +78,16 @@ pub struct StrategyRun {
 }
 
 impl StrategyRun {
+    /// What was rendered: the strategy, with the sampler and guiding when `full`.
+    pub fn label(&self, full: bool) -> String {
+        self.technique().label(full)
+    }
+
+    /// The strategy, sampler and guiding of the run.
+    pub fn technique(&self) -> Technique {
+        Technique { strategy: self.strategy, sampler: self.sampler, guiding: self.guiding }
+    }
+
     /// Time to unit variance: relMSE times render seconds (lower is better; equal-time
     /// efficiency, independent of the sample count for an unbiased estimator).
     pub fn time_to_unit_variance(&self) -> f64 {
@@ -91,27 +110,50 @@ pub struct RunSettings {
     pub portal_weight: f32,
     /// Which random numbers the samples draw.
     pub sampler: SamplerKind,
+    /// Whether to guide the bounces.
+    pub guiding: Guiding,
+    /// Training rounds of the guide (`None`: [`GuidingOptions::rounds_for`] the render's
+    /// samples per pixel, [`guiding::TIME_BUDGET_ROUNDS`] for a time budget).
+    pub guiding_rounds: Option<u32>,
+}
+
+impl RunSettings {
+    /// The guide's training rounds for a render of `spp` samples per pixel.
+    pub fn training_rounds(&self) -> u32 {
+        self.guiding_rounds.unwrap_or_else(|| GuidingOptions::rounds_for(self.spp))
+    }
 }
 
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
 /// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
     let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
-    let integrator = setup(scene, &options)?;
+    let mut integrator = setup(scene, &options)?;
+    if run.guiding == Guiding::On {
+        let options = GuidingOptions::new(run.training_rounds(), run.seed, run.sampler, run.threads);
+        integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options)?));
+    }
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator, sampler: run.sampler })
 }
 
-/// The time a strategy spends before rendering (the pilot pass of `auto`), which its
-/// timings include.
-fn setup_time(settings: &RenderSettings) -> Duration {
-    settings.integrator.dome_sampling.tuning().map_or(Duration::ZERO, |t| t.time)
+/// Wall and CPU time a strategy spends before rendering (the pilot pass of `auto`, the
+/// guide's training), which its timings include.
+pub fn setup_cost(settings: &RenderSettings) -> (Duration, Option<Duration>) {
+    let tuning = settings.integrator.dome_sampling.tuning().map(|t| (t.time, t.cpu_time));
+    let training = settings.integrator.guide.as_ref().map(|g| (g.stats.time, g.stats.cpu_time));
+    tuning.into_iter().chain(training).fold((Duration::ZERO, Some(Duration::ZERO)), |(time, cpu), (t, c)| (time + t, cpu.zip(c).map(|(a, b)| a + b)))
 }
 
-/// Adds the pilot pass of `auto` (if any) to `stats`' wall and CPU times.
+fn setup_time(settings: &RenderSettings) -> Duration {
+    setup_cost(settings).0
+}
+
+/// Adds the set-up (pilot pass of `auto`, guide training) to `stats`' wall and CPU times.
 fn add_setup(settings: &RenderSettings, stats: &mut RenderStats) {
-    if let Some(t) = settings.integrator.dome_sampling.tuning() {
-        stats.time += t.time;
-        stats.cpu_time = stats.cpu_time.zip(t.cpu_time).map(|(a, b)| a + b);
+    let (time, cpu) = setup_cost(settings);
+    stats.time += time;
+    if time > Duration::ZERO {
+        stats.cpu_time = stats.cpu_time.zip(cpu).map(|(a, b)| a + b);
     }
 }
 
@@ -138,7 +180,8 @@ pub fn render_strategy_for(
     let (width, height) = image_size(scene);
     let mut acc = AccumulationImage::new(width, height);
     let max_passes = u32::MAX / run.spp.max(1);
-    let settings = render_settings(scene, strategy, run)?;
+    let run = RunSettings { guiding_rounds: Some(run.guiding_rounds.unwrap_or(guiding::TIME_BUDGET_ROUNDS)), ..*run };
+    let settings = render_settings(scene, strategy, &run)?;
     let setup = setup_time(&settings);
     let (passes, mut stats) = render_for(scene, &settings, 0..max_passes, budget.saturating_sub(setup), &mut acc, progress)?;
     add_setup(&settings, &mut stats);
@@ -192,7 +235,7 @@ pub fn run_budget(
         Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
     };
     let metrics = measure(&image, reference)?;
-    Ok(StrategyRun { strategy, spp, budget, image, stats, metrics })
+    Ok(StrategyRun { strategy, sampler: run.sampler, guiding: run.guiding, spp, budget, image, stats, metrics })
 }
 
 /// What a run is given: a sample count (equal-samples comparison) or a time budget
@@ -220,17 +263,51 @@ impl Budget {
     }
 }
 
+/// Whether `techniques` differ in sampler or guiding, so that their labels must name them
+/// ([`Technique::label`]).
+pub fn compares_samplers_or_guiding(techniques: &[Technique]) -> bool {
+    techniques.first().is_some_and(|a| techniques.iter().any(|b| (b.sampler, b.guiding) != (a.sampler, a.guiding)))
+}
+
 /// The strategies a scene can compare: the dome's own sampling, and the portal strategies
 /// when the scene has portals.
 pub fn applicable_strategies(scene: &Scene) -> Vec<DomeStrategy> {
     DomeStrategy::ALL.into_iter().filter(|s| !s.uses_portals() || !scene.portals.is_empty()).collect()
 }
 
-/// A comparison plan: every strategy at every budget.
+/// What one bench run renders: a dome strategy with a sampler, guided or not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Technique {
+    /// How next-event estimation samples the dome.
+    pub strategy: DomeStrategy,
+    /// The random numbers.
+    pub sampler: SamplerKind,
+    /// Whether the bounces are guided.
+    pub guiding: Guiding,
+}
+
+impl Technique {
+    /// The strategy's name, followed by the sampler and ` guided` when `full` (a bench
+    /// that compares samplers or guiding).
+    pub fn label(&self, full: bool) -> String {
+        match (full, self.guiding) {
+            (false, _) => self.strategy.name().into(),
+            (true, Guiding::Off) => format!("{} {}", self.strategy.name(), self.sampler.name()),
+            (true, Guiding::On) => format!("{} {} guided", self.strategy.name(), self.sampler.name()),
+        }
+    }
+}
+
+/// A comparison plan: every strategy with every sampler and guiding setting at every budget.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchPlan {
-    /// The strategies; the first is the baseline of the ratio columns.
+    /// The strategies; the first (with the first sampler and guiding setting) is the
+    /// baseline of the ratio columns.
     pub strategies: Vec<DomeStrategy>,
+    /// The samplers.
+    pub samplers: Vec<SamplerKind>,
+    /// The guiding settings.
+    pub guidings: Vec<Guiding>,
     /// Samples-per-pixel budgets.
     pub spps: Vec<u32>,
     /// Time budgets.
@@ -238,22 +315,44 @@ pub struct BenchPlan {
 }
 
 impl BenchPlan {
-    /// The runs in order: budgets (sample counts, then times) outer, strategies inner.
-    pub fn runs(&self) -> Vec<(Budget, DomeStrategy)> {
+    /// The techniques in order: strategies outer, then samplers, guiding innermost.
+    pub fn techniques(&self) -> Vec<Technique> {
+        let mut out = Vec::new();
+        for &strategy in &self.strategies {
+            for &sampler in &self.samplers {
+                for &guiding in &self.guidings {
+                    out.push(Technique { strategy, sampler, guiding });
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether the plan compares more than strategies (its labels then name the sampler and
+    /// guiding).
+    pub fn compares_samplers_or_guiding(&self) -> bool {
+        self.samplers.len() > 1 || self.guidings.len() > 1
+    }
+
+    /// The runs in order: budgets (sample counts, then times) outer, techniques inner.
+    pub fn runs(&self) -> Vec<(Budget, Technique)> {
         let budgets = self.spps.iter().map(|&n| Budget::Spp(n)).chain(self.times.iter().map(|&t| Budget::Time(t)));
-        budgets.flat_map(|b| self.strategies.iter().map(move |&s| (b, s))).collect()
+        let techniques = self.techniques();
+        budgets.flat_map(|b| techniques.iter().map(move |&t| (b, t))).collect()
     }
 }
 
-/// The baseline of `run` in `runs`: the run of the first run's strategy at the same budget.
+/// The baseline of `run` in `runs`: the run of the first run's technique at the same budget.
 fn baseline<'a>(runs: &'a [StrategyRun], run: &StrategyRun) -> Option<&'a StrategyRun> {
-    let base = runs.first()?.strategy;
-    runs.iter().find(|b| b.strategy == base && b.budget == run.budget)
+    let base = runs.first()?.technique();
+    runs.iter().find(|b| b.technique() == base && b.budget == run.budget)
 }
 
 /// One row of a bench table: the columns, then the two ratios to the baseline.
 struct Row {
     strategy: &'static str,
+    sampler: &'static str,
+    guiding: &'static str,
     spp: u32,
     seconds: f64,
     samples_per_second: f64,
@@ -273,6 +372,8 @@ impl Row {
         };
         Row {
             strategy: r.strategy.name(),
+            sampler: r.sampler.name(),
+            guiding: r.guiding.name(),
             spp: r.spp,
             seconds: r.stats.time.as_secs_f64(),
             samples_per_second: r.stats.samples_per_second(),
@@ -286,11 +387,13 @@ impl Row {
     }
 }
 
-/// The column names of [`bench_markdown`] and [`bench_csv`] after the budget: the issue's
-/// eight, then the two ratios to the baseline strategy named `base`.
+/// The column names of [`bench_markdown`] and [`bench_csv`] after the budget: the
+/// technique (strategy, sampler, guiding), the measured seven, then the two ratios to the
+/// baseline technique named `base`.
 fn columns(base: &str) -> Vec<String> {
-    let mut cols: Vec<String> =
-        ["strategy", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"].map(String::from).to_vec();
+    let mut cols: Vec<String> = ["strategy", "sampler", "guiding", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
+        .map(String::from)
+        .to_vec();
     cols.push(format!("relMSE ratio ({base} / this)"));
     cols.push(format!("equal-time ratio ({base} / this)"));
     cols
@@ -302,7 +405,7 @@ fn columns(base: &str) -> Vec<String> {
 pub fn bench_markdown(runs: &[StrategyRun]) -> String {
     let mut s = String::new();
     let Some(first) = runs.first() else { return s };
-    let cols = columns(first.strategy.name());
+    let cols = columns(&first.label(compares_samplers_or_guiding(&runs.iter().map(StrategyRun::technique).collect::<Vec<_>>())));
     let mut budgets: Vec<Budget> = Vec::new();
     for r in runs {
         if !budgets.contains(&r.budget) {
@@ -319,8 +422,8 @@ pub fn bench_markdown(runs: &[StrategyRun]) -> String {
             let w = Row::new(runs, r);
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
-                w.strategy, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
+                "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
+                w.strategy, w.sampler, w.guiding, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
             );
         }
         s.push('\n');
@@ -332,14 +435,16 @@ pub fn bench_markdown(runs: &[StrategyRun]) -> String {
 /// columns of [`bench_markdown`], every number at full precision (shortest round-trip form).
 pub fn bench_csv(runs: &[StrategyRun]) -> String {
     let Some(first) = runs.first() else { return String::new() };
-    let mut s = format!("budget,{}\n", columns(first.strategy.name()).join(","));
+    let mut s = format!("budget,{}\n", columns(&first.label(compares_samplers_or_guiding(&runs.iter().map(StrategyRun::technique).collect::<Vec<_>>()))).join(","));
     for r in runs {
         let w = Row::new(runs, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.budget.file_label(),
             w.strategy,
+            w.sampler,
+            w.guiding,
             w.spp,
             w.seconds,
             w.samples_per_second,
@@ -382,12 +487,38 @@ mod tests {
 
     #[test]
     fn plan_runs_every_strategy_at_every_budget_baseline_first() {
-        let plan = BenchPlan { strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix], spps: vec![4, 8], times: vec![Duration::from_millis(1500)] };
+        let plan = BenchPlan {
+            strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
+            samplers: vec![SamplerKind::Sobol],
+            guidings: vec![Guiding::Off],
+            spps: vec![4, 8],
+            times: vec![Duration::from_millis(1500)],
+        };
+        let t = |strategy| Technique { strategy, sampler: SamplerKind::Sobol, guiding: Guiding::Off };
         let runs = plan.runs();
         assert_eq!(runs.len(), 6);
-        assert_eq!(runs[0], (Budget::Spp(4), DomeStrategy::DOME));
-        assert_eq!(runs[1], (Budget::Spp(4), DomeStrategy::Mix));
-        assert_eq!(runs[5], (Budget::Time(Duration::from_millis(1500)), DomeStrategy::Mix));
+        assert_eq!(runs[0], (Budget::Spp(4), t(DomeStrategy::DOME)));
+        assert_eq!(runs[1], (Budget::Spp(4), t(DomeStrategy::Mix)));
+        assert_eq!(runs[5], (Budget::Time(Duration::from_millis(1500)), t(DomeStrategy::Mix)));
+        assert!(!plan.compares_samplers_or_guiding());
         assert_eq!((runs[5].0.label(), runs[5].0.file_label(), Budget::Spp(8).file_label()), ("1.5 s".into(), "1.5s".into(), "8spp".into()));
+    }
+
+    #[test]
+    fn plan_crosses_strategies_samplers_and_guiding() {
+        let plan = BenchPlan {
+            strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
+            samplers: vec![SamplerKind::Independent, SamplerKind::Sobol],
+            guidings: vec![Guiding::Off, Guiding::On],
+            spps: vec![16],
+            times: vec![],
+        };
+        let runs = plan.runs();
+        assert_eq!(runs.len(), 8);
+        assert_eq!(runs[0].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Independent, guiding: Guiding::Off });
+        assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On });
+        assert_eq!(runs[7].1.label(true), "mix sobol guided");
+        assert_eq!(runs[7].1.label(false), "mix");
+        assert!(plan.compares_samplers_or_guiding());
     }
 }

@@ -1,12 +1,15 @@
 //! How next-event estimation samples the dome: `--dome-sampling`, `--portal-weight` and
-//! `--portal-pick`, and which random numbers the samples draw: `--sampler`; the same in every
-//! command. `bench` and `demo` compare several strategies
-//! (a comma-separated list); `render` and `reference` take one (see [`one_strategy`]).
+//! `--portal-pick`, which random numbers the samples draw: `--sampler`, and path guiding of
+//! the bounces: `--guiding`, `--guiding-rounds`; the same in every command. `bench` compares
+//! several strategies, samplers and guiding settings, `demo` several strategies (each a
+//! comma-separated list); `render` and `reference` take one of each (see [`one_strategy`],
+//! [`one_value`]).
 
 use anyhow::{bail, Result};
 use clap::Args;
 use skyport::experiment::RunSettings;
 use skyport::integrator::dome_sampling::DEFAULT_PORTAL_WEIGHT;
+use skyport::integrator::guiding::Guiding;
 use skyport::integrator::{DomeStrategy, PortalPick};
 use skyport::sampler::SamplerKind;
 use skyport::scene::Scene;
@@ -27,15 +30,29 @@ pub struct SamplingArgs {
     #[arg(long, default_value = "radiance", value_parser = parse_pick)]
     pub portal_pick: PortalPick,
     /// Random numbers of the samples: independent or sobol (Owen-scrambled Sobol, one
-    /// dimension group per decision) (default: the scene's sampler, else independent).
-    #[arg(long, value_parser = parse_sampler)]
-    pub sampler: Option<SamplerKind>,
+    /// dimension group per decision) (default: the scene's sampler, else sobol).
+    #[arg(long, value_delimiter = ',', value_parser = parse_sampler)]
+    pub sampler: Vec<SamplerKind>,
+    /// Path guiding of the bounces: off or on (an SD-tree trained before the image, sampled
+    /// 50/50 with the BSDF at diffuse and rough vertices) (default: off).
+    #[arg(long, value_delimiter = ',', value_parser = parse_guiding)]
+    pub guiding: Vec<Guiding>,
+    /// Training rounds of the guide (round r renders 2^r spp; default: as many as keep
+    /// training within a quarter of the render's samples, 1 to 6).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10))]
+    pub guiding_rounds: Option<u32>,
 }
 
 /// `--dome-sampling` of a command that renders with one strategy: one name, not a list, and
 /// that command's `help`. For `#[command(mut_arg("dome_sampling", |a| one_strategy(a, ...)))]`.
 pub fn one_strategy(arg: clap::Arg, help: &'static str) -> clap::Arg {
-    arg.value_delimiter(None).action(clap::ArgAction::Set).help(help)
+    one_value(arg).help(help)
+}
+
+/// An option of [`SamplingArgs`] that takes a list in `bench` and one value elsewhere. For
+/// `#[command(mut_arg("sampler", one_value), mut_arg("guiding", one_value))]`.
+pub fn one_value(arg: clap::Arg) -> clap::Arg {
+    arg.value_delimiter(None).action(clap::ArgAction::Set)
 }
 
 impl SamplingArgs {
@@ -70,16 +87,39 @@ impl SamplingArgs {
         Ok(w)
     }
 
-    /// The sampler: `--sampler`, else the scene's, else independent.
-    pub fn sampler(&self, scene: &Scene) -> SamplerKind {
-        self.sampler.or(scene.settings.sampler).unwrap_or_default()
+    /// The samplers: `--sampler` (without repeats), else the scene's, else Sobol.
+    pub fn samplers(&self, scene: &Scene) -> Vec<SamplerKind> {
+        match self.sampler.is_empty() {
+            true => vec![scene.settings.sampler.unwrap_or_default()],
+            false => without_repeats(&self.sampler),
+        }
     }
 
-    /// The settings of renders of `scene` with these options.
-    pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
-        let (pick, sampler) = (self.portal_pick, self.sampler(scene));
-        Ok(RunSettings { spp, seed, threads, pick, portal_weight: self.portal_weight(scene)?, sampler })
+    /// The guiding settings: `--guiding` (without repeats), else off.
+    pub fn guidings(&self) -> Vec<Guiding> {
+        match self.guiding.is_empty() {
+            true => vec![Guiding::Off],
+            false => without_repeats(&self.guiding),
+        }
     }
+
+    /// The settings of renders of `scene` with these options (the first sampler and guiding
+    /// setting given).
+    pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
+        let (pick, sampler, guiding) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0]);
+        let portal_weight = self.portal_weight(scene)?;
+        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, guiding_rounds: self.guiding_rounds })
+    }
+}
+
+fn without_repeats<T: Copy + PartialEq>(values: &[T]) -> Vec<T> {
+    let mut out = Vec::new();
+    for &v in values {
+        if !out.contains(&v) {
+            out.push(v);
+        }
+    }
+    out
 }
 
 /// Parses a `--dome-sampling` name.
@@ -94,6 +134,11 @@ pub fn parse_strategy(s: &str) -> Result<DomeStrategy, String> {
 pub fn parse_sampler(s: &str) -> Result<SamplerKind, String> {
     let names: Vec<&str> = SamplerKind::ALL.iter().map(|k| k.name()).collect();
     SamplerKind::from_name(s.trim()).ok_or_else(|| format!("unknown sampler '{s}' (one of: {})", names.join(", ")))
+}
+
+/// Parses a `--guiding` setting.
+pub fn parse_guiding(s: &str) -> Result<Guiding, String> {
+    Guiding::from_name(s.trim()).ok_or_else(|| format!("unknown guiding '{s}' (off or on)"))
 }
 
 /// Parses a `--portal-pick` name.

@@ -1,12 +1,12 @@
-//! `skyport bench`: every strategy at every sample count and time budget against one
-//! reference, written as a Markdown and CSV table, a convergence plot, a labelled strip of
+//! `skyport bench`: every strategy (with every sampler and guiding setting asked for) at
+//! every sample count and time budget against one reference, written as a Markdown and CSV table, a convergence plot, a labelled strip of
 //! the images with their error maps, and every image as EXR.
 
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, StrategyRun};
+use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, RunSettings, StrategyRun};
 use skyport::image_io;
 use skyport::render::image_size;
 
@@ -22,7 +22,11 @@ const DEFAULT_SPP: [u32; 4] = [4, 8, 16, 32];
 
 /// Options of `skyport bench`.
 #[derive(Args, Debug)]
-#[command(mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: all the scene supports). The first is the baseline of the ratio columns")))]
+#[command(
+    mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: all the scene supports). The first, with the first sampler and guiding setting, is the baseline of the ratio columns")),
+    mut_arg("sampler", |a| a.help("Samplers to compare, comma-separated: independent, sobol (default: the scene's, else sobol)")),
+    mut_arg("guiding", |a| a.help("Guiding settings to compare, comma-separated: off, on (default: off)"))
+)]
 pub struct BenchArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -82,10 +86,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let images = output.join("images");
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
 
-    let strategy_count = strategies.len();
-    let plan = BenchPlan { strategies, spps, times }.runs();
+    let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), spps, times };
+    let (technique_count, full) = (plan.techniques().len(), plan.compares_samplers_or_guiding());
+    let plan = plan.runs();
     eprintln!(
-        "bench {}: {width}x{height} px, {} runs ({strategy_count} strategies), reference {}, output {}",
+        "bench {}: {width}x{height} px, {} runs ({technique_count} techniques), reference {}, output {}",
         args.scene.stem(),
         plan.len(),
         reference_path.display(),
@@ -96,19 +101,20 @@ pub fn run(args: BenchArgs) -> Result<()> {
         Budget::Spp(n) => Work::Samples(pixels * *n as u64),
         Budget::Time(t) => Work::Time(*t),
     };
-    let bar = RunsBar::new(args.quiet, plan.iter().map(|(b, s)| (format!("{} at {}", s.name(), b.label()), work(b))).collect());
+    let bar = RunsBar::new(args.quiet, plan.iter().map(|(b, t)| (format!("{} at {}", t.label(full), b.label()), work(b))).collect());
     let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
-    for (k, &(budget, strategy)) in plan.iter().enumerate() {
+    for (k, &(budget, technique)) in plan.iter().enumerate() {
         bar.start(k);
-        let r = run_budget(&scene, strategy, budget, &run, &reference, &bar)?;
+        let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, ..run };
+        let r = run_budget(&scene, technique.strategy, budget, &run, &reference, &bar)?;
         bar.end();
-        let path = images.join(format!("{}-{}.exr", strategy.name(), budget.file_label()));
+        let path = images.join(format!("{}-{}.exr", technique.label(full).replace(' ', "-"), budget.file_label()));
         image_io::write_exr(&path, r.image.width, r.image.height, &r.image.pixels)?;
         bar.println(&format!(
             "[{}/{}] {} at {}: {} spp in {:.2} s, relMSE {:.4e}",
             k + 1,
             plan.len(),
-            strategy.name(),
+            technique.label(full),
             budget.label(),
             r.spp,
             r.stats.time.as_secs_f64(),
@@ -120,7 +126,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
     let title = format!("{}, {width}x{height}", args.scene.stem());
     let table = format!(
-        "# skyport bench: {title}\n\nReference `{}`; seed {}; time to unit variance = relMSE x seconds; ratios: the first strategy's value over this one's at the same budget (higher is better).\n\n{}",
+        "# skyport bench: {title}\n\nReference `{}`; seed {}; seconds include set-up (the pilot pass of `auto`, the guide's training); time to unit variance = relMSE x seconds; ratios: the first technique's value over this one's at the same budget (higher is better).\n\n{}",
         reference_path.display(),
         args.seed,
         bench_markdown(&runs)

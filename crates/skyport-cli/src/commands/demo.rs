@@ -10,7 +10,7 @@ use skyport::experiment::{applicable_strategies, markdown_table, render_strategy
 use skyport::image_io;
 use skyport::integrator::DomeStrategy;
 
-use crate::args::sampling::SamplingArgs;
+use crate::args::sampling::{one_value, SamplingArgs};
 use crate::args::scene::{stem, SceneOptions};
 use crate::measure::REFERENCE_SEED;
 use crate::progress::BarProgress;
@@ -23,7 +23,7 @@ const COMPARED: [DomeStrategy; 3] = [DomeStrategy::DOME, DomeStrategy::PORTAL_AR
 
 /// Options of `skyport demo`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| a.help("Strategies to compare, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: dome,portal-area,portal-solid-angle)")))]
+#[command(mut_arg("dome_sampling", |a| a.help("Strategies to compare, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: dome,portal-area,portal-solid-angle)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct DemoArgs {
     /// A scene file to compare on instead of the built-in room (a room lit by a uniform dome
     /// through a skylight): any format `render` reads.

@@ -18,7 +18,8 @@ use skyport::image_io;
 use skyport::integrator::DomeStrategy;
 use skyport::render::{image_size, render_passes};
 
-use crate::args::sampling::{one_strategy, SamplingArgs};
+use skyport::integrator::guiding::GuidingOptions;
+use crate::args::sampling::{one_strategy, one_value, SamplingArgs};
 use crate::args::scene::SceneArgs;
 use crate::checkpoint::{state_path, State};
 use crate::measure::REFERENCE_SEED;
@@ -26,7 +27,7 @@ use crate::progress::{RunsBar, Work};
 
 /// Options of `skyport reference`.
 #[derive(Args, Debug)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct ReferenceArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -68,7 +69,9 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
     }
     let scene = args.scene.build()?;
     let strategy = args.sampling.strategies(&scene, || vec![DomeStrategy::default_for(!scene.portals.is_empty())])?[0];
-    let run = args.sampling.run_settings(&scene, 1, args.seed, args.threads)?;
+    let mut run = args.sampling.run_settings(&scene, 1, args.seed, args.threads)?;
+    // Passes render 1 spp at a time: the guide trains for the whole reference.
+    run.guiding_rounds.get_or_insert(GuidingOptions::rounds_for(args.spp));
     let mut identity = args.scene.identity();
     identity.extend([
         ("strategy".to_string(), strategy.name().to_string()),
@@ -77,6 +80,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         ("portal_weight".into(), run.portal_weight.to_string()),
     ]);
     super::render::sampler_identity(&mut identity, run.sampler);
+    super::render::guiding_identity(&mut identity, &run);
     let (width, height) = image_size(&scene);
     let state_file = state_path(&output);
     let fresh = || State::new(identity.clone(), 0, width, height);

@@ -6,12 +6,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
 use clap::Args;
-use skyport::experiment::render_settings;
+use skyport::experiment::{render_settings, RunSettings};
+use skyport::integrator::guiding::Guiding;
 use skyport::integrator::DomeStrategy;
 use skyport::render::{Progress, RenderSettings};
 use skyport::sampler::SamplerKind;
 
-use crate::args::sampling::{one_strategy, SamplingArgs};
+use crate::args::sampling::{one_strategy, one_value, SamplingArgs};
 use crate::args::scene::SceneArgs;
 use crate::output::{output_kind, write_outputs};
 use crate::progress::BarProgress;
@@ -19,7 +20,7 @@ use crate::{checkpoint, interrupt, measure, progress, timed};
 
 /// Options of `skyport render`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct RenderArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -118,6 +119,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(tuning) = ds.tuning() {
         eprintln!("{tuning}");
     }
+    if let Some(guide) = &settings.integrator.guide {
+        eprintln!("{}", guide.stats);
+    }
     let film = &scene.settings.film;
     eprintln!(
         "scene {}: {} triangles, {} spheres, {} portals, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",
@@ -145,7 +149,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(pass) => pass_range(total_spp, pass)?,
         None => 0..total_spp,
     };
-    let identity = render_identity(&args, &settings, total_spp);
+    let identity = render_identity(&args, &run, &settings, total_spp);
     let checkpoint = args.checkpoint.clone().or_else(|| args.resume.clone()).or_else(|| args.pass.map(|_| checkpoint::state_path(&output)));
     let mut state = initial_state(args.resume.as_deref(), &identity, samples.start, (width, height))?;
     if let Some((i, n)) = args.pass {
@@ -239,7 +243,7 @@ fn initial_state(resume: Option<&Path>, identity: &[(String, String)], first: u3
 /// What determines a render's image, as `(key, value)` pairs: saved in checkpoints (a resumed
 /// render must match) and, prefixed with `skyport.`, in the EXR header (merged passes must
 /// match, but for `pass`).
-fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32) -> Vec<(String, String)> {
+fn render_identity(args: &RenderArgs, run: &RunSettings, settings: &RenderSettings, total_spp: u32) -> Vec<(String, String)> {
     let ds = &settings.integrator.dome_sampling;
     let mut pairs = args.scene.identity();
     pairs.extend([
@@ -251,7 +255,16 @@ fn render_identity(args: &RenderArgs, settings: &RenderSettings, total_spp: u32)
         ("pass".into(), args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
     ]);
     sampler_identity(&mut pairs, settings.sampler);
+    guiding_identity(&mut pairs, run);
     pairs
+}
+
+/// Names guiding and its rounds in an identity when it is on, so that passes with different
+/// guides never merge (renders without guiding keep the identity they had).
+pub fn guiding_identity(pairs: &mut Vec<(String, String)>, run: &RunSettings) {
+    if run.guiding == Guiding::On {
+        pairs.push(("guiding".into(), format!("on, {} rounds", run.training_rounds())));
+    }
 }
 
 /// Names a sampler other than the default in an identity, so that passes and checkpoints of
