@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use crate::compare::{compare, CompareError, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
-use crate::integrator::guiding::{self, Guiding, GuidingError, GuidingOptions};
+use crate::integrator::guiding::{self, Guiding, GuidingError, GuidingOptions, Learn};
 use crate::integrator::{setup, DomeSamplingError, DomeStrategy, IntegratorOptions, PortalPick};
 use crate::render::{image_size, render, render_for, Progress, RenderError, RenderSettings, RenderStats};
 use crate::sampler::SamplerKind;
@@ -65,6 +65,8 @@ pub struct StrategyRun {
     pub sampler: SamplerKind,
     /// Whether the bounces were guided.
     pub guiding: Guiding,
+    /// Whether next-event estimation mixed in the learned dome.
+    pub learned_dome: Guiding,
     /// Samples per pixel (reached, for a time budget).
     pub spp: u32,
     /// What the run was given: the sample count, or the time budget.
@@ -78,14 +80,14 @@ pub struct StrategyRun {
 }
 
 impl StrategyRun {
-    /// What was rendered: the strategy, with the sampler and guiding when `full`.
+    /// What was rendered: the strategy, with the sampler, guiding and learned dome when `full`.
     pub fn label(&self, full: bool) -> String {
         self.technique().label(full)
     }
 
-    /// The strategy, sampler and guiding of the run.
+    /// The strategy, sampler, guiding and learned dome of the run.
     pub fn technique(&self) -> Technique {
-        Technique { strategy: self.strategy, sampler: self.sampler, guiding: self.guiding }
+        Technique { strategy: self.strategy, sampler: self.sampler, guiding: self.guiding, learned_dome: self.learned_dome }
     }
 
     /// Time to unit variance: relMSE times render seconds (lower is better; equal-time
@@ -112,6 +114,9 @@ pub struct RunSettings {
     pub sampler: SamplerKind,
     /// Whether to guide the bounces.
     pub guiding: Guiding,
+    /// Whether to learn where the dome is seen and mix that into next-event estimation
+    /// ([`guiding::Learn::Dome`]).
+    pub learned_dome: Guiding,
     /// Training rounds of the guide (`None`: [`GuidingOptions::rounds_for`] the render's
     /// samples per pixel, [`guiding::TIME_BUDGET_ROUNDS`] for a time budget).
     pub guiding_rounds: Option<u32>,
@@ -129,9 +134,12 @@ impl RunSettings {
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
     let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
     let mut integrator = setup(scene, &options)?;
+    let options = |what| GuidingOptions::new(what, run.training_rounds(), run.seed, run.sampler, run.threads);
+    if run.learned_dome == Guiding::On && scene.lights.dome.is_some() {
+        integrator.learned_dome = Some(Arc::new(guiding::train(scene, &integrator, &options(Learn::Dome))?));
+    }
     if run.guiding == Guiding::On {
-        let options = GuidingOptions::new(run.training_rounds(), run.seed, run.sampler, run.threads);
-        integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options)?));
+        integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options(Learn::Bounces))?));
     }
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator, sampler: run.sampler })
 }
@@ -140,7 +148,7 @@ pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings)
 /// guide's training), which its timings include.
 pub fn setup_cost(settings: &RenderSettings) -> (Duration, Option<Duration>) {
     let tuning = settings.integrator.dome_sampling.tuning().map(|t| (t.time, t.cpu_time));
-    let training = settings.integrator.guide.as_ref().map(|g| (g.stats.time, g.stats.cpu_time));
+    let training = [&settings.integrator.guide, &settings.integrator.learned_dome].into_iter().flatten().map(|g| (g.stats.time, g.stats.cpu_time));
     tuning.into_iter().chain(training).fold((Duration::ZERO, Some(Duration::ZERO)), |(time, cpu), (t, c)| (time + t, cpu.zip(c).map(|(a, b)| a + b)))
 }
 
@@ -235,7 +243,7 @@ pub fn run_budget(
         Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
     };
     let metrics = measure(&image, reference)?;
-    Ok(StrategyRun { strategy, sampler: run.sampler, guiding: run.guiding, spp, budget, image, stats, metrics })
+    Ok(StrategyRun { strategy, sampler: run.sampler, guiding: run.guiding, learned_dome: run.learned_dome, spp, budget, image, stats, metrics })
 }
 
 /// What a run is given: a sample count (equal-samples comparison) or a time budget
@@ -263,10 +271,11 @@ impl Budget {
     }
 }
 
-/// Whether `techniques` differ in sampler or guiding, so that their labels must name them
-/// ([`Technique::label`]).
+/// Whether `techniques` differ in sampler, guiding or learned dome, so that their labels
+/// must name them ([`Technique::label`]).
 pub fn compares_samplers_or_guiding(techniques: &[Technique]) -> bool {
-    techniques.first().is_some_and(|a| techniques.iter().any(|b| (b.sampler, b.guiding) != (a.sampler, a.guiding)))
+    let key = |t: &Technique| (t.sampler, t.guiding, t.learned_dome);
+    techniques.first().is_some_and(|a| techniques.iter().any(|b| key(b) != key(a)))
 }
 
 /// The strategies a scene can compare: the dome's own sampling, and the portal strategies
@@ -284,17 +293,25 @@ pub struct Technique {
     pub sampler: SamplerKind,
     /// Whether the bounces are guided.
     pub guiding: Guiding,
+    /// Whether next-event estimation mixes in the learned dome.
+    pub learned_dome: Guiding,
 }
 
 impl Technique {
-    /// The strategy's name, followed by the sampler and ` guided` when `full` (a bench
-    /// that compares samplers or guiding).
+    /// The strategy's name, followed by the sampler, ` learned` (learned dome) and
+    /// ` guided` when `full` (a bench that compares samplers, guiding or learned domes).
     pub fn label(&self, full: bool) -> String {
-        match (full, self.guiding) {
-            (false, _) => self.strategy.name().into(),
-            (true, Guiding::Off) => format!("{} {}", self.strategy.name(), self.sampler.name()),
-            (true, Guiding::On) => format!("{} {} guided", self.strategy.name(), self.sampler.name()),
+        if !full {
+            return self.strategy.name().into();
         }
+        let mut label = format!("{} {}", self.strategy.name(), self.sampler.name());
+        if self.learned_dome == Guiding::On {
+            label.push_str(" learned");
+        }
+        if self.guiding == Guiding::On {
+            label.push_str(" guided");
+        }
+        label
     }
 }
 
@@ -308,6 +325,8 @@ pub struct BenchPlan {
     pub samplers: Vec<SamplerKind>,
     /// The guiding settings.
     pub guidings: Vec<Guiding>,
+    /// The learned-dome settings.
+    pub learned_domes: Vec<Guiding>,
     /// Samples-per-pixel budgets.
     pub spps: Vec<u32>,
     /// Time budgets.
@@ -315,13 +334,16 @@ pub struct BenchPlan {
 }
 
 impl BenchPlan {
-    /// The techniques in order: strategies outer, then samplers, guiding innermost.
+    /// The techniques in order: strategies outer, then samplers, learned domes, guiding
+    /// innermost.
     pub fn techniques(&self) -> Vec<Technique> {
         let mut out = Vec::new();
         for &strategy in &self.strategies {
             for &sampler in &self.samplers {
-                for &guiding in &self.guidings {
-                    out.push(Technique { strategy, sampler, guiding });
+                for &learned_dome in &self.learned_domes {
+                    for &guiding in &self.guidings {
+                        out.push(Technique { strategy, sampler, guiding, learned_dome });
+                    }
                 }
             }
         }
@@ -331,7 +353,7 @@ impl BenchPlan {
     /// Whether the plan compares more than strategies (its labels then name the sampler and
     /// guiding).
     pub fn compares_samplers_or_guiding(&self) -> bool {
-        self.samplers.len() > 1 || self.guidings.len() > 1
+        self.samplers.len() > 1 || self.guidings.len() > 1 || self.learned_domes.len() > 1
     }
 
     /// The runs in order: budgets (sample counts, then times) outer, techniques inner.
@@ -353,6 +375,7 @@ struct Row {
     strategy: &'static str,
     sampler: &'static str,
     guiding: &'static str,
+    learned_dome: &'static str,
     spp: u32,
     seconds: f64,
     samples_per_second: f64,
@@ -374,6 +397,7 @@ impl Row {
             strategy: r.strategy.name(),
             sampler: r.sampler.name(),
             guiding: r.guiding.name(),
+            learned_dome: r.learned_dome.name(),
             spp: r.spp,
             seconds: r.stats.time.as_secs_f64(),
             samples_per_second: r.stats.samples_per_second(),
@@ -391,7 +415,7 @@ impl Row {
 /// technique (strategy, sampler, guiding), the measured seven, then the two ratios to the
 /// baseline technique named `base`.
 fn columns(base: &str) -> Vec<String> {
-    let mut cols: Vec<String> = ["strategy", "sampler", "guiding", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
+    let mut cols: Vec<String> = ["strategy", "sampler", "guiding", "learned dome", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
         .map(String::from)
         .to_vec();
     cols.push(format!("relMSE ratio ({base} / this)"));
@@ -422,8 +446,8 @@ pub fn bench_markdown(runs: &[StrategyRun]) -> String {
             let w = Row::new(runs, r);
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
-                w.strategy, w.sampler, w.guiding, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
+                "| {} | {} | {} | {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
+                w.strategy, w.sampler, w.guiding, w.learned_dome, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
             );
         }
         s.push('\n');
@@ -440,11 +464,12 @@ pub fn bench_csv(runs: &[StrategyRun]) -> String {
         let w = Row::new(runs, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.budget.file_label(),
             w.strategy,
             w.sampler,
             w.guiding,
+            w.learned_dome,
             w.spp,
             w.seconds,
             w.samples_per_second,
@@ -491,10 +516,11 @@ mod tests {
             strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
             samplers: vec![SamplerKind::Sobol],
             guidings: vec![Guiding::Off],
+            learned_domes: vec![Guiding::Off],
             spps: vec![4, 8],
             times: vec![Duration::from_millis(1500)],
         };
-        let t = |strategy| Technique { strategy, sampler: SamplerKind::Sobol, guiding: Guiding::Off };
+        let t = |strategy| Technique { strategy, sampler: SamplerKind::Sobol, guiding: Guiding::Off, learned_dome: Guiding::Off };
         let runs = plan.runs();
         assert_eq!(runs.len(), 6);
         assert_eq!(runs[0], (Budget::Spp(4), t(DomeStrategy::DOME)));
@@ -510,13 +536,15 @@ mod tests {
             strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
             samplers: vec![SamplerKind::Independent, SamplerKind::Sobol],
             guidings: vec![Guiding::Off, Guiding::On],
+            learned_domes: vec![Guiding::Off],
             spps: vec![16],
             times: vec![],
         };
         let runs = plan.runs();
         assert_eq!(runs.len(), 8);
-        assert_eq!(runs[0].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Independent, guiding: Guiding::Off });
-        assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On });
+        let off = Guiding::Off;
+        assert_eq!(runs[0].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Independent, guiding: off, learned_dome: off });
+        assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On, learned_dome: off });
         assert_eq!(runs[7].1.label(true), "mix sobol guided");
         assert_eq!(runs[7].1.label(false), "mix");
         assert!(plan.compares_samplers_or_guiding());

@@ -1,6 +1,7 @@
-//! Path guiding is unbiased: guided renders agree with unguided ones within their standard
-//! errors on box-room (either sampler) and with the exact radiance of an interior furnace;
-//! training is independent of the thread count, so guided renders are too.
+//! Path guiding and the learned dome are unbiased: guided renders agree with unguided ones
+//! within their standard errors on box-room (either sampler), with the exact radiance of an
+//! interior furnace and with box-room's exact floor irradiance; training is independent of
+//! the thread count, so guided renders are too.
 
 mod common;
 
@@ -10,7 +11,7 @@ use glam::Vec3;
 use skyport::demo::look_at;
 use skyport::description::*;
 use skyport::film::Image;
-use skyport::integrator::guiding::{train, GuidingOptions};
+use skyport::integrator::guiding::{train, GuidingOptions, Learn};
 use skyport::integrator::{DomeStrategy, PathIntegrator};
 use skyport::materials::Material;
 use skyport::render::{render, NoProgress, RenderSettings};
@@ -29,15 +30,27 @@ fn variance_bound(sampler: SamplerKind) -> f64 {
     }
 }
 
-/// `integrator` with a guide trained for it in `rounds` rounds on `threads` threads.
-fn guided(scene: &Scene, mut integrator: PathIntegrator, rounds: u32, sampler: SamplerKind, seed: u64, threads: usize) -> PathIntegrator {
-    // A small split constant: these test images are far smaller than the renders
-    // `SPATIAL_SPLIT` is made for, and the spatial tree must split to be tested.
-    let options = GuidingOptions { spatial_split: 200.0, ..GuidingOptions::new(rounds, seed, sampler, threads) };
-    let guide = train(scene, &integrator, &options).expect("the guide trains");
-    assert!(guide.stats.spatial_leaves > 1 && guide.stats.quadtree_nodes > guide.stats.spatial_leaves, "the guide must have learned something: {}", guide.stats);
-    integrator.guide = Some(Arc::new(guide));
+/// `integrator` with a guide of `what` trained for it in `rounds` rounds on `threads` threads.
+fn trained(scene: &Scene, mut integrator: PathIntegrator, what: Learn, rounds: u32, sampler: SamplerKind, seed: u64, threads: usize) -> PathIntegrator {
+    // Small split constants: these test images are far smaller than the renders the
+    // defaults are made for, and the spatial tree must split to be tested.
+    let split = match what {
+        Learn::Bounces => 200.0,
+        Learn::Dome => 20.0,
+    };
+    let options = GuidingOptions { spatial_split: split, ..GuidingOptions::new(what, rounds, seed, sampler, threads) };
+    let guide = Arc::new(train(scene, &integrator, &options).expect("the guide trains"));
+    assert!(guide.stats.spatial_leaves > 6 && guide.stats.quadtree_nodes > guide.stats.spatial_leaves, "the guide must have learned something: {}", guide.stats);
+    match what {
+        Learn::Bounces => integrator.guide = Some(guide),
+        Learn::Dome => integrator.learned_dome = Some(guide),
+    }
     integrator
+}
+
+/// `integrator` with a guide of the bounces.
+fn guided(scene: &Scene, integrator: PathIntegrator, rounds: u32, sampler: SamplerKind, seed: u64, threads: usize) -> PathIntegrator {
+    trained(scene, integrator, Learn::Bounces, rounds, sampler, seed, threads)
 }
 
 fn render_image(scene: &Scene, integrator: PathIntegrator, sampler: SamplerKind, spp: u32, seed: u64, threads: usize) -> Image {
@@ -74,6 +87,45 @@ fn guided_box_room_converges_to_the_unguided_image() {
         let integrator = guided(&scene, plain.clone(), 4, sampler, seed, 0);
         let image = render_image(&scene, integrator, sampler, 512, seed, 0);
         assert_agree(&format!("guided box-room ({})", sampler.name()), &image, sampler, &reference);
+    }
+}
+
+/// box-room with the learned dome mixed into next-event estimation of each dome strategy
+/// (the dome's own sampling, and portals mixed with it) converges to the plain image, with
+/// either sampler; and with both the learned dome and the guide of the bounces.
+#[test]
+fn learned_dome_box_room_converges_to_the_plain_image() {
+    let scene = Scene::build(box_room(48, 36), &BuildOptions::default()).unwrap();
+    let plain = common::integrator_with_strategy(&scene, DomeStrategy::Mix);
+    let reference = render_image(&scene, plain.clone(), SamplerKind::Independent, 1024, 1, 0);
+    for (strategy, sampler, seed) in [(DomeStrategy::DOME, SamplerKind::Independent, 31), (DomeStrategy::Mix, SamplerKind::Sobol, 32)] {
+        let integrator = trained(&scene, common::integrator_with_strategy(&scene, strategy), Learn::Dome, 4, sampler, seed, 0);
+        let image = render_image(&scene, integrator, sampler, 512, seed, 0);
+        assert_agree(&format!("learned dome box-room ({}, {})", strategy.name(), sampler.name()), &image, sampler, &reference);
+    }
+    let both = guided(&scene, trained(&scene, plain, Learn::Dome, 3, SamplerKind::Sobol, 33, 0), 3, SamplerKind::Sobol, 33, 0);
+    let image = render_image(&scene, both, SamplerKind::Sobol, 512, 33, 0);
+    assert_agree("learned dome and guided bounces, box-room", &image, SamplerKind::Sobol, &reference);
+}
+
+/// Direct light only, the learned dome mixed with the dome's own sampling: the floor's
+/// radiance is its albedo over pi times the exact irradiance through both openings
+/// (box-room/SOURCE.md), and the learned dome makes the estimate less noisy than the dome's
+/// own sampling alone.
+#[test]
+fn learned_dome_matches_the_exact_floor_irradiance() {
+    let scene = Scene::build(box_room(48, 36), &BuildOptions::default()).unwrap();
+    let mut plain = common::integrator_with_strategy(&scene, DomeStrategy::DOME);
+    plain.max_depth = Some(2);
+    let learned = trained(&scene, plain.clone(), Learn::Dome, 7, SamplerKind::Independent, 41, 0);
+    for (point, e_exact) in common::box_room::FLOOR_IRRADIANCE {
+        let expected = f64::from(common::box_room::FLOOR_ALBEDO) / std::f64::consts::PI * e_exact;
+        let origin = point + Vec3::Y;
+        let (mean, se) = common::estimate_radiance(&scene, &learned, origin, -Vec3::Y, 200_000, 42);
+        assert!((mean - expected).abs() < 4.0 * se, "floor {point}: {mean} +- {se}, exact {expected}");
+        assert!(se < 0.01 * expected, "standard error {se} too large for a useful test");
+        let (_, se_plain) = common::estimate_radiance(&scene, &plain, origin, -Vec3::Y, 200_000, 42);
+        assert!(se < 0.8 * se_plain, "floor {point}: the learned dome's standard error {se:.2e} is not below the dome's own {se_plain:.2e} ({})", learned.learned_dome.as_ref().unwrap().stats);
     }
 }
 
@@ -126,16 +178,19 @@ fn guided_interior_furnace_matches_its_exact_radiance() {
     }
 }
 
-/// The same training on 1 and on 3 threads gives the same guide and so the same image bit for
-/// bit; that image differs from the unguided one (the guide is in effect).
+/// The same training on 1 and on 3 threads gives the same guides (learned dome and bounces)
+/// and so the same image bit for bit; that image differs from the unguided one (the guides are
+/// in effect).
 #[test]
 fn guided_images_do_not_depend_on_the_thread_count() {
     let scene = Scene::build(box_room(20, 14), &BuildOptions::default()).unwrap();
     let plain = common::integrator_with_strategy(&scene, DomeStrategy::Mix);
-    let one = guided(&scene, plain.clone(), 3, SamplerKind::Sobol, 5, 1);
-    let three = guided(&scene, plain.clone(), 3, SamplerKind::Sobol, 5, 3);
-    let (s1, s3) = (&one.guide.as_ref().unwrap().stats, &three.guide.as_ref().unwrap().stats);
-    assert_eq!((s1.spatial_leaves, s1.quadtree_nodes, s1.bytes), (s3.spatial_leaves, s3.quadtree_nodes, s3.bytes));
+    let one = guided(&scene, trained(&scene, plain.clone(), Learn::Dome, 3, SamplerKind::Sobol, 5, 1), 3, SamplerKind::Sobol, 5, 1);
+    let three = guided(&scene, trained(&scene, plain.clone(), Learn::Dome, 3, SamplerKind::Sobol, 5, 3), 3, SamplerKind::Sobol, 5, 3);
+    for (a, b) in [(&one.guide, &three.guide), (&one.learned_dome, &three.learned_dome)] {
+        let (s1, s3) = (&a.as_ref().unwrap().stats, &b.as_ref().unwrap().stats);
+        assert_eq!((s1.spatial_leaves, s1.quadtree_nodes, s1.bytes), (s3.spatial_leaves, s3.quadtree_nodes, s3.bytes));
+    }
     let image_one = render_image(&scene, one, SamplerKind::Sobol, 8, 5, 1);
     let image_three = render_image(&scene, three, SamplerKind::Sobol, 8, 5, 3);
     assert!(image_one == image_three, "guided renders differ between 1 and 3 threads");

@@ -37,6 +37,10 @@ pub struct SamplingArgs {
     /// 50/50 with the BSDF at diffuse and rough vertices) (default: off).
     #[arg(long, value_delimiter = ',', value_parser = parse_guiding)]
     pub guiding: Vec<Guiding>,
+    /// Learned dome sampling: off or on (an SD-tree of where the dome is seen unoccluded,
+    /// trained before the image, mixed 50/50 with the dome strategy in next-event estimation).
+    #[arg(long, value_delimiter = ',', value_parser = parse_guiding)]
+    pub learned_dome: Vec<Guiding>,
     /// Training rounds of the guide (round r renders 2^r spp; default: as many as keep
     /// training within a quarter of the render's samples, 1 to 6).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10))]
@@ -97,18 +101,28 @@ impl SamplingArgs {
 
     /// The guiding settings: `--guiding` (without repeats), else off.
     pub fn guidings(&self) -> Vec<Guiding> {
-        match self.guiding.is_empty() {
-            true => vec![Guiding::Off],
-            false => without_repeats(&self.guiding),
-        }
+        on_off(&self.guiding)
+    }
+
+    /// The learned-dome settings: `--learned-dome` (without repeats), else off.
+    pub fn learned_domes(&self) -> Vec<Guiding> {
+        on_off(&self.learned_dome)
     }
 
     /// The settings of renders of `scene` with these options (the first sampler and guiding
     /// setting given).
     pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
-        let (pick, sampler, guiding) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0]);
+        let (pick, sampler, guiding, learned_dome) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0], self.learned_domes()[0]);
         let portal_weight = self.portal_weight(scene)?;
-        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, guiding_rounds: self.guiding_rounds })
+        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, learned_dome, guiding_rounds: self.guiding_rounds })
+    }
+}
+
+/// The settings given, without repeats, else off.
+fn on_off(given: &[Guiding]) -> Vec<Guiding> {
+    match given.is_empty() {
+        true => vec![Guiding::Off],
+        false => without_repeats(given),
     }
 }
 

@@ -25,7 +25,8 @@ const DEFAULT_SPP: [u32; 4] = [4, 8, 16, 32];
 #[command(
     mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: all the scene supports). The first, with the first sampler and guiding setting, is the baseline of the ratio columns")),
     mut_arg("sampler", |a| a.help("Samplers to compare, comma-separated: independent, sobol (default: the scene's, else sobol)")),
-    mut_arg("guiding", |a| a.help("Guiding settings to compare, comma-separated: off, on (default: off)"))
+    mut_arg("guiding", |a| a.help("Guiding settings to compare, comma-separated: off, on (default: off)")),
+    mut_arg("learned_dome", |a| a.help("Learned-dome settings to compare, comma-separated: off, on (default: off)"))
 )]
 pub struct BenchArgs {
     /// The scene and what to change in it.
@@ -86,7 +87,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let images = output.join("images");
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
 
-    let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), spps, times };
+    let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), learned_domes: args.sampling.learned_domes(), spps, times };
     let (technique_count, full) = (plan.techniques().len(), plan.compares_samplers_or_guiding());
     let plan = plan.runs();
     eprintln!(
@@ -105,7 +106,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
     for (k, &(budget, technique)) in plan.iter().enumerate() {
         bar.start(k);
-        let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, ..run };
+        let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, learned_dome: technique.learned_dome, ..run };
         let r = run_budget(&scene, technique.strategy, budget, &run, &reference, &bar)?;
         bar.end();
         let path = images.join(format!("{}-{}.exr", technique.label(full).replace(' ', "-"), budget.file_label()));

@@ -27,7 +27,7 @@ use crate::progress::{RunsBar, Work};
 
 /// Options of `skyport reference`.
 #[derive(Args, Debug)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value), mut_arg("learned_dome", one_value))]
 pub struct ReferenceArgs {
     /// The scene and what to change in it.
     #[command(flatten)]

@@ -20,7 +20,7 @@ use crate::{checkpoint, interrupt, measure, progress, timed};
 
 /// Options of `skyport render`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value), mut_arg("learned_dome", one_value))]
 pub struct RenderArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -118,6 +118,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if let Some(tuning) = ds.tuning() {
         eprintln!("{tuning}");
+    }
+    if let Some(guide) = &settings.integrator.learned_dome {
+        eprintln!("learned dome: {}", guide.stats);
     }
     if let Some(guide) = &settings.integrator.guide {
         eprintln!("{}", guide.stats);
@@ -264,6 +267,9 @@ fn render_identity(args: &RenderArgs, run: &RunSettings, settings: &RenderSettin
 pub fn guiding_identity(pairs: &mut Vec<(String, String)>, run: &RunSettings) {
     if run.guiding == Guiding::On {
         pairs.push(("guiding".into(), format!("on, {} rounds", run.training_rounds())));
+    }
+    if run.learned_dome == Guiding::On {
+        pairs.push(("learned_dome".into(), format!("on, {} rounds", run.training_rounds())));
     }
 }
 

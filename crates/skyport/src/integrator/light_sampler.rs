@@ -2,6 +2,12 @@
 //! direction towards it, by the integrator's dome sampling strategy for the dome and by the
 //! light's own sampling for an area light; and the pdfs with which that would have produced
 //! a direction that BSDF sampling found, for the MIS weights.
+//!
+//! Where a learned dome is given (a directional quadtree of the dome radiance seen from the
+//! shading point's region, [`super::guiding`]), the dome's directions come from the one-sample
+//! mixture `LEARNED_DOME_FRACTION · learned + (1 - LEARNED_DOME_FRACTION) · strategy`, a
+//! defensive mixture: the strategy keeps its share, so the estimate stays unbiased wherever
+//! the learned distribution is wrong or empty.
 
 // `!(x > 0.0)` is meant: it is also true for NaN, which must drop the sample.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -9,6 +15,8 @@
 use glam::{Vec2, Vec3};
 
 use super::dome_sampling::PointMixture;
+use super::guiding::quadtree::DirectionalQuadtree;
+use super::guiding::LEARNED_DOME_FRACTION;
 use super::DomeSampling;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
@@ -16,14 +24,27 @@ use crate::lights::{LightRef, LightSample};
 use crate::scene::Scene;
 use crate::Rgb;
 
+/// The density of dome direction `d` whose strategy pdf is `strategy_pdf`: that alone
+/// without a learned dome, the defensive mixture's with one.
+#[inline]
+fn with_learned(learned: Option<&DirectionalQuadtree>, strategy_pdf: f32, d: Vec3) -> f32 {
+    match learned {
+        Some(q) => LEARNED_DOME_FRACTION * q.pdf(d) + (1.0 - LEARNED_DOME_FRACTION) * strategy_pdf,
+        None => strategy_pdf,
+    }
+}
+
 /// Picks a light with `u_select` and samples it from `si` (the dome with `dome_sampling`,
-/// whose techniques at `si` are `mixture` if already computed). The pdf includes the light's
-/// selection probability.
+/// whose techniques at `si` are `mixture` if already computed, mixed with `learned` if
+/// given, which `u_learned` picks). The pdf includes the light's selection probability.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_light(
     scene: &Scene,
     dome_sampling: &DomeSampling,
     si: &SurfaceInteraction,
     mixture: Option<&PointMixture>,
+    learned: Option<&DirectionalQuadtree>,
+    u_learned: f32,
     u_select: f32,
     u_extra: f32,
     u: Vec2,
@@ -33,16 +54,29 @@ pub(crate) fn sample_light(
     match lights.choose(u_select)? {
         LightRef::Dome => {
             let dome = lights.dome.as_ref()?;
-            let s = match mixture {
-                Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
-                None => dome_sampling.sample(dome, si.p, u_extra, u)?,
+            let strategy_pdf = |d: Vec3| match mixture {
+                Some(point) => dome_sampling.pdf_at(dome, point, d),
+                None => dome_sampling.pdf(dome, si.p, d),
             };
-            if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
+            let (direction, radiance, pdf) = match learned {
+                Some(q) if u_learned < LEARNED_DOME_FRACTION => {
+                    let (d, _) = q.sample(u)?;
+                    (d, dome.radiance(d), with_learned(learned, strategy_pdf(d), d))
+                }
+                _ => {
+                    let s = match mixture {
+                        Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
+                        None => dome_sampling.sample(dome, si.p, u_extra, u)?,
+                    };
+                    (s.direction, s.radiance, with_learned(learned, s.pdf, s.direction))
+                }
+            };
+            if !(pdf > 0.0) || radiance == Rgb::ZERO {
                 return None;
             }
             // The light is at infinity: the shadow ray goes on for ever.
-            let shadow = Ray::new(offset_ray_origin(si.p, si.ng, s.direction), s.direction);
-            Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection, shadow, t_max: f32::INFINITY })
+            let shadow = Ray::new(offset_ray_origin(si.p, si.ng, direction), direction);
+            Some(LightSample { wi: direction, radiance, pdf: pdf * selection, shadow, t_max: f32::INFINITY })
         }
         LightRef::Area(i) => {
             let mut s = lights.areas[i as usize].sample_li(&scene.triangles, &scene.spheres, si.p, si.ng, u_extra, u)?;
@@ -53,14 +87,15 @@ pub(crate) fn sample_light(
 }
 
 /// Solid-angle pdf with which next-event estimation at `p` (whose dome techniques are
-/// `mixture` if kept) would have picked the escaping direction `d`.
-pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, p: Vec3, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+/// `mixture` if kept, mixed with `learned` if given) would have picked the escaping
+/// direction `d`.
+pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, p: Vec3, mixture: Option<&PointMixture>, learned: Option<&DirectionalQuadtree>, d: Vec3) -> f32 {
     let Some(dome) = &scene.lights.dome else { return 0.0 };
     let pdf = match mixture {
         Some(point) => dome_sampling.pdf_at(dome, point, d),
         None => dome_sampling.pdf(dome, p, d),
     };
-    scene.lights.selection_probability() * pdf
+    scene.lights.selection_probability() * with_learned(learned, pdf, d)
 }
 
 /// Solid-angle pdf with which next-event estimation at `p` would have picked the point

@@ -48,11 +48,18 @@ pub struct PathIntegrator {
     pub dome_sampling: DomeSampling,
     /// The trained guide of the bounces ([`super::guiding`]), if guiding is on.
     pub guide: Option<Arc<Guide>>,
+    /// The learned dome ([`super::guiding::Learn::Dome`]), mixed into next-event estimation
+    /// of the dome, if on.
+    pub learned_dome: Option<Arc<Guide>>,
 }
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
-struct PrevVertex {
+struct PrevVertex<'g> {
     p: Vec3,
+    /// Its orientation class ([`orientation`]).
+    class: usize,
+    /// The learned dome there, if any.
+    learned: Option<&'g DirectionalQuadtree>,
     bsdf_pdf: f32,
     delta: bool,
     /// Which of the path's two mixture slots holds the dome techniques there, kept from
@@ -103,6 +110,7 @@ impl PathIntegrator {
             hide_emitters: desc.hide_emitters,
             dome_sampling: DomeSampling::dome(),
             guide: None,
+            learned_dome: None,
         }
     }
 
@@ -165,7 +173,8 @@ impl PathIntegrator {
                 if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.map(|i| &mixtures[i]), ray.d))
+                            recorder.dome_seen(pv.p, pv.class, ray.d, radiance, pv.bsdf_pdf);
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.map(|i| &mixtures[i]), pv.learned, ray.d))
                         }
                         _ => 1.0,
                     };
@@ -205,6 +214,8 @@ impl PathIntegrator {
 
             // Next-event estimation. The random numbers are drawn whether or not they are
             // used, so that each path consumes its stream in the same pattern.
+            let learned = self.learned_dome.as_deref().and_then(|g| g.at(si.p, class));
+            let u_learned = if self.learned_dome.is_some() { sampler.next_1d() } else { 1.0 };
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
             let mask_seed = sampler.next_u64();
             let mut kept = None;
@@ -215,13 +226,16 @@ impl PathIntegrator {
                 }
                 let mixture = kept.map(|i| &mixtures[i]);
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture });
-                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture, u_light, u_light_extra, u_light2) {
+                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture, learned, u_learned, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
                     if f != Rgb::ZERO {
                         counters.shadow_rays += 1;
                         if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
+                            if ls.t_max == f32::INFINITY {
+                                recorder.dome_seen(si.p, class, ls.wi, ls.radiance, ls.pdf);
+                            }
                             let bsdf_pdf = material.pdf_at(&sp, wo, wi);
                             let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
                             let c = beta * f * ls.radiance * (weight / ls.pdf);
@@ -272,7 +286,7 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
+            prev = Some(PrevVertex { p: si.p, class, learned, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
             slot ^= 1;
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;

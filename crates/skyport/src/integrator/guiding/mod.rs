@@ -25,6 +25,14 @@
 //!   or empty), and that mixture's pdf is the BSDF pdf in every MIS weight: next-event
 //!   estimation's and that of a BSDF ray that escapes to the dome or hits an emitter.
 //!
+//! - Learned dome ([`Learn::Dome`]): the same SD-trees, trained instead on the dome radiance
+//!   that next-event estimation and escaping BSDF rays found unoccluded (luminance over the
+//!   sampling pdf), so that a leaf learns where the sky is seen from its region; next-event
+//!   estimation then draws dome directions from `LEARNED_DOME_FRACTION · learned + (1 -
+//!   LEARNED_DOME_FRACTION) · strategy` (Vevoda et al. 2018 and LuxCore's visibility cache
+//!   learn the same quantity; the strategy's share keeps it unbiased), that mixture's pdf in
+//!   the MIS weights of both next-event estimation and escaping rays.
+//!
 //! Memory is bounded by [`GuidingOptions::max_bytes`] (spatial splits stop at the bound)
 //! and reported in [`GuideStats`].
 
@@ -43,6 +51,7 @@ use self::spatial::{LeafRecorder, SpatialTree};
 use super::path::{PathCounters, PathIntegrator};
 use crate::cpu_time::process_cpu_time;
 use crate::film::PixelFilter;
+use crate::geometry::Ray;
 use crate::sampler::{Sampler, SamplerKind};
 use crate::scene::Scene;
 use crate::spectrum::luminance;
@@ -58,15 +67,36 @@ pub const TIME_BUDGET_ROUNDS: u32 = 4;
 /// Probability of sampling the guide rather than the BSDF at a guided vertex.
 pub const GUIDE_FRACTION: f32 = 0.5;
 
+/// Probability with which next-event estimation draws a dome direction from the learned
+/// dome rather than from the dome sampling strategy.
+pub const LEARNED_DOME_FRACTION: f32 = 0.5;
+
+/// What a guide learns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Learn {
+    /// The incident radiance the bounces bring back: guides BSDF sampling.
+    Bounces,
+    /// The dome radiance seen unoccluded: guides next-event estimation of the dome.
+    Dome,
+}
+
 /// Müller et al.'s spatial subdivision constant `c` (sec. 3.3): a leaf that saw more than
 /// `c √(2^r)` vertices in round `r` is split.
 pub const SPATIAL_SPLIT: f64 = 12_000.0;
+
+/// The spatial subdivision constant of a learned dome: it records only the unoccluded dome
+/// samples, far fewer than a path has vertices, and the sky seen through an opening changes
+/// quickly with position. Measured on the living room at 64 spp (relMSE 8.9e-2 at 2000,
+/// 7.8e-2 at 300, 8.2e-2 at 100, where smaller leaves learn from too few samples).
+pub const DOME_SPATIAL_SPLIT: f64 = 300.0;
 
 /// Most nodes of one directional quadtree.
 const MAX_QUADTREE_NODES: usize = 4096;
 
 /// Tells the training seeds from the render's.
 const TRAINING_TAG: u64 = 0x6775_6964_655f_7472;
+/// Tells a learned dome's training seeds from those of the guide of the bounces.
+const DOME_TAG: u64 = 0x646f_6d65;
 
 /// Whether to guide the bounces.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -99,6 +129,8 @@ impl Guiding {
 /// How to train the guide.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GuidingOptions {
+    /// What the guide learns.
+    pub learn: Learn,
     /// Training rounds (round `r` renders `2^r` samples per pixel).
     pub rounds: u32,
     /// The render's seed (the training's seeds derive from it).
@@ -114,10 +146,15 @@ pub struct GuidingOptions {
 }
 
 impl GuidingOptions {
-    /// `rounds` rounds seeded by `seed` with `sampler` on `threads` threads, within
-    /// [`DEFAULT_MAX_BYTES`], splitting space by [`SPATIAL_SPLIT`].
-    pub fn new(rounds: u32, seed: u64, sampler: SamplerKind, threads: usize) -> Self {
-        GuidingOptions { rounds, seed, sampler, threads, max_bytes: DEFAULT_MAX_BYTES, spatial_split: SPATIAL_SPLIT }
+    /// Learning `what` in `rounds` rounds seeded by `seed` with `sampler` on `threads`
+    /// threads, within [`DEFAULT_MAX_BYTES`], splitting space by [`SPATIAL_SPLIT`] (the
+    /// bounces) or [`DOME_SPATIAL_SPLIT`] (the dome).
+    pub fn new(what: Learn, rounds: u32, seed: u64, sampler: SamplerKind, threads: usize) -> Self {
+        let spatial_split = match what {
+            Learn::Bounces => SPATIAL_SPLIT,
+            Learn::Dome => DOME_SPATIAL_SPLIT,
+        };
+        GuidingOptions { learn: what, rounds, seed, sampler, threads, max_bytes: DEFAULT_MAX_BYTES, spatial_split }
     }
 
     /// The default number of rounds for a render of `spp` samples per pixel: as many as
@@ -238,8 +275,10 @@ fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
     (lo - Vec3::splat(margin), hi - lo + Vec3::splat(2.0 * margin))
 }
 
-/// Trains a guide for `integrator` in `scene` (whose own guide, if any, is ignored).
+/// Trains a guide of `options.learn` for `integrator` in `scene` (whose own guide of that
+/// kind, if any, is replaced round by round; a guide of the other kind is used as it is).
 pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOptions) -> Result<Guide, GuidingError> {
+    let what = options.learn;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(GuidingError::Threads)?;
     let start = Instant::now();
     let cpu_start = process_cpu_time();
@@ -252,9 +291,15 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
         let spp = 1u32 << round;
         training_spp += spp;
         let mut tracer = integrator.clone();
-        tracer.guide = guide.clone();
-        let seed = hash_u64s(&[options.seed, TRAINING_TAG, u64::from(round)]);
-        pool.install(|| record_round(scene, &tracer, &recorders, options.sampler, seed, spp));
+        match what {
+            Learn::Bounces => tracer.guide = guide.clone(),
+            Learn::Dome => tracer.learned_dome = guide.clone(),
+        }
+        let seed = match what {
+            Learn::Bounces => hash_u64s(&[options.seed, TRAINING_TAG, u64::from(round)]),
+            Learn::Dome => hash_u64s(&[options.seed, TRAINING_TAG, DOME_TAG, u64::from(round)]),
+        };
+        pool.install(|| record_round(scene, &tracer, &recorders, options.sampler, seed, spp, what));
         let filled = recorders.each_ref().map(SpatialTree::finish);
         let frozen = filled.each_ref().map(|f| f.map_split(|(q, _)| ((q.energy() > 0.0).then(|| q.clone()), 0)));
         let nodes: usize = frozen.iter().flat_map(|t| t.leaves().flatten()).map(DirectionalQuadtree::node_count).sum();
@@ -297,24 +342,43 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
     Ok(Guide { stats: GuideStats { time: start.elapsed(), cpu_time, ..guide.stats }, ..guide })
 }
 
-/// One training round: `spp` camera paths per pixel traced with `tracer`'s guide, each
-/// guided vertex recorded into the recorder of its orientation class.
-fn record_round(scene: &Scene, tracer: &PathIntegrator, recorders: &[SpatialTree<LeafRecorder>; ORIENTATIONS], sampler: SamplerKind, seed: u64, spp: u32) {
+/// One training round: `spp` camera paths per pixel traced with `tracer`'s guides, what
+/// `what` learns recorded into the recorder of its orientation class.
+fn record_round(
+    scene: &Scene,
+    tracer: &PathIntegrator,
+    recorders: &[SpatialTree<LeafRecorder>; ORIENTATIONS],
+    sampler: SamplerKind,
+    seed: u64,
+    spp: u32,
+    what: Learn,
+) {
     let (x0, y0, width, height) = scene.settings.film.region();
     let filter = PixelFilter::new(scene.settings.film.filter);
-    (0..height).into_par_iter().for_each(|row| {
-        let y = y0 + row;
+    let row = |y: u32, recorder: &mut dyn FnMut(&mut Sampler, Ray, &mut PathCounters)| {
         let mut counters = PathCounters::default();
-        let mut path = PathRecord { trees: recorders, vertices: Vec::new() };
         for x in x0..x0 + width {
             for s in 0..spp {
                 let mut sampler = Sampler::new(sampler, seed, x, y, s);
                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(&mut sampler);
-                let ray = scene.camera.generate_ray(pos);
-                path.vertices.clear();
-                tracer.li_recorded(scene, ray, &mut sampler, &mut counters, &mut path);
-                path.flush();
+                recorder(&mut sampler, scene.camera.generate_ray(pos), &mut counters);
             }
+        }
+    };
+    (0..height).into_par_iter().for_each(|r| match what {
+        Learn::Bounces => {
+            let mut path = PathRecord { trees: recorders, vertices: Vec::new() };
+            row(y0 + r, &mut |sampler, ray, counters| {
+                path.vertices.clear();
+                tracer.li_recorded(scene, ray, sampler, counters, &mut path);
+                path.flush();
+            });
+        }
+        Learn::Dome => {
+            let mut seen = DomeRecord { trees: recorders };
+            row(y0 + r, &mut |sampler, ray, counters| {
+                tracer.li_recorded(scene, ray, sampler, counters, &mut seen);
+            });
         }
     });
 }
@@ -327,6 +391,9 @@ pub trait PathRecorder {
     fn vertex(&mut self, p: Vec3, class: usize, d: Vec3, pdf: f32, beta: Rgb);
     /// The path's estimate grew by `contribution` (throughput included).
     fn contribution(&mut self, contribution: Rgb);
+    /// At `p` on a surface of orientation class `class`, the dome was seen unoccluded along
+    /// `d` with radiance `radiance`, by a direction sampled with pdf `pdf`.
+    fn dome_seen(&mut self, p: Vec3, class: usize, d: Vec3, radiance: Rgb, pdf: f32);
 }
 
 impl PathRecorder for () {
@@ -334,6 +401,28 @@ impl PathRecorder for () {
     fn vertex(&mut self, _p: Vec3, _class: usize, _d: Vec3, _pdf: f32, _beta: Rgb) {}
     #[inline(always)]
     fn contribution(&mut self, _contribution: Rgb) {}
+    #[inline(always)]
+    fn dome_seen(&mut self, _p: Vec3, _class: usize, _d: Vec3, _radiance: Rgb, _pdf: f32) {}
+}
+
+/// Records the dome seen from every vertex of the training paths.
+struct DomeRecord<'t> {
+    trees: &'t [SpatialTree<LeafRecorder>; ORIENTATIONS],
+}
+
+impl PathRecorder for DomeRecord<'_> {
+    fn vertex(&mut self, _p: Vec3, _class: usize, _d: Vec3, _pdf: f32, _beta: Rgb) {}
+
+    fn contribution(&mut self, _contribution: Rgb) {}
+
+    /// Records the seen radiance's luminance over its pdf: next-event and BSDF samples both
+    /// estimate the integral of the unoccluded dome radiance over each quadtree cell.
+    fn dome_seen(&mut self, p: Vec3, class: usize, d: Vec3, radiance: Rgb, pdf: f32) {
+        let energy = luminance(radiance) / pdf;
+        if energy.is_finite() && energy > 0.0 {
+            self.trees[class].record(p, d, energy);
+        }
+    }
 }
 
 struct RecordedVertex {
@@ -376,6 +465,8 @@ impl PathRecorder for PathRecord<'_> {
             v.radiance += Rgb::new(per(contribution.x, v.beta.x), per(contribution.y, v.beta.y), per(contribution.z, v.beta.z));
         }
     }
+
+    fn dome_seen(&mut self, _p: Vec3, _class: usize, _d: Vec3, _radiance: Rgb, _pdf: f32) {}
 }
 
 #[cfg(test)]
