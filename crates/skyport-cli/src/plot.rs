@@ -1,5 +1,6 @@
 //! The convergence plot of a bench: relMSE against samples per pixel and against seconds,
-//! log-log, one line per technique (strategy, sampler, guiding), drawn with plotters into an RGB buffer and written as PNG.
+//! log-log, one line per technique (strategy, sampler, guiding, learned dome), drawn with
+//! plotters into an RGB buffer and written as PNG.
 
 use std::ops::Range;
 use std::path::Path;
@@ -133,18 +134,18 @@ where
         .map_err(|e| anyhow::anyhow!("cannot draw the axes: {e}"))?;
     let mut techniques: Vec<Technique> = Vec::new();
     for r in &points {
-        if !techniques.contains(&r.technique()) {
-            techniques.push(r.technique());
+        if !techniques.contains(&r.technique) {
+            techniques.push(r.technique);
         }
     }
     // A fixed colour per strategy, unless the plot compares samplers or guiding: then one
     // per technique, in order.
-    let full = compares_samplers_or_guiding(&techniques);
+    let full = compares_samplers_or_guiding(techniques.iter().copied());
     for (k, &t) in techniques.iter().enumerate() {
         let color = if full { PALETTE[k % PALETTE.len()] } else { strategy_color(t.strategy) };
         // Joined in order of samples in both panels: timings on a shared machine are noisy,
         // and a line through the runs as they gain samples shows that honestly.
-        let mut own: Vec<&StrategyRun> = points.iter().copied().filter(|r| r.technique() == t).collect();
+        let mut own: Vec<&StrategyRun> = points.iter().copied().filter(|r| r.technique == t).collect();
         own.sort_by_key(|a| (a.spp, a.stats.time));
         let line: Vec<(f64, f64)> = own.iter().map(|r| (x_axis.to_axis(x_of(r)), y_axis.to_axis(r.metrics.rel_mse))).collect();
         chart

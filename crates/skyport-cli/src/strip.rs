@@ -26,7 +26,7 @@ const DETAIL_PX: u32 = 17;
 /// are scaled by `2^exposure` before display encoding, error maps are not.
 pub fn comparison_strip(path: &Path, runs: &[&StrategyRun], reference: &Image, reference_label: &str, exposure: f32) -> Result<()> {
     font::register()?;
-    let full = compares_samplers_or_guiding(&runs.iter().map(|r| r.technique()).collect::<Vec<_>>());
+    let full = compares_samplers_or_guiding(runs.iter().map(|r| r.technique));
     let (tw, th) = (reference.width, reference.height);
     let columns = runs.len() as u32 + 1;
     let width = columns * tw + (columns + 1) * GAP;

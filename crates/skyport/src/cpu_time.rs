@@ -14,6 +14,12 @@ pub fn process_cpu_time() -> Option<Duration> {
     Some(tv(usage.ru_utime) + tv(usage.ru_stime))
 }
 
+/// CPU time of this process since [`process_cpu_time`] returned `start` (`None` where
+/// either reading is unknown).
+pub fn cpu_time_since(start: Option<Duration>) -> Option<Duration> {
+    start.zip(process_cpu_time()).map(|(a, b)| b.saturating_sub(a))
+}
+
 /// User plus system CPU time of this process so far; unknown on this platform.
 #[cfg(not(unix))]
 pub fn process_cpu_time() -> Option<Duration> {

@@ -59,14 +59,8 @@ pub enum ExperimentError {
 /// One strategy's render and its error against the reference.
 #[derive(Clone, Debug)]
 pub struct StrategyRun {
-    /// The strategy.
-    pub strategy: DomeStrategy,
-    /// The sampler.
-    pub sampler: SamplerKind,
-    /// Whether the bounces were guided.
-    pub guiding: Guiding,
-    /// Whether next-event estimation mixed in the learned dome.
-    pub learned_dome: Guiding,
+    /// What was rendered: the strategy, sampler, guiding and learned dome.
+    pub technique: Technique,
     /// Samples per pixel (reached, for a time budget).
     pub spp: u32,
     /// What the run was given: the sample count, or the time budget.
@@ -82,12 +76,7 @@ pub struct StrategyRun {
 impl StrategyRun {
     /// What was rendered: the strategy, with the sampler, guiding and learned dome when `full`.
     pub fn label(&self, full: bool) -> String {
-        self.technique().label(full)
-    }
-
-    /// The strategy, sampler, guiding and learned dome of the run.
-    pub fn technique(&self) -> Technique {
-        Technique { strategy: self.strategy, sampler: self.sampler, guiding: self.guiding, learned_dome: self.learned_dome }
+        self.technique.label(full)
     }
 
     /// Time to unit variance: relMSE times render seconds (lower is better; equal-time
@@ -243,7 +232,8 @@ pub fn run_budget(
         Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
     };
     let metrics = measure(&image, reference)?;
-    Ok(StrategyRun { strategy, sampler: run.sampler, guiding: run.guiding, learned_dome: run.learned_dome, spp, budget, image, stats, metrics })
+    let technique = Technique { strategy, sampler: run.sampler, guiding: run.guiding, learned_dome: run.learned_dome };
+    Ok(StrategyRun { technique, spp, budget, image, stats, metrics })
 }
 
 /// What a run is given: a sample count (equal-samples comparison) or a time budget
@@ -273,9 +263,16 @@ impl Budget {
 
 /// Whether `techniques` differ in sampler, guiding or learned dome, so that their labels
 /// must name them ([`Technique::label`]).
-pub fn compares_samplers_or_guiding(techniques: &[Technique]) -> bool {
-    let key = |t: &Technique| (t.sampler, t.guiding, t.learned_dome);
-    techniques.first().is_some_and(|a| techniques.iter().any(|b| key(b) != key(a)))
+pub fn compares_samplers_or_guiding(techniques: impl IntoIterator<Item = Technique>) -> bool {
+    let mut keys = techniques.into_iter().map(|t| (t.sampler, t.guiding, t.learned_dome));
+    let first = keys.next();
+    keys.any(|k| Some(k) != first)
+}
+
+/// The label of the baseline of `runs` (their first run), as its ratio columns name it.
+fn baseline_label(runs: &[StrategyRun]) -> Option<String> {
+    let full = compares_samplers_or_guiding(runs.iter().map(|r| r.technique));
+    runs.first().map(|r| r.label(full))
 }
 
 /// The strategies a scene can compare: the dome's own sampling, and the portal strategies
@@ -350,12 +347,6 @@ impl BenchPlan {
         out
     }
 
-    /// Whether the plan compares more than strategies (its labels then name the sampler and
-    /// guiding).
-    pub fn compares_samplers_or_guiding(&self) -> bool {
-        self.samplers.len() > 1 || self.guidings.len() > 1 || self.learned_domes.len() > 1
-    }
-
     /// The runs in order: budgets (sample counts, then times) outer, techniques inner.
     pub fn runs(&self) -> Vec<(Budget, Technique)> {
         let budgets = self.spps.iter().map(|&n| Budget::Spp(n)).chain(self.times.iter().map(|&t| Budget::Time(t)));
@@ -366,8 +357,8 @@ impl BenchPlan {
 
 /// The baseline of `run` in `runs`: the run of the first run's technique at the same budget.
 fn baseline<'a>(runs: &'a [StrategyRun], run: &StrategyRun) -> Option<&'a StrategyRun> {
-    let base = runs.first()?.technique();
-    runs.iter().find(|b| b.technique() == base && b.budget == run.budget)
+    let base = runs.first()?.technique;
+    runs.iter().find(|b| b.technique == base && b.budget == run.budget)
 }
 
 /// One row of a bench table: the columns, then the two ratios to the baseline.
@@ -394,10 +385,10 @@ impl Row {
             None => (f64::NAN, f64::NAN),
         };
         Row {
-            strategy: r.strategy.name(),
-            sampler: r.sampler.name(),
-            guiding: r.guiding.name(),
-            learned_dome: r.learned_dome.name(),
+            strategy: r.technique.strategy.name(),
+            sampler: r.technique.sampler.name(),
+            guiding: r.technique.guiding.name(),
+            learned_dome: r.technique.learned_dome.name(),
             spp: r.spp,
             seconds: r.stats.time.as_secs_f64(),
             samples_per_second: r.stats.samples_per_second(),
@@ -428,8 +419,8 @@ fn columns(base: &str) -> Vec<String> {
 /// with the first run's strategy at the same budget ("x times lower").
 pub fn bench_markdown(runs: &[StrategyRun]) -> String {
     let mut s = String::new();
-    let Some(first) = runs.first() else { return s };
-    let cols = columns(&first.label(compares_samplers_or_guiding(&runs.iter().map(StrategyRun::technique).collect::<Vec<_>>())));
+    let Some(base) = baseline_label(runs) else { return s };
+    let cols = columns(&base);
     let mut budgets: Vec<Budget> = Vec::new();
     for r in runs {
         if !budgets.contains(&r.budget) {
@@ -458,8 +449,8 @@ pub fn bench_markdown(runs: &[StrategyRun]) -> String {
 /// The runs as CSV, one line per run in order: a `budget` column (`16spp`, `10s`), then the
 /// columns of [`bench_markdown`], every number at full precision (shortest round-trip form).
 pub fn bench_csv(runs: &[StrategyRun]) -> String {
-    let Some(first) = runs.first() else { return String::new() };
-    let mut s = format!("budget,{}\n", columns(&first.label(compares_samplers_or_guiding(&runs.iter().map(StrategyRun::technique).collect::<Vec<_>>()))).join(","));
+    let Some(base) = baseline_label(runs) else { return String::new() };
+    let mut s = format!("budget,{}\n", columns(&base).join(","));
     for r in runs {
         let w = Row::new(runs, r);
         let _ = writeln!(
@@ -493,7 +484,7 @@ pub fn markdown_table(runs: &[StrategyRun]) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {:.2} | {:.4e} | {:.2} | {:.4e} | {:.2} | {:.4} |",
-            r.strategy.name(),
+            r.technique.strategy.name(),
             r.spp,
             r.stats.time.as_secs_f64(),
             r.metrics.rel_mse,
@@ -526,7 +517,7 @@ mod tests {
         assert_eq!(runs[0], (Budget::Spp(4), t(DomeStrategy::DOME)));
         assert_eq!(runs[1], (Budget::Spp(4), t(DomeStrategy::Mix)));
         assert_eq!(runs[5], (Budget::Time(Duration::from_millis(1500)), t(DomeStrategy::Mix)));
-        assert!(!plan.compares_samplers_or_guiding());
+        assert!(!compares_samplers_or_guiding(plan.techniques()));
         assert_eq!((runs[5].0.label(), runs[5].0.file_label(), Budget::Spp(8).file_label()), ("1.5 s".into(), "1.5s".into(), "8spp".into()));
     }
 
@@ -547,6 +538,6 @@ mod tests {
         assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On, learned_dome: off });
         assert_eq!(runs[7].1.label(true), "mix sobol guided");
         assert_eq!(runs[7].1.label(false), "mix");
-        assert!(plan.compares_samplers_or_guiding());
+        assert!(compares_samplers_or_guiding(plan.techniques()));
     }
 }

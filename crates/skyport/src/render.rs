@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use glam::Vec2;
 use rayon::prelude::*;
 
-use crate::cpu_time::process_cpu_time;
+use crate::cpu_time::{cpu_time_since, process_cpu_time};
 use crate::film::{AccumulationImage, Image, PixelFilter};
 use crate::integrator::{PathCounters, PathIntegrator};
 use crate::sampler::{Sampler, SamplerKind};
@@ -312,11 +312,7 @@ fn sweep(
             .collect()
     });
     let time = start.elapsed();
-    let cpu_time = match (cpu_start, process_cpu_time()) {
-        (Some(a), Some(b)) => Some(b.saturating_sub(a)),
-        _ => None,
-    };
-    let mut stats = RenderStats { time, cpu_time, ..Default::default() };
+    let mut stats = RenderStats { time, cpu_time: cpu_time_since(cpu_start), ..Default::default() };
     for (c, d, n) in rows {
         stats.rays += c.rays;
         stats.shadow_rays += c.shadow_rays;

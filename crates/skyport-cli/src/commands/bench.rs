@@ -1,12 +1,15 @@
-//! `skyport bench`: every strategy (with every sampler and guiding setting asked for) at
-//! every sample count and time budget against one reference, written as a Markdown and CSV table, a convergence plot, a labelled strip of
-//! the images with their error maps, and every image as EXR.
+//! `skyport bench`: every strategy (with every sampler, guiding and learned-dome setting
+//! asked for) at every sample count and time budget against one reference, written as a
+//! Markdown and CSV table, a convergence plot, a labelled strip of the images with their
+//! error maps, and every image as EXR.
 
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use skyport::experiment::{applicable_strategies, bench_csv, bench_markdown, run_budget, BenchPlan, Budget, RunSettings, StrategyRun};
+use skyport::experiment::{
+    applicable_strategies, bench_csv, bench_markdown, compares_samplers_or_guiding, run_budget, BenchPlan, Budget, RunSettings, StrategyRun,
+};
 use skyport::image_io;
 use skyport::render::image_size;
 
@@ -88,7 +91,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
 
     let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), learned_domes: args.sampling.learned_domes(), spps, times };
-    let (technique_count, full) = (plan.techniques().len(), plan.compares_samplers_or_guiding());
+    let techniques = plan.techniques();
+    let (technique_count, full) = (techniques.len(), compares_samplers_or_guiding(techniques));
     let plan = plan.runs();
     eprintln!(
         "bench {}: {width}x{height} px, {} runs ({technique_count} techniques), reference {}, output {}",

@@ -86,7 +86,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let table_path = args.output.join("table.md");
     std::fs::write(&table_path, &table).with_context(|| format!("cannot write {}", table_path.display()))?;
     for r in &runs {
-        image_io::write_png(&args.output.join(format!("{}.png", r.strategy.name())), r.image.width, r.image.height, &r.image.pixels, args.exposure)?;
+        image_io::write_png(&args.output.join(format!("{}.png", r.technique.strategy.name())), r.image.width, r.image.height, &r.image.pixels, args.exposure)?;
     }
     image_io::write_exr(&args.output.join("reference.exr"), reference.width, reference.height, &reference.pixels)?;
     let path = args.output.join("comparison.png");
@@ -95,7 +95,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     eprintln!(
         "wrote {}: left to right {} at {} spp each, then the {}-spp reference; below each image its relative error, below the reference the error's colour key",
         path.display(),
-        runs.iter().map(|r| r.strategy.name()).collect::<Vec<_>>().join(", "),
+        runs.iter().map(|r| r.technique.strategy.name()).collect::<Vec<_>>().join(", "),
         args.spp,
         args.reference_spp
     );

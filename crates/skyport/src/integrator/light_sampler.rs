@@ -16,21 +16,21 @@ use glam::{Vec2, Vec3};
 
 use super::dome_sampling::PointMixture;
 use super::guiding::quadtree::DirectionalQuadtree;
-use super::guiding::LEARNED_DOME_FRACTION;
+use super::guiding::{mixture_pdf, LEARNED_DOME_FRACTION};
 use super::DomeSampling;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::lights::{LightRef, LightSample};
+use crate::lights::{Dome, LightRef, LightSample};
 use crate::scene::Scene;
 use crate::Rgb;
 
-/// The density of dome direction `d` whose strategy pdf is `strategy_pdf`: that alone
-/// without a learned dome, the defensive mixture's with one.
+/// The dome strategy's solid-angle pdf of direction `d` at `p`, from the point's techniques
+/// `mixture` if kept.
 #[inline]
-fn with_learned(learned: Option<&DirectionalQuadtree>, strategy_pdf: f32, d: Vec3) -> f32 {
-    match learned {
-        Some(q) => LEARNED_DOME_FRACTION * q.pdf(d) + (1.0 - LEARNED_DOME_FRACTION) * strategy_pdf,
-        None => strategy_pdf,
+fn strategy_pdf(dome_sampling: &DomeSampling, dome: &Dome, p: Vec3, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+    match mixture {
+        Some(point) => dome_sampling.pdf_at(dome, point, d),
+        None => dome_sampling.pdf(dome, p, d),
     }
 }
 
@@ -54,21 +54,17 @@ pub(crate) fn sample_light(
     match lights.choose(u_select)? {
         LightRef::Dome => {
             let dome = lights.dome.as_ref()?;
-            let strategy_pdf = |d: Vec3| match mixture {
-                Some(point) => dome_sampling.pdf_at(dome, point, d),
-                None => dome_sampling.pdf(dome, si.p, d),
-            };
             let (direction, radiance, pdf) = match learned {
                 Some(q) if u_learned < LEARNED_DOME_FRACTION => {
                     let (d, _) = q.sample(u)?;
-                    (d, dome.radiance(d), with_learned(learned, strategy_pdf(d), d))
+                    (d, dome.radiance(d), mixture_pdf(learned, LEARNED_DOME_FRACTION, strategy_pdf(dome_sampling, dome, si.p, mixture, d), d))
                 }
                 _ => {
                     let s = match mixture {
                         Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
                         None => dome_sampling.sample(dome, si.p, u_extra, u)?,
                     };
-                    (s.direction, s.radiance, with_learned(learned, s.pdf, s.direction))
+                    (s.direction, s.radiance, mixture_pdf(learned, LEARNED_DOME_FRACTION, s.pdf, s.direction))
                 }
             };
             if !(pdf > 0.0) || radiance == Rgb::ZERO {
@@ -91,11 +87,7 @@ pub(crate) fn sample_light(
 /// direction `d`.
 pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, p: Vec3, mixture: Option<&PointMixture>, learned: Option<&DirectionalQuadtree>, d: Vec3) -> f32 {
     let Some(dome) = &scene.lights.dome else { return 0.0 };
-    let pdf = match mixture {
-        Some(point) => dome_sampling.pdf_at(dome, point, d),
-        None => dome_sampling.pdf(dome, p, d),
-    };
-    scene.lights.selection_probability() * with_learned(learned, pdf, d)
+    scene.lights.selection_probability() * mixture_pdf(learned, LEARNED_DOME_FRACTION, strategy_pdf(dome_sampling, dome, p, mixture, d), d)
 }
 
 /// Solid-angle pdf with which next-event estimation at `p` would have picked the point

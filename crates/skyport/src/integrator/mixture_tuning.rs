@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use super::dome_sampling::{DomeSampling, DomeStrategy, TechniqueCost, TechniqueKind, TechniqueWeights, AUTO_CANDIDATES, TECHNIQUE_COUNT};
 use super::path::{same_side_consistent, NeeVertex, PathCounters, PathIntegrator, VertexObserver};
-use crate::cpu_time::process_cpu_time;
+use crate::cpu_time::{cpu_time_since, process_cpu_time};
 use crate::film::PixelFilter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
@@ -298,7 +298,7 @@ pub fn tune(scene: &Scene, integrator: &PathIntegrator) -> MixtureTuning {
         vertices,
         contributing: records.len() as u64,
         time: start.elapsed(),
-        cpu_time: cpu_start.zip(process_cpu_time()).map(|(a, b)| b.saturating_sub(a)),
+        cpu_time: cpu_time_since(cpu_start),
         predictions,
     }
 }

@@ -13,7 +13,7 @@ use portal_sampling::mis::power_heuristic;
 
 use super::dome_sampling::PointMixture;
 use super::guiding::quadtree::DirectionalQuadtree;
-use super::guiding::{orientation, Guide, PathRecorder, GUIDE_FRACTION};
+use super::guiding::{mixture_pdf, orientation, Guide, PathRecorder, GUIDE_FRACTION};
 use super::light_sampler::{emitter_pdf, escaped_pdf, sample_light};
 use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
@@ -237,7 +237,7 @@ impl PathIntegrator {
                                 recorder.dome_seen(si.p, class, ls.wi, ls.radiance, ls.pdf);
                             }
                             let bsdf_pdf = material.pdf_at(&sp, wo, wi);
-                            let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
+                            let weight = power_heuristic(1.0, ls.pdf, 1.0, mixture_pdf(guide, GUIDE_FRACTION, bsdf_pdf, ls.wi));
                             let c = beta * f * ls.radiance * (weight / ls.pdf);
                             recorder.contribution(c);
                             l += c;
@@ -260,7 +260,7 @@ impl PathIntegrator {
                         break;
                     }
                     let f = material.eval_at(&sp, wo, wi);
-                    let pdf = guided_pdf(guide, material.pdf_at(&sp, wo, wi), wi_world);
+                    let pdf = mixture_pdf(guide, GUIDE_FRACTION, material.pdf_at(&sp, wo, wi), wi_world);
                     if f == Rgb::ZERO || !(pdf > 0.0) {
                         break;
                     }
@@ -272,7 +272,7 @@ impl PathIntegrator {
                         if bs.delta {
                             bs.weight /= 1.0 - GUIDE_FRACTION;
                         } else {
-                            let pdf = guided_pdf(guide, bs.pdf, frame.to_world(bs.wi));
+                            let pdf = mixture_pdf(guide, GUIDE_FRACTION, bs.pdf, frame.to_world(bs.wi));
                             bs.weight *= bs.pdf / pdf;
                             bs.pdf = pdf;
                         }
@@ -309,16 +309,6 @@ impl PathIntegrator {
             }
         }
         l
-    }
-}
-
-/// The density of the direction `d` (world space) at a vertex whose BSDF gives it
-/// `bsdf_pdf`: that alone without a guide, the guide mixture's with one.
-#[inline]
-fn guided_pdf(guide: Option<&DirectionalQuadtree>, bsdf_pdf: f32, d: Vec3) -> f32 {
-    match guide {
-        Some(q) => GUIDE_FRACTION * q.pdf(d) + (1.0 - GUIDE_FRACTION) * bsdf_pdf,
-        None => bsdf_pdf,
     }
 }
 

@@ -49,7 +49,7 @@ use rayon::prelude::*;
 use self::quadtree::{DirectionalQuadtree, QuadtreeRecorder};
 use self::spatial::{LeafRecorder, SpatialTree};
 use super::path::{PathCounters, PathIntegrator};
-use crate::cpu_time::process_cpu_time;
+use crate::cpu_time::{cpu_time_since, process_cpu_time};
 use crate::film::PixelFilter;
 use crate::geometry::Ray;
 use crate::sampler::{Sampler, SamplerKind};
@@ -70,6 +70,17 @@ pub const GUIDE_FRACTION: f32 = 0.5;
 /// Probability with which next-event estimation draws a dome direction from the learned
 /// dome rather than from the dome sampling strategy.
 pub const LEARNED_DOME_FRACTION: f32 = 0.5;
+
+/// The density of direction `d` under the one-sample mixture that draws from `guide` with
+/// probability `fraction` and otherwise from a technique giving `d` the density `pdf`; `pdf`
+/// alone without a guide.
+#[inline]
+pub fn mixture_pdf(guide: Option<&DirectionalQuadtree>, fraction: f32, pdf: f32, d: Vec3) -> f32 {
+    match guide {
+        Some(q) => fraction * q.pdf(d) + (1.0 - fraction) * pdf,
+        None => pdf,
+    }
+}
 
 /// What a guide learns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -335,11 +346,7 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
         }
     }
     let guide = Arc::try_unwrap(guide.expect("at least one round")).expect("the training tracers are gone");
-    let cpu_time = match (cpu_start, process_cpu_time()) {
-        (Some(a), Some(b)) => Some(b.saturating_sub(a)),
-        _ => None,
-    };
-    Ok(Guide { stats: GuideStats { time: start.elapsed(), cpu_time, ..guide.stats }, ..guide })
+    Ok(Guide { stats: GuideStats { time: start.elapsed(), cpu_time: cpu_time_since(cpu_start), ..guide.stats }, ..guide })
 }
 
 /// One training round: `spp` camera paths per pixel traced with `tracer`'s guides, what
@@ -383,27 +390,25 @@ fn record_round(
     });
 }
 
-/// Sees a path's guided vertices and the radiance it gathers, for training.
+/// Sees a path's guided vertices, the radiance it gathers and the dome it sees, for
+/// training; each method ignores what it is shown unless a recorder says otherwise.
 pub trait PathRecorder {
     /// A guided vertex at `p` on a surface of orientation class `class` sampled the
     /// direction `d` with pdf `pdf`; the path's throughput after it (the BSDF weight and any
     /// Russian roulette included) is `beta`.
-    fn vertex(&mut self, p: Vec3, class: usize, d: Vec3, pdf: f32, beta: Rgb);
-    /// The path's estimate grew by `contribution` (throughput included).
-    fn contribution(&mut self, contribution: Rgb);
-    /// At `p` on a surface of orientation class `class`, the dome was seen unoccluded along
-    /// `d` with radiance `radiance`, by a direction sampled with pdf `pdf`.
-    fn dome_seen(&mut self, p: Vec3, class: usize, d: Vec3, radiance: Rgb, pdf: f32);
-}
-
-impl PathRecorder for () {
     #[inline(always)]
     fn vertex(&mut self, _p: Vec3, _class: usize, _d: Vec3, _pdf: f32, _beta: Rgb) {}
+    /// The path's estimate grew by `contribution` (throughput included).
     #[inline(always)]
     fn contribution(&mut self, _contribution: Rgb) {}
+    /// At `p` on a surface of orientation class `class`, the dome was seen unoccluded along
+    /// `d` with radiance `radiance`, by a direction sampled with pdf `pdf`.
     #[inline(always)]
     fn dome_seen(&mut self, _p: Vec3, _class: usize, _d: Vec3, _radiance: Rgb, _pdf: f32) {}
 }
+
+/// Records nothing (rendering).
+impl PathRecorder for () {}
 
 /// Records the dome seen from every vertex of the training paths.
 struct DomeRecord<'t> {
@@ -411,10 +416,6 @@ struct DomeRecord<'t> {
 }
 
 impl PathRecorder for DomeRecord<'_> {
-    fn vertex(&mut self, _p: Vec3, _class: usize, _d: Vec3, _pdf: f32, _beta: Rgb) {}
-
-    fn contribution(&mut self, _contribution: Rgb) {}
-
     /// Records the seen radiance's luminance over its pdf: next-event and BSDF samples both
     /// estimate the integral of the unoccluded dome radiance over each quadtree cell.
     fn dome_seen(&mut self, p: Vec3, class: usize, d: Vec3, radiance: Rgb, pdf: f32) {
@@ -465,8 +466,6 @@ impl PathRecorder for PathRecord<'_> {
             v.radiance += Rgb::new(per(contribution.x, v.beta.x), per(contribution.y, v.beta.y), per(contribution.z, v.beta.z));
         }
     }
-
-    fn dome_seen(&mut self, _p: Vec3, _class: usize, _d: Vec3, _radiance: Rgb, _pdf: f32) {}
 }
 
 #[cfg(test)]
