@@ -6,7 +6,7 @@
 //! ([`mis`]), and sampling of environment light through rectangular portals
 //! ([`Portal`], [`SphericalRectangle`], [`PortalSet`]), and portal-masked environment
 //! sampling ([`MaskedEnvPortal`], [`MaskedEnvSet`] over a [`RectifiedEnvMap`] with
-//! [`WindowedDistribution`]s on [`SummedAreaTable`]s). [`chi2`] holds the chi-square test
+//! [`WindowedDistribution`]s on [`SummedAreaTable`]s). [`placement`] fits portals to the rays that leave a scene and measures their coverage. [`chi2`] holds the chi-square test
 //! used to verify every sampler and is meant for other crates' tests too.
 //!
 //! Conventions: `f32` and [`glam`] vectors throughout, `f64` where sums need it; sample
@@ -23,6 +23,7 @@ pub mod frame;
 pub mod masked_env;
 pub mod mis;
 mod per_portal;
+pub mod placement;
 pub mod portal;
 pub mod portal_set;
 pub mod rectified;
@@ -37,6 +38,7 @@ pub use frame::Frame;
 pub use masked_env::{MaskedEnvError, MaskedEnvPortal, MaskedEnvSet, MaskedEnvViews};
 pub use mis::{balance_heuristic, power_heuristic};
 pub use portal::{Portal, PortalError, PortalSample, PortalStrategy};
+pub use placement::{place_portals, Coverage, Escape, PlacedPortal, Placement, PlacementOptions};
 pub use portal_set::{PortalSelection, PortalSet, PortalViews};
 pub use rectified::RectifiedEnvMap;
 pub use rng::{hash_u64s, Pcg32};
