@@ -96,7 +96,7 @@ pub fn error_map(image: &[Rgb], reference: &[Rgb]) -> Vec<Rgb> {
 
 /// A perceptually ordered colour ramp (black-purple-red-orange-yellow, like "inferno"),
 /// interpolated in display (sRGB) space and returned as linear RGB.
-fn colormap(t: f32) -> Rgb {
+pub fn colormap(t: f32) -> Rgb {
     const STOPS: [[f32; 3]; 5] = [[0.0, 0.0, 0.02], [0.25, 0.04, 0.45], [0.73, 0.21, 0.33], [0.98, 0.55, 0.04], [0.99, 1.0, 0.64]];
     let x = t * (STOPS.len() - 1) as f32;
     let i = (x.floor() as usize).min(STOPS.len() - 2);

@@ -25,6 +25,7 @@ pub mod image_io;
 pub mod integrator;
 pub mod lights;
 pub mod materials;
+pub mod openings;
 pub mod render;
 pub mod sampler;
 pub mod scene;

@@ -8,23 +8,10 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 use skyport::diagnostics::Diagnostic;
-use skyport::film::Image;
 use common::box_room::{box_room, FLOOR_ALBEDO, FLOOR_IRRADIANCE, WINDOW};
 use skyport::integrator::DomeStrategy;
 use skyport::description::PortalDesc;
 use skyport::scene::{BuildOptions, Scene};
-
-/// Every block of `a` agrees with the same block of `b` within 4.5 combined standard errors.
-fn assert_images_agree(name: &str, a: &Image, b: &Image) {
-    let (ma, mb) = (common::block_means(a, 4, 0), common::block_means(b, 4, 0));
-    for (k, ((xa, sa), (xb, sb))) in ma.iter().zip(&mb).enumerate() {
-        let se = (sa * sa + sb * sb).sqrt();
-        let z = (xa - xb) / se;
-        assert!(z.abs() < 4.5, "{name}: block {k}: {xa:.5} vs {xb:.5} (z = {z:.2}, se {se:.2e})");
-        // The test must be able to see a 3% error in every block.
-        assert!(se < 0.01 * xb.abs().max(1e-3), "{name}: block {k}: standard error {se:.2e} too large to be useful");
-    }
-}
 
 #[test]
 fn every_strategy_converges_to_the_dome_image_on_box_room() {
@@ -33,7 +20,7 @@ fn every_strategy_converges_to_the_dome_image_on_box_room() {
     let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 1024, 1);
     for (strategy, spp) in [(DomeStrategy::PORTAL_AREA, 256), (DomeStrategy::PORTAL_SOLID_ANGLE, 256), (DomeStrategy::Mix, 256)] {
         let img = common::render_with_strategy(&scene, strategy, spp, 2);
-        assert_images_agree(strategy.name(), &img, &reference);
+        common::assert_images_agree(strategy.name(), &img, &reference);
     }
 }
 
@@ -47,7 +34,7 @@ fn an_opening_without_portal_still_receives_light() {
     let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 1024, 3);
     for strategy in [DomeStrategy::PORTAL_SOLID_ANGLE, DomeStrategy::Mix] {
         let img = common::render_with_strategy(&scene, strategy, 512, 4);
-        assert_images_agree(&format!("{} with the window portal only", strategy.name()), &img, &reference);
+        common::assert_images_agree(&format!("{} with the window portal only", strategy.name()), &img, &reference);
     }
 }
 

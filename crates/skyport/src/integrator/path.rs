@@ -315,7 +315,7 @@ impl PathIntegrator {
 /// The material's view of the hit `si` with shading frame `frame`: the perturbed normal is
 /// computed (one texture lookup) only for a material with a normal or bump map.
 #[inline]
-fn shading_point(material: &Material, si: &SurfaceInteraction, frame: &Frame) -> ShadingPoint {
+pub(crate) fn shading_point(material: &Material, si: &SurfaceInteraction, frame: &Frame) -> ShadingPoint {
     match material.shading {
         None => ShadingPoint::unperturbed(si.uv),
         Some(_) => material.shading_point(si.uv, &LocalGeometry::new(frame, si.dp_du, si.dp_dv, si.ng)),

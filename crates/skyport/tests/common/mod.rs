@@ -101,3 +101,16 @@ pub fn block_means(img: &Image, blocks: u32, channel: usize) -> Vec<(f64, f64)> 
     }
     out
 }
+
+/// Every block of a 4 x 4 grid of `a` agrees with the same block of `b` within 4.5 combined
+/// standard errors (channel 0), and each block's standard error resolves a 3% error.
+pub fn assert_images_agree(name: &str, a: &Image, b: &Image) {
+    let (ma, mb) = (block_means(a, 4, 0), block_means(b, 4, 0));
+    for (k, ((xa, sa), (xb, sb))) in ma.iter().zip(&mb).enumerate() {
+        let se = (sa * sa + sb * sb).sqrt();
+        let z = (xa - xb) / se;
+        assert!(z.abs() < 4.5, "{name}: block {k}: {xa:.5} vs {xb:.5} (z = {z:.2}, se {se:.2e})");
+        // The test must be able to see a 3% error in every block.
+        assert!(se < 0.01 * xb.abs().max(1e-3), "{name}: block {k}: standard error {se:.2e} too large to be useful");
+    }
+}
