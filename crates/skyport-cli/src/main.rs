@@ -19,7 +19,7 @@ mod progress;
 mod strip;
 mod timed;
 
-use commands::{bench, compare, demo, merge, reference, render};
+use commands::{bench, compare, demo, merge, portals, reference, render};
 
 /// The command line: one subcommand.
 #[derive(Parser)]
@@ -48,6 +48,10 @@ enum Command {
     /// Combine renders of disjoint samples (`render --pass I/N`) into one image, weighted by
     /// sample count; bit-exact when each input's .state file is beside it.
     Merge(merge::MergeArgs),
+    /// Find the openings through which the sky lights what the camera sees and write
+    /// portals for them (Mitsuba 3 or pbrt-v4 syntax), with the share of light each carries
+    /// and the share no portal covers.
+    Portals(portals::PortalsArgs),
 }
 
 /// Runs the subcommand; exit code 0, 1 on an error, 130 when interrupted (see [`interrupt`]).
@@ -60,6 +64,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Reference(args) => reference::run(args),
         Command::Merge(args) => merge::run(args),
+        Command::Portals(args) => portals::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,5 +4,6 @@ pub mod bench;
 pub mod compare;
 pub mod demo;
 pub mod merge;
+pub mod portals;
 pub mod reference;
 pub mod render;

@@ -70,6 +70,36 @@ pub struct RenderArgs {
     /// <output>.state (or --checkpoint FILE) for a bit-exact merge.
     #[arg(long, value_name = "I/N", value_parser = parse_pass)]
     pub pass: Option<(u32, u32)>,
+    /// Write FILE.png: where the sky light that crosses none of the scene's portals lands
+    /// (false colour, the share per region, over the image in grey).
+    #[arg(long, value_name = "FILE.png")]
+    pub coverage_map: Option<PathBuf>,
+}
+
+/// Share of the sky light crossing no portal above which `render` warns.
+const COVERAGE_WARNING: f64 = 0.05;
+
+/// Measures and prints how much of the sky light reaching the camera crosses none of the
+/// scene's portals, warning above [`COVERAGE_WARNING`]; returns the escapes for a map.
+fn report_coverage(scene: &skyport::scene::Scene, paths: u32) -> Option<skyport::openings::EscapeSet> {
+    let start = Instant::now();
+    let (coverage, set) = skyport::openings::measure_coverage(scene, paths)?;
+    let share = coverage.uncovered_share();
+    eprintln!(
+        "portal coverage: {:.1}% of the sky light reaching the camera crosses no portal ({} escapes of {} BSDF-sampled camera paths, {:.2} s)",
+        100.0 * share,
+        coverage.escapes,
+        set.paths,
+        start.elapsed().as_secs_f64()
+    );
+    if share > COVERAGE_WARNING {
+        let file = scene.settings.source.display();
+        eprintln!(
+            "warning: {:.0}% of the sky light enters where no portal is: portal sampling cannot help there (the image stays right, only noisier); `skyport portals {file} -o portals.xml` finds the openings",
+            100.0 * share
+        );
+    }
+    Some(set)
 }
 
 /// Parses `--pass I/N` (1 <= I <= N).
@@ -140,6 +170,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
         load_time.as_secs_f64()
     );
     let (width, height) = skyport::render::image_size(&scene);
+    let coverage_paths =
+        if args.coverage_map.is_some() { skyport::openings::coverage_map_paths(width, height) } else { skyport::openings::COVERAGE_PATHS };
+    let escapes = if scene.lights.dome.is_some() { report_coverage(&scene, coverage_paths) } else { None };
+    if args.coverage_map.is_some() && escapes.is_none() {
+        eprintln!("warning: --coverage-map needs a scene with portals and a dome light: no map written");
+    }
     let reference = args.reference.as_deref().map(|p| measure::read_reference(p, (width, height))).transpose()?;
     let output = args.output.clone().unwrap_or_else(|| default_output(&args));
     output_kind(&output)?;
@@ -219,6 +255,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if let Some(reference) = &reference {
         measure::print_metrics(&skyport::experiment::measure(&image, reference)?);
+    }
+    if let (Some(path), Some(set)) = (&args.coverage_map, &escapes) {
+        let (uncovered, total) = skyport::openings::coverage_map(&scene, set);
+        let map = skyport::openings::coverage_overlay(&image.pixels, width, height, &uncovered, &total);
+        skyport::image_io::write_png(path, width, height, &map, 0.0)?;
+        eprintln!("wrote {} (share of the sky light crossing no portal, dark to yellow)", path.display());
     }
     if outcome.interrupted {
         let resume = checkpoint.as_ref().map_or(String::new(), |p| format!("; continue with --resume {}", p.display()));
