@@ -7,6 +7,15 @@ use crate::sampler::Sampler;
 use crate::description::FilterDesc;
 use crate::Rgb;
 
+/// The pixel `(column, row)` of path `path` of `paths` spread evenly over a `width` x
+/// `height` image, in order (the pilot and escape passes).
+pub fn spread_over_pixels(path: u32, paths: u32, width: u32, height: u32) -> (u32, u32) {
+    let pixels = u64::from(width) * u64::from(height);
+    let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(paths.max(1)));
+    let width = u64::from(width.max(1));
+    ((index % width) as u32, (index / width) as u32)
+}
+
 /// Filter importance sampling (pbrt-v4, section 8.8): the sample position inside the pixel's
 /// footprint is drawn from the filter itself, so every sample has weight 1 and each pixel
 /// only needs its own samples (which keeps rendering deterministic under any threading).

@@ -11,7 +11,8 @@
 //! Enclosure: a point is inside when, along at least two of the building's three axes
 //! ([`building_axes`]), geometry lies on both sides (within the scene's size). Inside a
 //! room all three hold; in a window's reveal or a roof hole two (the opening's sides);
-//! outside the wall's outer face at most one. The exit is found by bisection along the ray.
+//! outside the wall's outer face at most one. The exit is the last enclosed point along the
+//! ray, marched back from the bounding box and then bisected.
 
 use glam::{Vec2, Vec3};
 pub use portal_sampling::placement::{Coverage, Escape, Placement};
@@ -19,7 +20,7 @@ use portal_sampling::placement::{place_portals, PlacementOptions};
 use portal_sampling::{hash_u64s, Portal};
 use rayon::prelude::*;
 
-use crate::film::PixelFilter;
+use crate::film::{spread_over_pixels, PixelFilter};
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::integrator::path::{same_side_consistent, shading_point};
@@ -96,7 +97,6 @@ pub fn trace_escapes(scene: &Scene, options: &EscapeOptions) -> Result<EscapeSet
         return Err(OpeningsError::NoDome(scene.settings.source.display().to_string()));
     }
     let (x0, y0, width, height) = scene.settings.film.region();
-    let pixels = u64::from(width) * u64::from(height);
     let paths = options.paths.max(1);
     let filter = PixelFilter::new(scene.settings.film.filter);
     const CHUNK: u32 = 256;
@@ -105,8 +105,7 @@ pub fn trace_escapes(scene: &Scene, options: &EscapeOptions) -> Result<EscapeSet
         .map(|chunk| {
             let mut out = EscapeSet::default();
             for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(paths) {
-                let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(paths));
-                let (col, row) = ((index % u64::from(width)) as u32, (index / u64::from(width)) as u32);
+                let (col, row) = spread_over_pixels(path, paths, width, height);
                 let mut sampler = Sampler::new(SamplerKind::Independent, options.seed, x0 + col, y0 + row, path);
                 let pos = Vec2::new((x0 + col) as f32 + 0.5, (y0 + row) as f32 + 0.5) + filter.sample_offset(&mut sampler);
                 let pixel = (u64::from(row) * u64::from(width) + u64::from(col)) as u32;
@@ -161,23 +160,6 @@ fn trace_path(scene: &Scene, mut ray: Ray, sampler: &mut Sampler, pixel: u32, ou
         from = Some(si.p);
         ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
     }
-}
-
-/// The scene's bounding box (triangles and spheres), `None` when empty.
-pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for t in &scene.triangles.positions {
-        for &p in t {
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-    }
-    for s in &scene.spheres {
-        lo = lo.min(s.center - Vec3::splat(s.radius));
-        hi = hi.max(s.center + Vec3::splat(s.radius));
-    }
-    (lo.cmple(hi).all() && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
 }
 
 /// The building's axes: the normal direction that carries the most triangle area (within
@@ -337,7 +319,7 @@ impl FoundPortals {
 pub fn find_portals(scene: &Scene, options: &EscapeOptions) -> Result<FoundPortals, OpeningsError> {
     let set = trace_escapes(scene, options)?;
     let axes = building_axes(scene);
-    let Some(bounds) = scene_bounds(scene) else {
+    let Some(bounds) = scene.bounds().filter(|(lo, hi)| lo.is_finite() && hi.is_finite()) else {
         let coverage = Coverage::measure(&set.escapes, &[]);
         let placement = Placement { portals: Vec::new(), enclosed_share: 0.0, outdoors: true };
         return Ok(FoundPortals { placement, coverage, axes, paths: set.paths, rays: set.rays, located: 0, escapes: set });
@@ -385,7 +367,7 @@ pub fn coverage_map(scene: &Scene, set: &EscapeSet) -> (Vec<f32>, Vec<f32>) {
     for (e, &pixel) in set.escapes.iter().zip(&set.pixels) {
         let Some(i) = usize::try_from(pixel).ok().filter(|&i| i < n) else { continue };
         total[i] += e.weight as f32;
-        if !portals.iter().any(|p| p.intersect(e.origin, e.direction).is_some()) {
+        if Coverage::crossed_portal(e, portals).is_none() {
             uncovered[i] += e.weight as f32;
         }
     }

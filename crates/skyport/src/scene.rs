@@ -199,6 +199,22 @@ impl Scene {
         self.accel.build_time()
     }
 
+    /// The bounding box `(min, max)` of the triangles and spheres, `None` without any.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for tri in &self.triangles.positions {
+            for v in tri {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+        }
+        for s in &self.spheres {
+            lo = lo.min(s.center - Vec3::splat(s.radius));
+            hi = hi.max(s.center + Vec3::splat(s.radius));
+        }
+        lo.cmple(hi).all().then_some((lo, hi))
+    }
+
     /// The closest surface along `ray` within `t_max`. Masked surfaces are crossed
     /// stochastically with probability 1 - opacity, decided by a hash of `mask_seed` (from the
     /// path's sampler) and the crossing (triangle, or sphere and which of its two crossings),

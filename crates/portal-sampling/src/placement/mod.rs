@@ -108,17 +108,23 @@ impl Coverage {
         let mut coverage = Self { through: vec![0.0; portals.len()], escapes: escapes.len(), ..Self::default() };
         for e in escapes.iter().filter(|e| e.weight > 0.0 && e.weight.is_finite()) {
             coverage.total += e.weight;
-            let nearest = portals
-                .iter()
-                .enumerate()
-                .filter_map(|(i, p)| p.intersect(e.origin, e.direction).map(|(t, _)| (i, t)))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            match nearest {
-                Some((i, _)) => coverage.through[i] += e.weight,
+            match Self::crossed_portal(e, portals) {
+                Some(i) => coverage.through[i] += e.weight,
                 None => coverage.uncovered += e.weight,
             }
         }
         coverage
+    }
+
+    /// The portal the escape crosses first from its inner side ([`Portal::intersect`]), if
+    /// any: what covers it.
+    pub fn crossed_portal(escape: &Escape, portals: &[Portal]) -> Option<usize> {
+        portals
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.intersect(escape.origin, escape.direction).map(|(t, _)| (i, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
     }
 
     /// Share of the escaping light that crosses no portal (0 without escapes).

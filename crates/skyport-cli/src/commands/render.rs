@@ -172,7 +172,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let (width, height) = skyport::render::image_size(&scene);
     let coverage_paths =
         if args.coverage_map.is_some() { skyport::openings::coverage_map_paths(width, height) } else { skyport::openings::COVERAGE_PATHS };
-    let escapes = if scene.lights.dome.is_some() { report_coverage(&scene, coverage_paths) } else { None };
+    let escapes = report_coverage(&scene, coverage_paths);
     if args.coverage_map.is_some() && escapes.is_none() {
         eprintln!("warning: --coverage-map needs a scene with portals and a dome light: no map written");
     }

@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use super::dome_sampling::{DomeSampling, DomeStrategy, TechniqueCost, TechniqueKind, TechniqueWeights, AUTO_CANDIDATES, TECHNIQUE_COUNT};
 use super::path::{same_side_consistent, NeeVertex, PathCounters, PathIntegrator, VertexObserver};
 use crate::cpu_time::{cpu_time_since, process_cpu_time};
-use crate::film::PixelFilter;
+use crate::film::{spread_over_pixels, PixelFilter};
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::sampler::{Sampler, SamplerKind};
@@ -222,9 +222,7 @@ pub fn tune(scene: &Scene, integrator: &PathIntegrator) -> MixtureTuning {
             let mut vertices = 0;
             let mut counters = PathCounters::default();
             for path in chunk * CHUNK..((chunk + 1) * CHUNK).min(pilot_paths) {
-                // Paths spread evenly over the image's pixels.
-                let index = (u64::from(path) * 2 + 1) * pixels / (2 * u64::from(pilot_paths));
-                let (col, row) = ((index % u64::from(width.max(1))) as u32, (index / u64::from(width.max(1))) as u32);
+                let (col, row) = spread_over_pixels(path, pilot_paths, width, height);
                 let (x, y) = (x0 + col, y0 + row);
                 // The pilot stays on the independent sampler whatever the render uses, so
                 // its choice of mixture does not depend on the sampler.

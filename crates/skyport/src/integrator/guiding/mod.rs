@@ -268,20 +268,7 @@ fn guide_bytes(spatial_nodes: usize, leaves: usize, nodes: usize) -> usize {
 
 /// The scene's bounding box, grown by a little so that no surface lies on its border.
 fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for tri in &scene.triangles.positions {
-        for v in tri {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-    }
-    for s in &scene.spheres {
-        lo = lo.min(s.center - Vec3::splat(s.radius));
-        hi = hi.max(s.center + Vec3::splat(s.radius));
-    }
-    if !(lo.cmple(hi).all()) {
-        return (Vec3::splat(-1.0), Vec3::splat(2.0));
-    }
+    let Some((lo, hi)) = scene.bounds() else { return (Vec3::splat(-1.0), Vec3::splat(2.0)) };
     let margin = (hi - lo).max_element().max(1e-3) * 1e-3;
     (lo - Vec3::splat(margin), hi - lo + Vec3::splat(2.0 * margin))
 }
