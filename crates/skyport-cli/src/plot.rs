@@ -1,5 +1,5 @@
 //! The convergence plot of a bench: relMSE against samples per pixel and against seconds,
-//! log-log, one line per technique (strategy, sampler, guiding, learned dome), drawn with
+//! log-log, one line per technique (strategy, sampler, guiding), drawn with
 //! plotters into an RGB buffer and written as PNG.
 
 use std::ops::Range;

@@ -41,32 +41,32 @@ fn table_numbers_equal_compare_on_the_written_images() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(
-        &header[..12],
-        ["budget", "strategy", "sampler", "guiding", "learned dome", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
+        &header[..11],
+        ["budget", "strategy", "sampler", "guiding", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 3 * 6, "three budgets times the demo's six strategies:\n{csv}");
+    assert_eq!(rows.len(), 3 * 7, "three budgets times the demo's seven strategies:\n{csv}");
     for row in &rows {
         let image = out.join("images").join(format!("{}-{}.exr", row[1], row[0]));
         let stdout = ok_stdout(&skyport(&["compare", s(&image), s(&reference)]));
         let num = |i: usize| row[i].parse::<f64>().unwrap();
-        assert_eq!((row[2], row[3], row[4]), ("sobol", "off", "off"), "the default sampler, unguided: {row:?}");
-        assert_eq!(format!("{:.6e}", num(8)), compare_value(&stdout, "MSE"), "{row:?}");
-        assert_eq!(format!("{:.6e}", num(9)), compare_value(&stdout, "relMSE"), "{row:?}");
-        assert_eq!(format!("{:.6}", num(11)), compare_value(&stdout, "mean ratio"), "{row:?}");
-        assert!((num(10) - num(9) * num(6)).abs() <= 1e-12 * num(10).abs(), "time to unit variance = relMSE x seconds: {row:?}");
+        assert_eq!((row[2], row[3]), ("sobol", "off"), "the default sampler, unguided: {row:?}");
+        assert_eq!(format!("{:.6e}", num(7)), compare_value(&stdout, "MSE"), "{row:?}");
+        assert_eq!(format!("{:.6e}", num(8)), compare_value(&stdout, "relMSE"), "{row:?}");
+        assert_eq!(format!("{:.6}", num(10)), compare_value(&stdout, "mean ratio"), "{row:?}");
+        assert!((num(9) - num(8) * num(5)).abs() <= 1e-12 * num(9).abs(), "time to unit variance = relMSE x seconds: {row:?}");
         if row[1] == "dome" {
-            assert_eq!((num(12), num(13)), (1.0, 1.0), "the baseline's ratios are 1: {row:?}");
+            assert_eq!((num(11), num(12)), (1.0, 1.0), "the baseline's ratios are 1: {row:?}");
         }
     }
     let md = std::fs::read_to_string(out.join("table.md")).unwrap();
-    assert!(md.contains("| strategy | sampler | guiding | learned dome | spp | seconds | samples/s | MSE | relMSE | time to unit variance | mean ratio |"), "{md}");
+    assert!(md.contains("| strategy | sampler | guiding | spp | seconds | samples/s | MSE | relMSE | time to unit variance | mean ratio |"), "{md}");
     assert!(md.contains("Equal samples: 4 spp") && md.contains("Equal time: 0.2 s"), "{md}");
 
     // The equal-time image is a plain render of the samples it reached: the order is fixed.
     let timed = rows.iter().find(|r| r[0] == "0.2s" && r[1] == "portal-solid-angle").unwrap();
     let plain = dir.join("plain.exr");
-    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", timed[5], "--dome-sampling", "portal-solid-angle", "--quiet", "-o", s(&plain)]));
+    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", timed[4], "--dome-sampling", "portal-solid-angle", "--quiet", "-o", s(&plain)]));
     assert_eq!(pixels(&plain), pixels(&out.join("images/portal-solid-angle-0.2s.exr")));
 }
 
@@ -92,8 +92,8 @@ fn bench_crosses_samplers_and_guiding_with_the_strategies() {
     let out = bench(&dir, &reference, &["--dome-sampling", "portal-solid-angle", "--sampler", "independent,sobol", "--guiding", "off,on", "--spp", "2"]);
     let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    let crossed: Vec<(&str, &str, &str)> = rows.iter().map(|r| (r[2], r[3], r[4])).collect();
-    assert_eq!(crossed, [("independent", "off", "off"), ("independent", "on", "off"), ("sobol", "off", "off"), ("sobol", "on", "off")], "{csv}");
+    let crossed: Vec<(&str, &str)> = rows.iter().map(|r| (r[2], r[3])).collect();
+    assert_eq!(crossed, [("independent", "off"), ("independent", "on"), ("sobol", "off"), ("sobol", "on")], "{csv}");
     let md = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert!(md.contains("equal-time ratio (portal-solid-angle independent / this)"), "{md}");
     // Four columns and the reference in the strip.
@@ -103,13 +103,13 @@ fn bench_crosses_samplers_and_guiding_with_the_strategies() {
     let benched = pixels(&out.join("images/portal-solid-angle-sobol-guided-2spp.exr"));
     assert_eq!(pixels(&guided), benched, "the bench's guided image is the guided render");
     assert_ne!(pixels(&out.join("images/portal-solid-angle-sobol-2spp.exr")), benched, "guiding changed the image");
-    // The learned dome crosses too, and its image is the plain render with --learned-dome on.
+    // The learned dome's image (its training included) is the plain render's bit for bit.
     let learned_out = dir.join("learned");
-    ok(&skyport(&["bench", "--demo", "--width", W, "--height", H, "--reference", s(&reference), "--quiet", "-o", s(&learned_out), "--dome-sampling", "dome", "--learned-dome", "off,on", "--spp", "2"]));
+    ok(&skyport(&["bench", "--demo", "--width", W, "--height", H, "--reference", s(&reference), "--quiet", "-o", s(&learned_out), "--dome-sampling", "dome,learned", "--spp", "2"]));
     let learned = dir.join("learned.exr");
-    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "2", "--dome-sampling", "dome", "--learned-dome", "on", "--quiet", "-o", s(&learned)]));
-    assert_eq!(pixels(&learned), pixels(&learned_out.join("images/dome-sobol-learned-2spp.exr")), "the bench's learned-dome image is the render's");
-    assert_ne!(pixels(&learned), pixels(&learned_out.join("images/dome-sobol-2spp.exr")), "the learned dome changed the image");
+    ok(&skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "2", "--dome-sampling", "learned", "--quiet", "-o", s(&learned)]));
+    assert_eq!(pixels(&learned), pixels(&learned_out.join("images/learned-2spp.exr")), "the bench's learned-dome image is the render's");
+    assert_ne!(pixels(&learned), pixels(&learned_out.join("images/dome-2spp.exr")), "the learned dome changed the image");
     // One value, not a list, where a command renders once.
     let listed = skyport(&["render", "--demo", "--width", W, "--height", H, "--spp", "1", "--guiding", "off,on", "--quiet", "-o", s(&guided)]);
     assert_eq!(listed.status.code(), Some(2), "{}", String::from_utf8_lossy(&listed.stderr));
@@ -201,7 +201,7 @@ fn reference_and_bench_read_every_scene_format() {
     let out = dir.join("pbrt-bench");
     ok(&skyport(&[&["bench", s(&pbrt), "--max-depth", "3", "--reference", s(&reference), "--spp", "1", "--quiet", "-o", s(&out)][..], &size].concat()));
     let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
-    assert!(csv.contains("1spp,dome,") && csv.lines().nth(1).is_some_and(|l| l.split(',').nth(5) == Some("1")), "{csv}");
+    assert!(csv.contains("1spp,dome,") && csv.lines().nth(1).is_some_and(|l| l.split(',').nth(4) == Some("1")), "{csv}");
 
     // A plain OBJ lit by --env, with a portal added on the command line.
     let obj = fixture("quad.obj");
@@ -215,7 +215,7 @@ fn reference_and_bench_read_every_scene_format() {
     let bench = [&["bench", s(&obj), "--env", "constant:1", "--portal", portal, "--dome-sampling", "dome,portal-area", "--reference", s(&reference)][..], &["--spp", "1", "--quiet", "-o", s(&out)], &size].concat();
     ok(&skyport(&bench));
     let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
-    assert!(csv.contains("1spp,dome,sobol,off,off,1,") && csv.contains("1spp,portal-area,sobol,off,off,1,"), "{csv}");
+    assert!(csv.contains("1spp,dome,sobol,off,1,") && csv.contains("1spp,portal-area,sobol,off,1,"), "{csv}");
     // The reference's state names the dome: another --env does not continue it.
     refused(&obj_reference("constant:2"), &["env was 'constant:1', now 'constant:2'", "--restart"]);
 }

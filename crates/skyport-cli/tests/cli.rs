@@ -135,10 +135,11 @@ fn demo_draws_the_labelled_strip_of_bench() {
     for name in ["table.md", "dome.png", "portal-area.png", "portal-solid-angle.png", "reference.exr"] {
         assert!(out.join(name).exists(), "no {name}");
     }
-    // Any scene file: a pbrt scene without portals compares what it supports (dome sampling).
+    // Any scene file: a pbrt scene without portals compares what it supports (dome sampling,
+    // the learned dome, auto) beside the reference.
     let pbrt = Path::new(env!("CARGO_MANIFEST_DIR")).join("../skyport-loaders/tests/fixtures/pbrt/box-room.pbrt");
     let args = ["demo", s(&pbrt), "--width", "16", "--height", "12", "--spp", "1", "--reference-spp", "2", "--quiet", "-o", s(&out)];
     ok(&skyport(&args));
-    assert_eq!(size(&out.join("comparison.png")), (2 * 16 + 3 * 6, 58 + 2 * 12 + 3 * 6));
+    assert_eq!(size(&out.join("comparison.png")), (4 * 16 + 5 * 6, 58 + 2 * 12 + 3 * 6));
     refused(&skyport(&[&args[..], &["--dome-sampling", "portal-area"]].concat()), &["--dome-sampling portal-area", "no", "--portal"]);
 }

@@ -59,7 +59,7 @@ pub enum ExperimentError {
 /// One strategy's render and its error against the reference.
 #[derive(Clone, Debug)]
 pub struct StrategyRun {
-    /// What was rendered: the strategy, sampler, guiding and learned dome.
+    /// What was rendered: the strategy, sampler and guiding.
     pub technique: Technique,
     /// Samples per pixel (reached, for a time budget).
     pub spp: u32,
@@ -74,7 +74,7 @@ pub struct StrategyRun {
 }
 
 impl StrategyRun {
-    /// What was rendered: the strategy, with the sampler, guiding and learned dome when `full`.
+    /// What was rendered: the strategy, with the sampler and guiding when `full`.
     pub fn label(&self, full: bool) -> String {
         self.technique.label(full)
     }
@@ -103,41 +103,46 @@ pub struct RunSettings {
     pub sampler: SamplerKind,
     /// Whether to guide the bounces.
     pub guiding: Guiding,
-    /// Whether to learn where the dome is seen and mix that into next-event estimation
-    /// ([`guiding::Learn::Dome`]).
-    pub learned_dome: Guiding,
-    /// Training rounds of the guide (`None`: [`GuidingOptions::rounds_for`] the render's
-    /// samples per pixel, [`guiding::TIME_BUDGET_ROUNDS`] for a time budget).
+    /// Training rounds of the guide and of a learned dome (`None`:
+    /// [`GuidingOptions::rounds_for`] the render's samples per pixel,
+    /// [`guiding::TIME_BUDGET_ROUNDS`] for a time budget).
     pub guiding_rounds: Option<u32>,
 }
 
 impl RunSettings {
-    /// The guide's training rounds for a render of `spp` samples per pixel.
+    /// The guides' training rounds for a render of `spp` samples per pixel.
     pub fn training_rounds(&self) -> u32 {
         self.guiding_rounds.unwrap_or_else(|| GuidingOptions::rounds_for(self.spp))
     }
 }
 
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
-/// for [`DomeStrategy::Auto`] this runs the pilot pass, on `run.threads` threads.
+/// this trains the learned dome of `learned` and `auto`, runs the pilot pass of `auto` and
+/// trains the guide of the bounces if on, on `run.threads` threads.
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
-    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: run.pick, portal_weight: run.portal_weight, threads: run.threads };
+    let options = IntegratorOptions {
+        dome_sampling: strategy,
+        portal_pick: run.pick,
+        portal_weight: run.portal_weight,
+        threads: run.threads,
+        training_rounds: run.training_rounds(),
+        seed: run.seed,
+        sampler: run.sampler,
+    };
     let mut integrator = setup(scene, &options)?;
-    let options = |what| GuidingOptions::new(what, run.training_rounds(), run.seed, run.sampler, run.threads);
-    if run.learned_dome == Guiding::On && scene.lights.dome.is_some() {
-        integrator.learned_dome = Some(Arc::new(guiding::train(scene, &integrator, &options(Learn::Dome))?));
-    }
     if run.guiding == Guiding::On {
-        integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options(Learn::Bounces))?));
+        let options = GuidingOptions::new(Learn::Bounces, run.training_rounds(), run.seed, run.sampler, run.threads);
+        integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options)?));
     }
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator, sampler: run.sampler })
 }
 
-/// Wall and CPU time a strategy spends before rendering (the pilot pass of `auto`, the
-/// guide's training), which its timings include.
+/// Wall and CPU time a strategy spends before rendering (the learned dome's training and
+/// the pilot pass of `auto`, the guide's training), which its timings include.
 pub fn setup_cost(settings: &RenderSettings) -> (Duration, Option<Duration>) {
-    let tuning = settings.integrator.dome_sampling.tuning().map(|t| (t.time, t.cpu_time));
-    let training = [&settings.integrator.guide, &settings.integrator.learned_dome].into_iter().flatten().map(|g| (g.stats.time, g.stats.cpu_time));
+    let sampling = &settings.integrator.dome_sampling;
+    let tuning = sampling.tuning().map(|t| (t.time, t.cpu_time));
+    let training = [settings.integrator.guide.as_ref().map(|g| g.stats), sampling.learned_training()].into_iter().flatten().map(|s| (s.time, s.cpu_time));
     tuning.into_iter().chain(training).fold((Duration::ZERO, Some(Duration::ZERO)), |(time, cpu), (t, c)| (time + t, cpu.zip(c).map(|(a, b)| a + b)))
 }
 
@@ -232,7 +237,7 @@ pub fn run_budget(
         Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
     };
     let metrics = measure(&image, reference)?;
-    let technique = Technique { strategy, sampler: run.sampler, guiding: run.guiding, learned_dome: run.learned_dome };
+    let technique = Technique { strategy, sampler: run.sampler, guiding: run.guiding };
     Ok(StrategyRun { technique, spp, budget, image, stats, metrics })
 }
 
@@ -261,10 +266,10 @@ impl Budget {
     }
 }
 
-/// Whether `techniques` differ in sampler, guiding or learned dome, so that their labels
-/// must name them ([`Technique::label`]).
+/// Whether `techniques` differ in sampler or guiding, so that their labels must name them
+/// ([`Technique::label`]).
 pub fn compares_samplers_or_guiding(techniques: impl IntoIterator<Item = Technique>) -> bool {
-    let mut keys = techniques.into_iter().map(|t| (t.sampler, t.guiding, t.learned_dome));
+    let mut keys = techniques.into_iter().map(|t| (t.sampler, t.guiding));
     let first = keys.next();
     keys.any(|k| Some(k) != first)
 }
@@ -275,10 +280,10 @@ fn baseline_label(runs: &[StrategyRun]) -> Option<String> {
     runs.first().map(|r| r.label(full))
 }
 
-/// The strategies a scene can compare: the dome's own sampling, and the portal strategies
-/// when the scene has portals.
+/// The strategies a scene can compare: those that need no portal, and the portal
+/// strategies when the scene has portals.
 pub fn applicable_strategies(scene: &Scene) -> Vec<DomeStrategy> {
-    DomeStrategy::ALL.into_iter().filter(|s| !s.uses_portals() || !scene.portals.is_empty()).collect()
+    DomeStrategy::ALL.into_iter().filter(|s| !s.needs_portals() || !scene.portals.is_empty()).collect()
 }
 
 /// What one bench run renders: a dome strategy with a sampler, guided or not.
@@ -290,21 +295,16 @@ pub struct Technique {
     pub sampler: SamplerKind,
     /// Whether the bounces are guided.
     pub guiding: Guiding,
-    /// Whether next-event estimation mixes in the learned dome.
-    pub learned_dome: Guiding,
 }
 
 impl Technique {
-    /// The strategy's name, followed by the sampler, ` learned` (learned dome) and
-    /// ` guided` when `full` (a bench that compares samplers, guiding or learned domes).
+    /// The strategy's name, followed by the sampler and ` guided` when `full` (a bench
+    /// that compares samplers or guiding).
     pub fn label(&self, full: bool) -> String {
         if !full {
             return self.strategy.name().into();
         }
         let mut label = format!("{} {}", self.strategy.name(), self.sampler.name());
-        if self.learned_dome == Guiding::On {
-            label.push_str(" learned");
-        }
         if self.guiding == Guiding::On {
             label.push_str(" guided");
         }
@@ -322,8 +322,6 @@ pub struct BenchPlan {
     pub samplers: Vec<SamplerKind>,
     /// The guiding settings.
     pub guidings: Vec<Guiding>,
-    /// The learned-dome settings.
-    pub learned_domes: Vec<Guiding>,
     /// Samples-per-pixel budgets.
     pub spps: Vec<u32>,
     /// Time budgets.
@@ -331,16 +329,13 @@ pub struct BenchPlan {
 }
 
 impl BenchPlan {
-    /// The techniques in order: strategies outer, then samplers, learned domes, guiding
-    /// innermost.
+    /// The techniques in order: strategies outer, then samplers, guiding innermost.
     pub fn techniques(&self) -> Vec<Technique> {
         let mut out = Vec::new();
         for &strategy in &self.strategies {
             for &sampler in &self.samplers {
-                for &learned_dome in &self.learned_domes {
-                    for &guiding in &self.guidings {
-                        out.push(Technique { strategy, sampler, guiding, learned_dome });
-                    }
+                for &guiding in &self.guidings {
+                    out.push(Technique { strategy, sampler, guiding });
                 }
             }
         }
@@ -366,7 +361,6 @@ struct Row {
     strategy: &'static str,
     sampler: &'static str,
     guiding: &'static str,
-    learned_dome: &'static str,
     spp: u32,
     seconds: f64,
     samples_per_second: f64,
@@ -388,7 +382,6 @@ impl Row {
             strategy: r.technique.strategy.name(),
             sampler: r.technique.sampler.name(),
             guiding: r.technique.guiding.name(),
-            learned_dome: r.technique.learned_dome.name(),
             spp: r.spp,
             seconds: r.stats.time.as_secs_f64(),
             samples_per_second: r.stats.samples_per_second(),
@@ -406,7 +399,7 @@ impl Row {
 /// technique (strategy, sampler, guiding), the measured seven, then the two ratios to the
 /// baseline technique named `base`.
 fn columns(base: &str) -> Vec<String> {
-    let mut cols: Vec<String> = ["strategy", "sampler", "guiding", "learned dome", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
+    let mut cols: Vec<String> = ["strategy", "sampler", "guiding", "spp", "seconds", "samples/s", "MSE", "relMSE", "time to unit variance", "mean ratio"]
         .map(String::from)
         .to_vec();
     cols.push(format!("relMSE ratio ({base} / this)"));
@@ -437,8 +430,8 @@ pub fn bench_markdown(runs: &[StrategyRun]) -> String {
             let w = Row::new(runs, r);
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
-                w.strategy, w.sampler, w.guiding, w.learned_dome, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
+                "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} | {:.2} |",
+                w.strategy, w.sampler, w.guiding, w.spp, w.seconds, w.samples_per_second, w.mse, w.rel_mse, w.time_to_unit_variance, w.mean_ratio, w.rel_mse_ratio, w.equal_time_ratio
             );
         }
         s.push('\n');
@@ -455,12 +448,11 @@ pub fn bench_csv(runs: &[StrategyRun]) -> String {
         let w = Row::new(runs, r);
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.budget.file_label(),
             w.strategy,
             w.sampler,
             w.guiding,
-            w.learned_dome,
             w.spp,
             w.seconds,
             w.samples_per_second,
@@ -507,11 +499,10 @@ mod tests {
             strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
             samplers: vec![SamplerKind::Sobol],
             guidings: vec![Guiding::Off],
-            learned_domes: vec![Guiding::Off],
             spps: vec![4, 8],
             times: vec![Duration::from_millis(1500)],
         };
-        let t = |strategy| Technique { strategy, sampler: SamplerKind::Sobol, guiding: Guiding::Off, learned_dome: Guiding::Off };
+        let t = |strategy| Technique { strategy, sampler: SamplerKind::Sobol, guiding: Guiding::Off };
         let runs = plan.runs();
         assert_eq!(runs.len(), 6);
         assert_eq!(runs[0], (Budget::Spp(4), t(DomeStrategy::DOME)));
@@ -527,15 +518,14 @@ mod tests {
             strategies: vec![DomeStrategy::DOME, DomeStrategy::Mix],
             samplers: vec![SamplerKind::Independent, SamplerKind::Sobol],
             guidings: vec![Guiding::Off, Guiding::On],
-            learned_domes: vec![Guiding::Off],
             spps: vec![16],
             times: vec![],
         };
         let runs = plan.runs();
         assert_eq!(runs.len(), 8);
         let off = Guiding::Off;
-        assert_eq!(runs[0].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Independent, guiding: off, learned_dome: off });
-        assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On, learned_dome: off });
+        assert_eq!(runs[0].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Independent, guiding: off });
+        assert_eq!(runs[3].1, Technique { strategy: DomeStrategy::DOME, sampler: SamplerKind::Sobol, guiding: Guiding::On });
         assert_eq!(runs[7].1.label(true), "mix sobol guided");
         assert_eq!(runs[7].1.label(false), "mix");
         assert!(compares_samplers_or_guiding(plan.techniques()));

@@ -46,7 +46,9 @@ fn each_strategy_matches_the_exact_floor_irradiance() {
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     for strategy in DomeStrategy::ALL {
         let integrator = common::integrator_with_strategy(&scene, strategy);
-        let n = if strategy == DomeStrategy::DOME { 1_000_000 } else { 100_000 };
+        // The dome's own sampling, and the learned dome (half the dome's own sampling, learned
+        // from this 8 x 6 image's few paths), need more samples for the same standard error.
+        let n = if matches!(strategy, DomeStrategy::DOME | DomeStrategy::Learned) { 1_000_000 } else { 100_000 };
         for (point, e_exact) in FLOOR_IRRADIANCE {
             let expected = f64::from(FLOOR_ALBEDO) / PI as f64 * e_exact;
             let (mean, se) = common::estimate_radiance(&scene, &integrator, point + Vec3::Y, -Vec3::Y, n, 5);

@@ -54,30 +54,36 @@ fn sampling(scene: &Scene, strategy: DomeStrategy) -> DomeSampling {
 const POINTS: [Vec3; 4] = [Vec3::new(3.5, 1.5, 2.0), Vec3::new(2.0, 1.0, 2.0), Vec3::new(1.5, 0.01, 2.0), Vec3::new(5.0, 4.0, 2.0)];
 
 /// Each mixture's directions follow its own pdf, which integrates to one, and `sample`
-/// returns `pdf` of its direction: the three-technique mixture before tuning (every
-/// technique 1/3) and portal-masked sampling alone, whose samples may rarely fail at the
-/// portal's rim (the chi-square test's extra cell counts them against `1 − ∫pdf`).
+/// returns `pdf` of its direction: the four-technique mixture before tuning (every
+/// technique 1/4, the learned dome trained), the learned dome's preset and portal-masked
+/// sampling alone, whose samples may rarely fail at the portal's rim (the chi-square test's
+/// extra cell counts them against `1 − ∫pdf`).
 /// (Relative tolerance 1e-2: near the poles an `f32` direction fixes `sin θ`, and with it
 /// the env map's density, only to a few parts in a thousand.)
 #[test]
 fn every_mixture_samples_its_own_pdf() {
     let scene = box_room_under_lobe_sky(16, 12);
     let dome = scene.lights.dome.as_ref().unwrap();
-    let untuned = DomeSampling::new(DomeStrategy::Auto, scene.portals.clone(), dome, PortalPick::SolidAngleRadiance, 0.5).unwrap();
+    let learned = sampling(&scene, DomeStrategy::Learned);
+    let guide = learned.learned_dome().cloned();
+    assert!(guide.is_some(), "the learned dome is trained");
+    let untuned = DomeSampling::new(DomeStrategy::Auto, scene.portals.clone(), dome, PortalPick::SolidAngleRadiance, 0.5).unwrap().with_learned_dome(guide);
     let members: Vec<_> = untuned.weights().members().collect();
-    assert_eq!(members.len(), 3, "{members:?}");
-    assert!(members.iter().all(|&(_, w)| (w - 1.0 / 3.0).abs() < 1e-6), "{members:?}");
-    let cases = [("three techniques", untuned), ("portal-masked", sampling(&scene, DomeStrategy::PORTAL_MASKED))];
+    assert_eq!(members.len(), 4, "{members:?}");
+    assert!(members.iter().all(|&(_, w)| (w - 0.25).abs() < 1e-6), "{members:?}");
+    let cases = [("four techniques", untuned), ("learned", learned), ("portal-masked", sampling(&scene, DomeStrategy::PORTAL_MASKED))];
     let tests = cases.len() * POINTS.len();
+    // The floor's orientation: the points lie in the floor's learned leaves or above them.
+    let n = Vec3::Y;
     for (name, s) in &cases {
         for (k, &p) in POINTS.iter().enumerate() {
             let seed = 17 + k as u64;
-            let pdf = |d: Vec3| f64::from(s.pdf(dome, p, d));
-            let consistency = check_pdf_consistency(20_000, seed, 1e-2, |u, u1| s.sample(dome, p, u1, u).map(|x| (x.direction, x.pdf)), |d| pdf(*d));
+            let pdf = |d: Vec3| f64::from(s.pdf(dome, p, n, d));
+            let consistency = check_pdf_consistency(20_000, seed, 1e-2, |u, u1| s.sample(dome, p, n, u1, u).map(|x| (x.direction, x.pdf)), |d| pdf(*d));
             assert!(consistency.passes(), "{name} at {p}: {consistency:?}");
             // Bins split at most twice: the portals' rims make the density discontinuous, and
             // deeper quadrature costs seconds per case for no change in the verdict.
-            let result = ChiSquareTest::sphere(32, 64).with_max_depth(2).run(100_000, seed, |u, u1| s.sample(dome, p, u1, u).map(|x| x.direction), pdf);
+            let result = ChiSquareTest::sphere(32, 64).with_max_depth(2).run(100_000, seed, |u, u1| s.sample(dome, p, n, u1, u).map(|x| x.direction), pdf);
             assert!(result.passes(sidak_significance(SIGNIFICANCE, tests)), "{name} at {p}: {result}");
             // The chi-square bins' quadrature is coarse at the portals' rims (5e-3); a finer
             // one, good to 1e-4, at one point (each technique alone is integrated to 1e-4 in
@@ -102,10 +108,10 @@ fn unavailable_techniques_hand_their_probability_to_the_others() {
     let outside = POINTS[3];
     // Outside the room portal-masked sampling is the dome's own sampling, pdf for pdf.
     for d in [Vec3::Y, Vec3::new(1.0, 0.6, 0.2).normalize(), -Vec3::Z] {
-        assert_eq!(masked.pdf(dome, outside, d), dome.pdf(d));
+        assert_eq!(masked.pdf(dome, outside, Vec3::Y, d), dome.pdf(d));
     }
     // Inside, the pdf of a direction through no portal is 0 for portal-masked sampling alone.
-    assert_eq!(masked.pdf(dome, POINTS[1], -Vec3::Y), 0.0);
+    assert_eq!(masked.pdf(dome, POINTS[1], Vec3::Y, -Vec3::Y), 0.0);
 }
 
 /// The pilot's choice is the same for any thread count and any render seed.
@@ -113,7 +119,7 @@ fn unavailable_techniques_hand_their_probability_to_the_others() {
 fn auto_weights_do_not_depend_on_the_thread_count() {
     let scene = box_room_under_lobe_sky(32, 24);
     let tuned = |threads| {
-        let options = IntegratorOptions { dome_sampling: DomeStrategy::Auto, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, threads };
+        let options = IntegratorOptions { portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, threads, ..IntegratorOptions::new(DomeStrategy::Auto) };
         let s = setup(&scene, &options).unwrap().dome_sampling;
         let t = s.tuning().unwrap().clone();
         (t.weights, t.vertices, t.contributing, t.predictions)

@@ -18,7 +18,7 @@ use skyport::scene::Scene;
 #[derive(Args, Debug)]
 pub struct SamplingArgs {
     /// How next-event estimation samples the dome, comma-separated: dome, portal-area,
-    /// portal-solid-angle, portal-masked, mix or auto.
+    /// portal-solid-angle, portal-masked, learned, mix or auto.
     #[arg(long, value_name = "STRATEGY", value_delimiter = ',', value_parser = parse_strategy)]
     pub dome_sampling: Vec<DomeStrategy>,
     /// Probability of portal sampling in `mix` (default: the scene's portal_weight, else the
@@ -37,12 +37,9 @@ pub struct SamplingArgs {
     /// 50/50 with the BSDF at diffuse and rough vertices) (default: off).
     #[arg(long, value_delimiter = ',', value_parser = parse_guiding)]
     pub guiding: Vec<Guiding>,
-    /// Learned dome sampling: off or on (an SD-tree of where the dome is seen unoccluded,
-    /// trained before the image, mixed 50/50 with the dome strategy in next-event estimation).
-    #[arg(long, value_delimiter = ',', value_parser = parse_guiding)]
-    pub learned_dome: Vec<Guiding>,
-    /// Training rounds of the guide (round r renders 2^r spp; default: as many as keep
-    /// training within a quarter of the render's samples, 1 to 6).
+    /// Training rounds of the guide and of the learned dome of `learned` and `auto` (round r
+    /// renders 2^r spp; default: as many as keep training within a quarter of the render's
+    /// samples, 1 to 6).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10))]
     pub guiding_rounds: Option<u32>,
 }
@@ -60,16 +57,16 @@ pub fn one_value(arg: clap::Arg) -> clap::Arg {
 }
 
 impl SamplingArgs {
-    /// The strategies given, checked against the scene (a portal strategy needs portals) and
-    /// without repeats; `default` when none is given.
+    /// The strategies given, checked against the scene (a strategy of portals alone needs
+    /// portals) and without repeats; `default` when none is given.
     pub fn strategies(&self, scene: &Scene, default: impl FnOnce() -> Vec<DomeStrategy>) -> Result<Vec<DomeStrategy>> {
         if self.dome_sampling.is_empty() {
             return Ok(default());
         }
         let mut out = Vec::new();
         for &s in &self.dome_sampling {
-            if s.uses_portals() && scene.portals.is_empty() {
-                bail!("--dome-sampling {} samples portals, but the scene has none (use dome, or add --portal)", s.name());
+            if s.needs_portals() && scene.portals.is_empty() {
+                bail!("--dome-sampling {} samples portals, but the scene has none (use dome, learned or auto, or add --portal)", s.name());
             }
             if !out.contains(&s) {
                 out.push(s);
@@ -104,17 +101,12 @@ impl SamplingArgs {
         on_off(&self.guiding)
     }
 
-    /// The learned-dome settings: `--learned-dome` (without repeats), else off.
-    pub fn learned_domes(&self) -> Vec<Guiding> {
-        on_off(&self.learned_dome)
-    }
-
     /// The settings of renders of `scene` with these options (the first sampler and guiding
     /// setting given).
     pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
-        let (pick, sampler, guiding, learned_dome) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0], self.learned_domes()[0]);
+        let (pick, sampler, guiding) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0]);
         let portal_weight = self.portal_weight(scene)?;
-        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, learned_dome, guiding_rounds: self.guiding_rounds })
+        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, guiding_rounds: self.guiding_rounds })
     }
 }
 

@@ -1,4 +1,4 @@
-//! `skyport bench`: every strategy (with every sampler, guiding and learned-dome setting
+//! `skyport bench`: every strategy (with every sampler and guiding setting
 //! asked for) at every sample count and time budget against one reference, written as a
 //! Markdown and CSV table, a convergence plot, a labelled strip of the images with their
 //! error maps, and every image as EXR.
@@ -26,10 +26,9 @@ const DEFAULT_SPP: [u32; 4] = [4, 8, 16, 32];
 /// Options of `skyport bench`.
 #[derive(Args, Debug)]
 #[command(
-    mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: all the scene supports). The first, with the first sampler and guiding setting, is the baseline of the ratio columns")),
+    mut_arg("dome_sampling", |a| a.help("Strategies, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, learned, mix, auto (default: all the scene supports). The first, with the first sampler and guiding setting, is the baseline of the ratio columns")),
     mut_arg("sampler", |a| a.help("Samplers to compare, comma-separated: independent, sobol (default: the scene's, else sobol)")),
-    mut_arg("guiding", |a| a.help("Guiding settings to compare, comma-separated: off, on (default: off)")),
-    mut_arg("learned_dome", |a| a.help("Learned-dome settings to compare, comma-separated: off, on (default: off)"))
+    mut_arg("guiding", |a| a.help("Guiding settings to compare, comma-separated: off, on (default: off)"))
 )]
 pub struct BenchArgs {
     /// The scene and what to change in it.
@@ -90,7 +89,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let images = output.join("images");
     std::fs::create_dir_all(&images).with_context(|| format!("cannot create {}", images.display()))?;
 
-    let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), learned_domes: args.sampling.learned_domes(), spps, times };
+    let plan = BenchPlan { strategies, samplers: args.sampling.samplers(&scene), guidings: args.sampling.guidings(), spps, times };
     let techniques = plan.techniques();
     let (technique_count, full) = (techniques.len(), compares_samplers_or_guiding(techniques));
     let plan = plan.runs();
@@ -110,7 +109,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
     for (k, &(budget, technique)) in plan.iter().enumerate() {
         bar.start(k);
-        let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, learned_dome: technique.learned_dome, ..run };
+        let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, ..run };
         let r = run_budget(&scene, technique.strategy, budget, &run, &reference, &bar)?;
         bar.end();
         let path = images.join(format!("{}-{}.exr", technique.label(full).replace(' ', "-"), budget.file_label()));

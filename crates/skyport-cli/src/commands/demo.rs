@@ -23,7 +23,7 @@ const COMPARED: [DomeStrategy; 3] = [DomeStrategy::DOME, DomeStrategy::PORTAL_AR
 
 /// Options of `skyport demo`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| a.help("Strategies to compare, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, mix, auto (default: dome,portal-area,portal-solid-angle)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value), mut_arg("learned_dome", one_value))]
+#[command(mut_arg("dome_sampling", |a| a.help("Strategies to compare, comma-separated: dome, portal-area, portal-solid-angle, portal-masked, learned, mix, auto (default: dome,portal-area,portal-solid-angle)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct DemoArgs {
     /// A scene file to compare on instead of the built-in room (a room lit by a uniform dome
     /// through a skylight): any format `render` reads.

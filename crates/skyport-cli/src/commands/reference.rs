@@ -27,7 +27,7 @@ use crate::progress::{RunsBar, Work};
 
 /// Options of `skyport reference`.
 #[derive(Args, Debug)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value), mut_arg("learned_dome", one_value))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "Strategy of the reference: dome, portal-area, portal-solid-angle, portal-masked, learned, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct ReferenceArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -80,7 +80,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         ("portal_weight".into(), run.portal_weight.to_string()),
     ]);
     super::render::sampler_identity(&mut identity, run.sampler);
-    super::render::guiding_identity(&mut identity, &run);
+    super::render::guiding_identity(&mut identity, &run, strategy.learns() && scene.lights.dome.is_some());
     let (width, height) = image_size(&scene);
     let state_file = state_path(&output);
     let fresh = || State::new(identity.clone(), 0, width, height);

@@ -20,7 +20,7 @@ use crate::{checkpoint, interrupt, measure, progress, timed};
 
 /// Options of `skyport render`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value), mut_arg("learned_dome", one_value))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, learned, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct RenderArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -129,7 +129,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
     let strategy = args.sampling.dome_sampling.first().copied().unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
-    if strategy.uses_portals() && scene.portals.is_empty() {
+    if strategy.needs_portals() && scene.portals.is_empty() {
         eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
     }
     let run = args.sampling.run_settings(&scene, spp, args.seed, args.threads)?;
@@ -149,8 +149,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(tuning) = ds.tuning() {
         eprintln!("{tuning}");
     }
-    if let Some(guide) = &settings.integrator.learned_dome {
-        eprintln!("learned dome: {}", guide.stats);
+    if let Some(stats) = ds.learned_training() {
+        let kept = if ds.learned_dome().is_some() { "" } else { " (not kept by the pilot)" };
+        eprintln!("learned dome{kept}: {stats}");
     }
     if let Some(guide) = &settings.integrator.guide {
         eprintln!("{}", guide.stats);
@@ -300,17 +301,18 @@ fn render_identity(args: &RenderArgs, run: &RunSettings, settings: &RenderSettin
         ("pass".into(), args.pass.map_or("1/1".into(), |(i, n)| format!("{i}/{n}"))),
     ]);
     sampler_identity(&mut pairs, settings.sampler);
-    guiding_identity(&mut pairs, run);
+    guiding_identity(&mut pairs, run, ds.learned_training().is_some());
     pairs
 }
 
-/// Names guiding and its rounds in an identity when it is on, so that passes with different
-/// guides never merge (renders without guiding keep the identity they had).
-pub fn guiding_identity(pairs: &mut Vec<(String, String)>, run: &RunSettings) {
+/// Names guiding and its rounds in an identity when it is on, and the learned dome's rounds
+/// when the strategy `learns` one, so that passes with different guides never merge (renders
+/// without either keep the identity they had).
+pub fn guiding_identity(pairs: &mut Vec<(String, String)>, run: &RunSettings, learns: bool) {
     if run.guiding == Guiding::On {
         pairs.push(("guiding".into(), format!("on, {} rounds", run.training_rounds())));
     }
-    if run.learned_dome == Guiding::On {
+    if learns {
         pairs.push(("learned_dome".into(), format!("on, {} rounds", run.training_rounds())));
     }
 }

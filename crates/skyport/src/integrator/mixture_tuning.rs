@@ -43,8 +43,8 @@ pub const GRID_STEPS: u32 = 20;
 /// dome's own sampling, plus each member's [`TechniqueCost`].
 fn relative_cost(weights: &TechniqueWeights, portals: usize) -> f64 {
     let cost = |kind: TechniqueKind, w: f32| {
-        let TechniqueCost { per_portal, per_sample } = kind.cost();
-        per_portal * portals as f64 + f64::from(w) * per_sample
+        let TechniqueCost { per_portal, per_vertex, per_sample } = kind.cost();
+        per_portal * portals as f64 + per_vertex + f64::from(w) * per_sample
     };
     1.0 + weights.members().map(|(kind, w)| cost(kind, w)).sum::<f64>()
 }
@@ -273,11 +273,14 @@ pub fn tune(scene: &Scene, integrator: &PathIntegrator) -> MixtureTuning {
             best_cost = cost;
         }
     }
-    // The techniques alone (in the CLI's order), and the 50/50 mixture of portal and dome.
+    // The techniques alone (in the CLI's order), the learned dome's preset, and the 50/50
+    // mixture of portal and dome.
+    let dome = scene.lights.dome.as_ref();
     let mut fixed: Vec<(&'static str, TechniqueWeights)> = DomeStrategy::ALL
         .into_iter()
-        .filter_map(|s| match s {
-            DomeStrategy::Technique(kind) => Some((kind.name(), TechniqueWeights::only(kind))),
+        .filter_map(|s| match (s, dome) {
+            (DomeStrategy::Technique(kind), _) => Some((kind.name(), TechniqueWeights::only(kind))),
+            (DomeStrategy::Learned, Some(dome)) => Some((s.name(), s.preset(dome, 0.0, true).normalized())),
             _ => None,
         })
         .collect();

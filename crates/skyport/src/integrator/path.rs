@@ -48,18 +48,15 @@ pub struct PathIntegrator {
     pub dome_sampling: DomeSampling,
     /// The trained guide of the bounces ([`super::guiding`]), if guiding is on.
     pub guide: Option<Arc<Guide>>,
-    /// The learned dome ([`super::guiding::Learn::Dome`]), mixed into next-event estimation
-    /// of the dome, if on.
-    pub learned_dome: Option<Arc<Guide>>,
 }
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
-struct PrevVertex<'g> {
+struct PrevVertex {
     p: Vec3,
-    /// Its orientation class ([`orientation`]).
+    /// Its geometric normal, turned to the side the path arrived from.
+    n: Vec3,
+    /// Its orientation class ([`orientation`] of `n`).
     class: usize,
-    /// The learned dome there, if any.
-    learned: Option<&'g DirectionalQuadtree>,
     bsdf_pdf: f32,
     delta: bool,
     /// Which of the path's two mixture slots holds the dome techniques there, kept from
@@ -110,7 +107,6 @@ impl PathIntegrator {
             hide_emitters: desc.hide_emitters,
             dome_sampling: DomeSampling::dome(),
             guide: None,
-            learned_dome: None,
         }
     }
 
@@ -174,7 +170,7 @@ impl PathIntegrator {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
                             recorder.dome_seen(pv.p, pv.class, ray.d, radiance, pv.bsdf_pdf);
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.mixture.map(|i| &mixtures[i]), pv.learned, ray.d))
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.n, pv.mixture.map(|i| &mixtures[i]), ray.d))
                         }
                         _ => 1.0,
                     };
@@ -209,24 +205,23 @@ impl PathIntegrator {
             // The guide's distribution here, where the material may be guided (it reflects
             // only, and not only by delta lobes).
             let guidable = material.has_smooth_component() && !material.has_transmission();
-            let class = orientation(if si.ng.dot(wo_world) < 0.0 { -si.ng } else { si.ng });
+            let n = if si.ng.dot(wo_world) < 0.0 { -si.ng } else { si.ng };
+            let class = orientation(n);
             let guide: Option<&DirectionalQuadtree> = self.guide.as_deref().filter(|_| guidable).and_then(|g| g.at(si.p, class));
 
             // Next-event estimation. The random numbers are drawn whether or not they are
             // used, so that each path consumes its stream in the same pattern.
-            let learned = self.learned_dome.as_deref().and_then(|g| g.at(si.p, class));
-            let u_learned = if self.learned_dome.is_some() { sampler.next_1d() } else { 1.0 };
             let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
             let mask_seed = sampler.next_u64();
             let mut kept = None;
             if material.has_smooth_component() {
                 if scene.lights.dome.is_some() {
-                    self.dome_sampling.update(&mut mixtures[slot], si.p);
+                    self.dome_sampling.update(&mut mixtures[slot], si.p, n);
                     kept = Some(slot);
                 }
                 let mixture = kept.map(|i| &mixtures[i]);
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture });
-                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, mixture, learned, u_learned, u_light, u_light_extra, u_light2) {
+                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, n, mixture, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
@@ -286,7 +281,7 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, class, learned, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
+            prev = Some(PrevVertex { p: si.p, n, class, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
             slot ^= 1;
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;

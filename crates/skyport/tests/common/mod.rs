@@ -68,7 +68,7 @@ pub fn rel_mse_and_noise_level(a: &Image, b: &Image) -> (f64, f64) {
 /// The integrator of `scene` with dome strategy `strategy` (portals picked by solid angle
 /// times radiance, `mix` at 0.5).
 pub fn integrator_with_strategy(scene: &Scene, strategy: DomeStrategy) -> PathIntegrator {
-    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, threads: 0 };
+    let options = IntegratorOptions { portal_pick: PortalPick::SolidAngleRadiance, portal_weight: 0.5, ..IntegratorOptions::new(strategy) };
     setup(scene, &options).expect("the integrator sets up")
 }
 

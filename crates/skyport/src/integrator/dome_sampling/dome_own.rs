@@ -8,7 +8,7 @@ use super::DomeSamplingError;
 use crate::lights::Dome;
 
 /// The baseline of the cost model: it costs nothing extra.
-pub const COST: TechniqueCost = TechniqueCost { per_portal: 0.0, per_sample: 0.0 };
+pub const COST: TechniqueCost = TechniqueCost { per_portal: 0.0, per_vertex: 0.0, per_sample: 0.0 };
 
 /// The dome's own sampling (it needs nothing but the dome).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -21,7 +21,7 @@ impl DomeTechnique for DomeOwn {
         Ok(DomeOwn)
     }
 
-    fn view(&self, _p: Vec3) -> Option<()> {
+    fn view(&self, _p: Vec3, _n: Vec3) -> Option<()> {
         Some(())
     }
 

@@ -6,18 +6,22 @@
 //! ([`TechniqueKind`]: one file each, behind [`DomeTechnique`]), sampled as a one-sample
 //! mixture (Veach 1997, sec. 9.2.4). Portals are sampling techniques only: the dome's
 //! radiance is never masked, so light that enters where no portal is still arrives (through
-//! BSDF sampling, or through the dome technique of a mixture).
+//! BSDF sampling, or through the dome technique of a mixture). The learned dome needs no
+//! portal: it is trained before the image ([`DomeSampling::with_learned_dome`]).
 
 mod dome_own;
+mod learned;
 mod portal;
 mod portal_masked;
 mod technique;
 
 use std::fmt;
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 use portal_sampling::{MaskedEnvError, PortalSet};
 
+use super::guiding::{Guide, GuideStats};
 use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::DomeSample;
 use crate::lights::Dome;
@@ -38,23 +42,30 @@ pub enum DomeSamplingError {
     /// The auto pilot's worker threads could not be started.
     #[error("cannot start worker threads: {0}")]
     Threads(String),
+    /// A technique that samples portals was asked for in a scene without any.
+    #[error("{0} sampling needs portals, and there are none")]
+    NoPortals(&'static str),
 }
 
 /// The most techniques one mixture may have (each costs a slot of per-point views on the
 /// stack at every shading point).
-pub const MAX_MIXTURE: usize = 3;
+pub const MAX_MIXTURE: usize = 4;
 
 /// The strategies by name (the CLI's `--dome-sampling`): named weight presets over the
 /// techniques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DomeStrategy {
-    /// One technique alone.
+    /// One technique alone (any but the learned dome, which is never alone).
     Technique(TechniqueKind),
+    /// The learned dome in a defensive one-sample mixture with the dome's own sampling,
+    /// [`LEARNED_DOME_FRACTION`] to the learned distribution; needs no portal.
+    Learned,
     /// One-sample mixture: portal solid-angle sampling with probability `portal_weight`,
     /// the dome's own sampling otherwise; the pdf is the mixture's.
     Mix,
     /// A mixture of [`AUTO_CANDIDATES`] with probabilities chosen for the scene by a short
-    /// pilot pass ([`super::mixture_tuning`]).
+    /// pilot pass ([`super::mixture_tuning`]); without portals the learned dome and the
+    /// dome's own sampling.
     Auto,
 }
 
@@ -66,8 +77,14 @@ impl Default for DomeStrategy {
 
 /// The techniques [`DomeStrategy::Auto`] chooses among, in mixture order. Under a constant
 /// dome portal-masked sampling is left out: under uniform radiance it is solid-angle
-/// sampling, only dearer.
-pub const AUTO_CANDIDATES: [TechniqueKind; 3] = [TechniqueKind::PortalSolidAngle, TechniqueKind::PortalMasked, TechniqueKind::Dome];
+/// sampling, only dearer; without portals the portal techniques are.
+pub const AUTO_CANDIDATES: [TechniqueKind; 4] =
+    [TechniqueKind::PortalSolidAngle, TechniqueKind::PortalMasked, TechniqueKind::Learned, TechniqueKind::Dome];
+
+/// Probability with which [`DomeStrategy::Learned`] draws from the learned distribution
+/// rather than the dome's own sampling (the defensive share keeps every direction the dome
+/// can light reachable by next-event estimation).
+pub const LEARNED_DOME_FRACTION: f32 = 0.5;
 
 impl DomeStrategy {
     /// The dome's own sampling.
@@ -85,12 +102,13 @@ impl DomeStrategy {
         let mut all = [DomeStrategy::DOME; TECHNIQUE_COUNT + 2];
         let (mut i, mut k) = (0, 1);
         while i < TECHNIQUE_COUNT {
-            if !matches!(TechniqueKind::ALL[i], TechniqueKind::Dome) {
+            if !matches!(TechniqueKind::ALL[i], TechniqueKind::Dome | TechniqueKind::Learned) {
                 all[k] = DomeStrategy::Technique(TechniqueKind::ALL[i]);
                 k += 1;
             }
             i += 1;
         }
+        all[TECHNIQUE_COUNT - 1] = DomeStrategy::Learned;
         all[TECHNIQUE_COUNT] = DomeStrategy::Mix;
         all[TECHNIQUE_COUNT + 1] = DomeStrategy::Auto;
         all
@@ -100,6 +118,7 @@ impl DomeStrategy {
     pub fn name(self) -> &'static str {
         match self {
             DomeStrategy::Technique(kind) => kind.name(),
+            DomeStrategy::Learned => "learned",
             DomeStrategy::Mix => "mix",
             DomeStrategy::Auto => "auto",
         }
@@ -120,28 +139,48 @@ impl DomeStrategy {
         }
     }
 
-    /// True when the strategy samples portals.
-    pub fn uses_portals(self) -> bool {
-        self != DomeStrategy::DOME
+    /// True when the strategy samples nothing but portals and the dome: without portals it
+    /// is the dome's own sampling ([`DomeStrategy::Learned`] and [`DomeStrategy::Auto`]
+    /// need none).
+    pub fn needs_portals(self) -> bool {
+        match self {
+            DomeStrategy::Technique(kind) => kind.needs_portals(),
+            DomeStrategy::Mix => true,
+            DomeStrategy::Learned | DomeStrategy::Auto => false,
+        }
     }
 
-    /// The preset's weights for `dome`; `portal_weight` is the portal probability of
-    /// [`DomeStrategy::Mix`]; [`DomeStrategy::Auto`] gives its pilot pass's mixture (every
-    /// candidate equally likely).
-    pub fn preset(self, dome: &Dome, portal_weight: f32) -> TechniqueWeights {
-        match self {
+    /// True when the strategy trains a learned dome before the image (in a scene with a
+    /// dome).
+    pub fn learns(self) -> bool {
+        matches!(self, DomeStrategy::Learned | DomeStrategy::Auto)
+    }
+
+    /// The preset's weights for `dome`, over techniques that need portals only if
+    /// `has_portals`; `portal_weight` is the portal probability of [`DomeStrategy::Mix`];
+    /// [`DomeStrategy::Auto`] gives its pilot pass's mixture (every candidate equally
+    /// likely). Not normalised: a technique left out leaves its weight out.
+    pub fn preset(self, dome: &Dome, portal_weight: f32, has_portals: bool) -> TechniqueWeights {
+        let weights = match self {
+            DomeStrategy::Technique(TechniqueKind::Learned) | DomeStrategy::Learned => {
+                TechniqueWeights::from_pairs(&[(TechniqueKind::Learned, LEARNED_DOME_FRACTION), (TechniqueKind::Dome, 1.0 - LEARNED_DOME_FRACTION)])
+            }
             DomeStrategy::Technique(kind) => TechniqueWeights::only(kind),
             DomeStrategy::Mix => {
                 let w = if portal_weight.is_nan() { DEFAULT_PORTAL_WEIGHT } else { portal_weight.clamp(0.0, 1.0) };
                 TechniqueWeights::from_pairs(&[(TechniqueKind::PortalSolidAngle, w), (TechniqueKind::Dome, 1.0 - w)])
             }
             DomeStrategy::Auto => {
-                let candidates: Vec<TechniqueKind> =
-                    AUTO_CANDIDATES.into_iter().filter(|&k| k != TechniqueKind::PortalMasked || matches!(dome, Dome::EnvMap(_))).collect();
+                let candidates: Vec<TechniqueKind> = AUTO_CANDIDATES
+                    .into_iter()
+                    .filter(|&k| k != TechniqueKind::PortalMasked || matches!(dome, Dome::EnvMap(_)))
+                    .filter(|k| has_portals || !k.needs_portals())
+                    .collect();
                 let w = 1.0 / candidates.len() as f32;
                 TechniqueWeights::from_pairs(&candidates.iter().map(|&k| (k, w)).collect::<Vec<_>>())
             }
-        }
+        };
+        TechniqueWeights(std::array::from_fn(|i| if has_portals || !TechniqueKind::ALL[i].needs_portals() { weights.0[i] } else { 0.0 }))
     }
 }
 
@@ -232,6 +271,8 @@ pub struct DomeSampling {
     members: Vec<(Technique, f32)>,
     /// How [`DomeStrategy::Auto`] chose its weights.
     tuning: Option<MixtureTuning>,
+    /// What training the learned technique cost.
+    learned_training: Option<GuideStats>,
 }
 
 /// A strategy's techniques as seen from one shading point.
@@ -258,18 +299,51 @@ impl DomeSampling {
         Self::default()
     }
 
-    /// A strategy over `portals` for `dome`. With no portals every strategy is the dome's
-    /// own sampling. `portal_weight` (clamped to [0, 1]) is the portal probability of
-    /// [`DomeStrategy::Mix`]. [`DomeStrategy::Auto`] starts with the pilot pass's mixture
-    /// until [`with_tuning`](Self::with_tuning) sets the chosen one.
+    /// A strategy over `portals` for `dome`. With no portals the techniques that need them
+    /// are left out (a strategy of nothing else is the dome's own sampling). `portal_weight`
+    /// (clamped to [0, 1]) is the portal probability of [`DomeStrategy::Mix`].
+    /// [`DomeStrategy::Auto`] starts with the pilot pass's mixture until
+    /// [`with_tuning`](Self::with_tuning) sets the chosen one; a learned technique samples
+    /// nowhere until [`with_learned_dome`](Self::with_learned_dome) gives it its training.
     pub fn new(strategy: DomeStrategy, portals: PortalSet, dome: &Dome, pick: PortalPick, portal_weight: f32) -> Result<Self, DomeSamplingError> {
-        if portals.is_empty() || strategy == DomeStrategy::DOME {
+        let weights = strategy.preset(dome, portal_weight, !portals.is_empty()).normalized();
+        if weights == TechniqueWeights::only(TechniqueKind::Dome) {
             return Ok(Self::dome());
         }
         let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
-        let weights = strategy.preset(dome, portal_weight).normalized();
-        let members = build_members(weights, &TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution }, &mut |_| None)?;
-        Ok(Self { strategy, portals, pick, members, tuning: None })
+        let context = TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution, learned: None };
+        let members = build_members(weights, &context, &mut |_| None)?;
+        Ok(Self { strategy, portals, pick, members, tuning: None, learned_training: None })
+    }
+
+    /// This strategy with its learned technique (if it has one) sampling `guide`.
+    pub fn with_learned_dome(mut self, guide: Option<Arc<Guide>>) -> Self {
+        self.learned_training = guide.as_ref().map(|g| g.stats);
+        for (technique, _) in &mut self.members {
+            if let Technique::Learned(learned) = technique {
+                *learned = learned::LearnedDome::new(guide.clone());
+            }
+        }
+        self
+    }
+
+    /// True when the strategy has a learned technique (trained or not).
+    pub fn has_learned(&self) -> bool {
+        self.members.iter().any(|(t, _)| t.kind() == TechniqueKind::Learned)
+    }
+
+    /// What the learned dome's training built and cost, whether or not `auto`'s pilot then
+    /// kept it in the mixture (the training is part of the strategy's set-up either way).
+    pub fn learned_training(&self) -> Option<GuideStats> {
+        self.learned_training
+    }
+
+    /// The learned dome the strategy samples, once trained and while it is in the mixture.
+    pub fn learned_dome(&self) -> Option<&Arc<Guide>> {
+        self.members.iter().find_map(|(t, _)| match t {
+            Technique::Learned(learned) => learned.guide(),
+            _ => None,
+        })
     }
 
     /// This strategy with the weights a pilot pass chose (only techniques this strategy
@@ -285,7 +359,7 @@ impl DomeSampling {
         }
         let mut pilot: Vec<Option<Technique>> = std::mem::take(&mut self.members).into_iter().map(|(t, _)| Some(t)).collect();
         let mut reuse = |kind: TechniqueKind| pilot.iter_mut().find(|t| t.as_ref().is_some_and(|t| t.kind() == kind && t.table_count() == 0))?.take();
-        let context = TechniqueContext { portals: &self.portals, dome, pick: self.pick, table_resolution: MASKED_TABLE_RESOLUTION };
+        let context = TechniqueContext { portals: &self.portals, dome, pick: self.pick, table_resolution: MASKED_TABLE_RESOLUTION, learned: None };
         self.members = build_members(weights.normalized(), &context, &mut reuse)?;
         self.tuning = Some(tuning);
         Ok(self)
@@ -325,19 +399,20 @@ impl DomeSampling {
         self.members.iter().map(|(t, _)| t.kind())
     }
 
-    /// The techniques at `p`: which can sample there, and their probabilities.
-    pub(crate) fn at(&self, p: Vec3) -> PointMixture<'_> {
+    /// The techniques at `p` with normal `n` (turned to the side the path arrives from):
+    /// which can sample there, and their probabilities.
+    pub(crate) fn at(&self, p: Vec3, n: Vec3) -> PointMixture<'_> {
         let mut point = PointMixture::empty();
-        self.update(&mut point, p);
+        self.update(&mut point, p, n);
         point
     }
 
     /// [`at`](Self::at), written into `point` (in place: a mixture is large).
-    pub(crate) fn update<'a>(&'a self, point: &mut PointMixture<'a>, p: Vec3) {
+    pub(crate) fn update<'a>(&'a self, point: &mut PointMixture<'a>, p: Vec3, n: Vec3) {
         let PointMixture { probabilities, views, dome_only } = point;
         *probabilities = [0.0; MAX_MIXTURE];
         for (i, (technique, weight)) in self.members.iter().enumerate() {
-            views[i] = technique.view(p);
+            views[i] = technique.view(p, n);
             if views[i].is_some() {
                 probabilities[i] = *weight;
             }
@@ -383,9 +458,10 @@ impl DomeSampling {
             .sum()
     }
 
-    /// Samples a direction towards the dome from shading point `p`.
-    pub fn sample(&self, dome: &Dome, p: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
-        self.sample_at(dome, &self.at(p), u_select, u)
+    /// Samples a direction towards the dome from shading point `p` with normal `n` (turned
+    /// to the side the path arrives from).
+    pub fn sample(&self, dome: &Dome, p: Vec3, n: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
+        self.sample_at(dome, &self.at(p, n), u_select, u)
     }
 
     /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
@@ -414,9 +490,9 @@ impl DomeSampling {
         Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
     }
 
-    /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p`.
-    pub fn pdf(&self, dome: &Dome, p: Vec3, d: Vec3) -> f32 {
-        self.pdf_at(dome, &self.at(p), d)
+    /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p` with normal `n`.
+    pub fn pdf(&self, dome: &Dome, p: Vec3, n: Vec3, d: Vec3) -> f32 {
+        self.pdf_at(dome, &self.at(p, n), d)
     }
 
     /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).
@@ -443,6 +519,9 @@ fn build_members(
     reuse: &mut dyn FnMut(TechniqueKind) -> Option<Technique>,
 ) -> Result<Vec<(Technique, f32)>, DomeSamplingError> {
     let members: Vec<(TechniqueKind, f32)> = weights.members().collect();
+    if let Some(&(kind, _)) = members.iter().find(|(k, _)| k.needs_portals() && context.portals.is_empty()) {
+        return Err(DomeSamplingError::NoPortals(kind.name()));
+    }
     if members.len() > MAX_MIXTURE {
         return Err(DomeSamplingError::TooManyTechniques(members.len()));
     }

@@ -22,7 +22,7 @@ use crate::spectrum::luminance;
 /// 2.98 / 3.87. The model is rough (the dome's own cost varies with the sky: 1.46 vs 2.07 s
 /// in the same room; residuals up to 20%), but fixed numbers keep the choice deterministic
 /// (timing the pilot would make it depend on the machine's load).
-pub const SOLID_ANGLE_COST: TechniqueCost = TechniqueCost { per_portal: 0.047, per_sample: 0.22 };
+pub const SOLID_ANGLE_COST: TechniqueCost = TechniqueCost { per_portal: 0.047, per_vertex: 0.0, per_sample: 0.22 };
 
 /// Not fitted (auto never chooses area sampling); solid angle's numbers, an upper bound: the
 /// area warp is the cheaper of the two.
@@ -97,7 +97,7 @@ impl DomeTechnique for PortalTechnique {
         Ok(Self { portals: context.portals.clone(), strategy, pick: context.pick, radiance_weights })
     }
 
-    fn view<'a>(&'a self, p: Vec3) -> Option<PortalViews<'a>> {
+    fn view<'a>(&'a self, p: Vec3, _n: Vec3) -> Option<PortalViews<'a>> {
         Some(self.portals.at(p, self.strategy, self.selection())).filter(|views| !views.is_empty())
     }
 

@@ -12,7 +12,7 @@ use crate::lights::Dome;
 use crate::spectrum::luminance;
 
 /// Fitted with the portal techniques' cost (see [`super::portal::SOLID_ANGLE_COST`]).
-pub const COST: TechniqueCost = TechniqueCost { per_portal: 0.12, per_sample: 0.47 };
+pub const COST: TechniqueCost = TechniqueCost { per_portal: 0.12, per_vertex: 0.0, per_sample: 0.47 };
 
 /// The portals with the dome's rectified luminance tables (one per portal orientation).
 #[derive(Clone, Debug, PartialEq)]
@@ -30,7 +30,7 @@ impl DomeTechnique for PortalMasked {
         Ok(Self { set })
     }
 
-    fn view<'a>(&'a self, p: Vec3) -> Option<MaskedEnvViews<'a>> {
+    fn view<'a>(&'a self, p: Vec3, _n: Vec3) -> Option<MaskedEnvViews<'a>> {
         (!self.set.is_empty()).then(|| self.set.at(p)).filter(|views| !views.is_empty())
     }
 

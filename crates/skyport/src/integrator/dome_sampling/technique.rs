@@ -4,22 +4,26 @@
 //! solid-angle density of any direction. It is built once per render
 //! ([`DomeTechnique::build`]), and seen once per shading point ([`DomeTechnique::view`]):
 //! whatever the point's samples and pdfs share (each portal's spherical rectangle, a window
-//! in a rectified table) is computed there, once. Adding a technique is one file
+//! in a rectified table, the learned distribution of the point's region) is computed there,
+//! once. Adding a technique is one file
 //! implementing [`DomeTechnique`] (declared with `mod` in `dome_sampling/mod.rs`) and one line
 //! in the list at the end of this module; the CLI's `--dome-sampling`, the strategy list and
 //! the pilot's cost model pick it up from there.
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 use portal_sampling::PortalSet;
 
 use super::{DomeSamplingError, PortalPick};
+use crate::integrator::guiding::Guide;
 use crate::lights::Dome;
 
 /// What a technique may use when it is built.
 #[derive(Clone, Copy)]
 pub struct TechniqueContext<'a> {
-    /// The scene's valid portals (not empty: without portals only the dome's own sampling
-    /// is built).
+    /// The scene's valid portals (not empty where a technique that
+    /// [`needs_portals`](TechniqueKind::needs_portals) is built).
     pub portals: &'a PortalSet,
     /// The dome.
     pub dome: &'a Dome,
@@ -27,6 +31,9 @@ pub struct TechniqueContext<'a> {
     pub pick: PortalPick,
     /// Resolution of tabulated techniques' tables (portal-masked sampling's rectified maps).
     pub table_resolution: [usize; 2],
+    /// The learned dome, once trained (`None` before: the learned technique then samples
+    /// nowhere).
+    pub learned: Option<&'a Arc<Guide>>,
 }
 
 /// The cost model of [`DomeStrategy::Auto`](super::DomeStrategy::Auto)'s pilot, relative to
@@ -36,6 +43,9 @@ pub struct TechniqueCost {
     /// Paid at every sample once the technique is in the mixture, per portal: every sample
     /// evaluates its pdf, which needs each portal's view of the shading point.
     pub per_portal: f64,
+    /// Paid at every sample once the technique is in the mixture, whatever the portals (the
+    /// learned dome's look-up of the point's region).
+    pub per_vertex: f64,
     /// Paid by each sample the technique draws: its own work and its shadow ray's.
     pub per_sample: f64,
 }
@@ -50,9 +60,10 @@ pub trait DomeTechnique: Sized {
     /// Builds the technique as `kind` for a scene. Errors if a table cannot be built.
     fn build(kind: TechniqueKind, context: &TechniqueContext<'_>) -> Result<Self, DomeSamplingError>;
 
-    /// The technique at shading point `p`, or `None` where it cannot sample there (no
-    /// portal faces the point, no energy shows through them).
-    fn view<'a>(&'a self, p: Vec3) -> Option<Self::View<'a>>;
+    /// The technique at shading point `p` whose normal, turned to the side the path
+    /// arrives from, is `n`, or `None` where it cannot sample there (no portal faces the
+    /// point, no energy shows through them, nothing was learned there).
+    fn view<'a>(&'a self, p: Vec3, n: Vec3) -> Option<Self::View<'a>>;
 
     /// A direction and this technique's own solid-angle pdf of it; `u_select` chooses among
     /// parts (portals), `u` warps within one.
@@ -70,7 +81,7 @@ pub trait DomeTechnique: Sized {
 /// Declares the technique list: the kinds, their names and costs, and enum dispatch over the
 /// techniques and their per-point views.
 macro_rules! dome_techniques {
-    ($( $(#[$doc:meta])* $kind:ident: $ty:ty, $name:literal, $cost:expr; )*) => {
+    ($( $(#[$doc:meta])* $kind:ident: $ty:ty, $name:literal, $cost:expr, portals: $portals:literal; )*) => {
         /// The dome techniques, in mixture order: the order in which a mixture's random
         /// number picks them and sums their pdfs.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -93,6 +104,12 @@ macro_rules! dome_techniques {
             /// The technique's cost in [`DomeStrategy::Auto`](super::DomeStrategy::Auto)'s model.
             pub fn cost(self) -> TechniqueCost {
                 match self { $( TechniqueKind::$kind => $cost, )* }
+            }
+
+            /// True when the technique samples the scene's portals (so that without portals
+            /// it is left out of every mixture).
+            pub fn needs_portals(self) -> bool {
+                match self { $( TechniqueKind::$kind => $portals, )* }
             }
 
             /// Position in [`TechniqueKind::ALL`].
@@ -125,8 +142,8 @@ macro_rules! dome_techniques {
                 match self { $( Technique::$kind(t) => t.table_count(), )* }
             }
 
-            pub(crate) fn view(&self, p: Vec3) -> Option<TechniqueView<'_>> {
-                match self { $( Technique::$kind(t) => t.view(p).map(TechniqueView::$kind), )* }
+            pub(crate) fn view(&self, p: Vec3, n: Vec3) -> Option<TechniqueView<'_>> {
+                match self { $( Technique::$kind(t) => t.view(p, n).map(TechniqueView::$kind), )* }
             }
 
             pub(crate) fn sample(&self, view: &TechniqueView<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
@@ -148,13 +165,16 @@ macro_rules! dome_techniques {
 
 dome_techniques! {
     /// A point uniform on a portal's area, pdf `p_A |v|^3 / (v . n)`.
-    PortalArea: super::portal::PortalTechnique, "portal-area", super::portal::AREA_COST;
+    PortalArea: super::portal::PortalTechnique, "portal-area", super::portal::AREA_COST, portals: true;
     /// Uniform in the solid angle of a portal (Urena et al. 2013).
-    PortalSolidAngle: super::portal::PortalTechnique, "portal-solid-angle", super::portal::SOLID_ANGLE_COST;
+    PortalSolidAngle: super::portal::PortalTechnique, "portal-solid-angle", super::portal::SOLID_ANGLE_COST, portals: true;
     /// Directions through a portal with density proportional to the dome's luminance inside
     /// the portal's window of the rectified map (Bitterli et al. 2015).
-    PortalMasked: super::portal_masked::PortalMasked, "portal-masked", super::portal_masked::COST;
+    PortalMasked: super::portal_masked::PortalMasked, "portal-masked", super::portal_masked::COST, portals: true;
+    /// Directions from the distribution learned before the image of where the dome is seen
+    /// unoccluded from the point's region and orientation ([`super::super::guiding`]).
+    Learned: super::learned::LearnedDome, "learned", super::learned::COST, portals: false;
     /// The dome's own sampling: uniform sphere for a constant dome, the image distribution
     /// for an env map.
-    Dome: super::dome_own::DomeOwn, "dome", super::dome_own::COST;
+    Dome: super::dome_own::DomeOwn, "dome", super::dome_own::COST, portals: false;
 }

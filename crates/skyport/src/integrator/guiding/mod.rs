@@ -27,11 +27,9 @@
 //!
 //! - Learned dome ([`Learn::Dome`]): the same SD-trees, trained instead on the dome radiance
 //!   that next-event estimation and escaping BSDF rays found unoccluded (luminance over the
-//!   sampling pdf), so that a leaf learns where the sky is seen from its region; next-event
-//!   estimation then draws dome directions from `LEARNED_DOME_FRACTION · learned + (1 -
-//!   LEARNED_DOME_FRACTION) · strategy` (Vevoda et al. 2018 and LuxCore's visibility cache
-//!   learn the same quantity; the strategy's share keeps it unbiased), that mixture's pdf in
-//!   the MIS weights of both next-event estimation and escaping rays.
+//!   sampling pdf), so that a leaf learns where the sky is seen from its region; it is a
+//!   dome technique (`dome_sampling/learned.rs`) of the `learned` and `auto` strategies,
+//!   whose mixture pdf is in the MIS weights of next-event estimation and escaping rays.
 //!
 //! Memory is bounded by [`GuidingOptions::max_bytes`] (spatial splits stop at the bound)
 //! and reported in [`GuideStats`].
@@ -66,10 +64,6 @@ pub const TIME_BUDGET_ROUNDS: u32 = 4;
 
 /// Probability of sampling the guide rather than the BSDF at a guided vertex.
 pub const GUIDE_FRACTION: f32 = 0.5;
-
-/// Probability with which next-event estimation draws a dome direction from the learned
-/// dome rather than from the dome sampling strategy.
-pub const LEARNED_DOME_FRACTION: f32 = 0.5;
 
 /// The density of direction `d` under the one-sample mixture that draws from `guide` with
 /// probability `fraction` and otherwise from a technique giving `d` the density `pdf`; `pdf`
@@ -274,7 +268,8 @@ fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
 }
 
 /// Trains a guide of `options.learn` for `integrator` in `scene` (whose own guide of that
-/// kind, if any, is replaced round by round; a guide of the other kind is used as it is).
+/// kind, if any, is replaced round by round: the guide of the bounces, or the guide its dome
+/// strategy's learned technique samples; a guide of the other kind is used as it is).
 pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOptions) -> Result<Guide, GuidingError> {
     let what = options.learn;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(GuidingError::Threads)?;
@@ -291,7 +286,7 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
         let mut tracer = integrator.clone();
         match what {
             Learn::Bounces => tracer.guide = guide.clone(),
-            Learn::Dome => tracer.learned_dome = guide.clone(),
+            Learn::Dome => tracer.dome_sampling = std::mem::take(&mut tracer.dome_sampling).with_learned_dome(guide.clone()),
         }
         let seed = match what {
             Learn::Bounces => hash_u64s(&[options.seed, TRAINING_TAG, u64::from(round)]),
