@@ -2,14 +2,27 @@
 //! its dome sampling strategy built over the scene's portals, its learned dome trained
 //! ([`guiding::train`]) where the strategy has one and, for [`DomeStrategy::Auto`], its
 //! mixture chosen by the pilot pass ([`mixture_tuning::tune`]).
+//!
+//! `auto` probes while it trains: after [`PROBE_ROUNDS`] rounds of the learned dome's
+//! training (3 spp) it runs the pilot with that guide, and where the pilot gives it no weight
+//! training stops there and auto keeps that choice (the full training would be wasted:
+//! measured without the probe, 1.5x the time of a 64-spp render in the sunny living room and
+//! 1.33x of a 32-spp one on Sponza with its roof portal, scenes where auto then chose what it
+//! chooses without a learned dome); otherwise training goes on and the pilot runs again.
 
 use std::sync::Arc;
 
-use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick};
+use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, TechniqueKind};
 use super::guiding::{self, GuidingOptions, Learn};
+use super::mixture_tuning::MixtureTuning;
 use super::{mixture_tuning, PathIntegrator};
 use crate::sampler::SamplerKind;
 use crate::scene::Scene;
+
+/// Rounds of the learned dome's training after which `auto` asks its pilot whether the
+/// learned dome is worth training on (1 + 2 spp: after one round the guide is not yet
+/// refined, one quadtree root per orientation).
+pub const PROBE_ROUNDS: u32 = 2;
 
 /// How to sample the dome, beyond what the scene file says.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,14 +72,48 @@ pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrato
     };
     integrator.dome_sampling =
         DomeSampling::new(options.dome_sampling, scene.portals.clone(), dome, options.portal_pick, options.portal_weight)?;
-    if integrator.dome_sampling.has_learned() {
-        let training = GuidingOptions::new(Learn::Dome, options.training_rounds, options.seed, options.sampler, options.threads);
-        let guide = guiding::train(scene, &integrator, &training).map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
-        integrator.dome_sampling = std::mem::take(&mut integrator.dome_sampling).with_learned_dome(Some(Arc::new(guide)));
-    }
-    if options.dome_sampling == DomeStrategy::Auto && integrator.dome_sampling.weights().members().count() > 1 {
+    let auto = options.dome_sampling == DomeStrategy::Auto && integrator.dome_sampling.weights().members().count() > 1;
+    let untuned = integrator.dome_sampling.clone();
+    let tune = |integrator: &PathIntegrator| -> Result<_, DomeSamplingError> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
-        let tuning = pool.install(|| mixture_tuning::tune(scene, &integrator));
+        Ok(pool.install(|| mixture_tuning::tune(scene, integrator)))
+    };
+    if !integrator.dome_sampling.has_learned() {
+        if auto {
+            let tuning = tune(&integrator)?;
+            integrator.dome_sampling = integrator.dome_sampling.with_tuning(tuning, dome)?;
+        }
+        return Ok(integrator);
+    }
+    let mut probe: Option<Result<MixtureTuning, DomeSamplingError>> = None;
+    let training = GuidingOptions::new(Learn::Dome, options.training_rounds, options.seed, options.sampler, options.threads);
+    let guide = guiding::train_while(scene, &integrator, &training, &mut |round, guide| {
+        if !auto || round + 1 != PROBE_ROUNDS {
+            return true;
+        }
+        let probing = PathIntegrator { dome_sampling: untuned.clone().with_learned_dome(Some(guide.clone())), ..integrator.clone() };
+        let tuning = tune(&probing);
+        let go_on = tuning.as_ref().is_ok_and(|t| t.weights.get(TechniqueKind::Learned) > 0.0);
+        probe = Some(tuning);
+        go_on
+    })
+    .map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
+    let stopped = guide.stats.rounds < options.training_rounds.max(1);
+    integrator.dome_sampling = untuned.with_learned_dome(Some(Arc::new(guide)));
+    if auto {
+        let probe = probe.transpose()?;
+        let tuning = match probe {
+            // The pilot already saw this guide.
+            Some(tuning) if stopped => tuning,
+            probe => {
+                let mut tuning = tune(&integrator)?;
+                if let Some(probe) = probe {
+                    tuning.time += probe.time;
+                    tuning.cpu_time = tuning.cpu_time.zip(probe.cpu_time).map(|(a, b)| a + b);
+                }
+                tuning
+            }
+        };
         integrator.dome_sampling = integrator.dome_sampling.with_tuning(tuning, dome)?;
     }
     Ok(integrator)

@@ -271,6 +271,19 @@ fn scene_bounds(scene: &Scene) -> (Vec3, Vec3) {
 /// kind, if any, is replaced round by round: the guide of the bounces, or the guide its dome
 /// strategy's learned technique samples; a guide of the other kind is used as it is).
 pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOptions) -> Result<Guide, GuidingError> {
+    train_while(scene, integrator, options, &mut |_, _| true)
+}
+
+/// [`train`], asking `go_on` after each round but the last, with the round's index and the
+/// guide so far, whether to train the next (`false`: that guide is the result, as if
+/// `options.rounds` had been fewer). The time `go_on` takes is not counted in the guide's
+/// [`GuideStats`].
+pub fn train_while(
+    scene: &Scene,
+    integrator: &PathIntegrator,
+    options: &GuidingOptions,
+    go_on: &mut dyn FnMut(u32, &Arc<Guide>) -> bool,
+) -> Result<Guide, GuidingError> {
     let what = options.learn;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(GuidingError::Threads)?;
     let start = Instant::now();
@@ -278,6 +291,7 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
     let (min, size) = scene_bounds(scene);
     let mut recorders: [SpatialTree<LeafRecorder>; ORIENTATIONS] = std::array::from_fn(|_| SpatialTree::new(min, size, LeafRecorder::new(QuadtreeRecorder::root())));
     let mut guide: Option<Arc<Guide>> = None;
+    let (mut excluded, mut excluded_cpu) = (Duration::ZERO, Some(Duration::ZERO));
     let mut training_spp = 0;
     let rounds = options.rounds.max(1);
     for round in 0..rounds {
@@ -306,7 +320,15 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
             bytes: guide_bytes(spatial_nodes, leaves, nodes),
             ..GuideStats::default()
         };
-        guide = Some(Arc::new(Guide { trees: frozen, stats }));
+        let frozen = Arc::new(Guide { trees: frozen, stats });
+        let asked = (Instant::now(), process_cpu_time());
+        let stop = round + 1 < rounds && !go_on(round, &frozen);
+        excluded += asked.0.elapsed();
+        excluded_cpu = excluded_cpu.zip(cpu_time_since(asked.1)).map(|(a, b)| a + b);
+        guide = Some(frozen);
+        if stop {
+            break;
+        }
         if round + 1 < rounds {
             // The next round's topology: split where many vertices were seen, while the
             // refined guide stays within the memory bound.
@@ -327,8 +349,9 @@ pub fn train(scene: &Scene, integrator: &PathIntegrator, options: &GuidingOption
             });
         }
     }
-    let guide = Arc::try_unwrap(guide.expect("at least one round")).expect("the training tracers are gone");
-    Ok(Guide { stats: GuideStats { time: start.elapsed(), cpu_time: cpu_time_since(cpu_start), ..guide.stats }, ..guide })
+    let guide = Arc::try_unwrap(guide.expect("at least one round")).expect("the training tracers and go_on keep no guide");
+    let cpu_time = cpu_time_since(cpu_start).zip(excluded_cpu).map(|(a, b)| a.saturating_sub(b));
+    Ok(Guide { stats: GuideStats { time: start.elapsed().saturating_sub(excluded), cpu_time, ..guide.stats }, ..guide })
 }
 
 /// One training round: `spp` camera paths per pixel traced with `tracer`'s guides, what
