@@ -160,3 +160,34 @@ fn every_strategy_converges_to_the_dome_image_under_a_sun() {
         }
     }
 }
+
+/// `auto` trains the learned dome only where it pays: in box-room with its portals (which
+/// cover both openings exactly) its pilot rejects the learned dome at the probe and training
+/// stops there; without the portals the learned dome wins a share and trains in full; and a
+/// render too short to train more than one round leaves it out.
+#[test]
+fn auto_trains_the_learned_dome_only_where_it_pays() {
+    use skyport::integrator::setup::PROBE_ROUNDS;
+    use skyport::integrator::TechniqueKind;
+    let auto = |scene: &Scene, rounds: u32| {
+        let options = IntegratorOptions { training_rounds: rounds, threads: 2, ..IntegratorOptions::new(DomeStrategy::Auto) };
+        setup(scene, &options).unwrap().dome_sampling
+    };
+    let with_portals = Scene::build(box_room(32, 24), &BuildOptions::default()).unwrap();
+    let s = auto(&with_portals, 4);
+    let trained = s.learned_training().expect("the probe trained");
+    assert_eq!(trained.rounds, PROBE_ROUNDS, "{trained}");
+    assert_eq!(s.weights().get(TechniqueKind::Learned), 0.0, "{}", s.weights());
+    assert!(s.learned_dome().is_none());
+
+    let mut desc = box_room(32, 24);
+    desc.portals.clear();
+    let without_portals = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let s = auto(&without_portals, 4);
+    assert_eq!(s.learned_training().map(|t| t.rounds), Some(4));
+    assert!(s.weights().get(TechniqueKind::Learned) > 0.0, "{}", s.weights());
+    assert!(s.learned_dome().is_some());
+
+    let s = auto(&without_portals, 1);
+    assert!(s.learned_training().is_none() && s.weights() == skyport::integrator::TechniqueWeights::only(TechniqueKind::Dome), "{}", s.weights());
+}

@@ -9,6 +9,8 @@
 //! measured without the probe, 1.5x the time of a 64-spp render in the sunny living room and
 //! 1.33x of a 32-spp one on Sponza with its roof portal, scenes where auto then chose what it
 //! chooses without a learned dome); otherwise training goes on and the pilot runs again.
+//! Where the render trains fewer rounds than that (renders under 12 spp by default), auto
+//! leaves the learned dome out.
 
 use std::sync::Arc;
 
@@ -72,6 +74,10 @@ pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrato
     };
     integrator.dome_sampling =
         DomeSampling::new(options.dome_sampling, scene.portals.clone(), dome, options.portal_pick, options.portal_weight)?;
+    if options.dome_sampling == DomeStrategy::Auto && options.training_rounds < PROBE_ROUNDS {
+        // One round trains a guide that is never refined: auto would always reject it.
+        integrator.dome_sampling = integrator.dome_sampling.without(TechniqueKind::Learned);
+    }
     let auto = options.dome_sampling == DomeStrategy::Auto && integrator.dome_sampling.weights().members().count() > 1;
     let untuned = integrator.dome_sampling.clone();
     let tune = |integrator: &PathIntegrator| -> Result<_, DomeSamplingError> {

@@ -327,6 +327,20 @@ impl DomeSampling {
         self
     }
 
+    /// This strategy without technique `kind`, the others' probabilities scaled up to sum
+    /// to one (the dome's own sampling alone if nothing else is left).
+    pub fn without(mut self, kind: TechniqueKind) -> Self {
+        self.members.retain(|(t, _)| t.kind() != kind);
+        let total: f32 = self.members.iter().map(|(_, w)| w).sum();
+        if total > 0.0 {
+            self.members.iter_mut().for_each(|(_, w)| *w /= total);
+        }
+        if self.members.iter().all(|(t, _)| t.kind() == TechniqueKind::Dome) {
+            self.members.clear();
+        }
+        self
+    }
+
     /// True when the strategy has a learned technique (trained or not).
     pub fn has_learned(&self) -> bool {
         self.members.iter().any(|(t, _)| t.kind() == TechniqueKind::Learned)
