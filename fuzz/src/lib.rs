@@ -102,7 +102,7 @@ fn render_small(mut desc: SceneDescription) {
     let Ok(scene) = Scene::build(desc, &BuildOptions::default()) else { return };
     let strategy = if scene.portals.is_empty() { DomeStrategy::DOME } else { DomeStrategy::Mix };
     let weight = scene.settings.portal_weight.filter(|w| (0.0..=1.0).contains(w)).unwrap_or(DEFAULT_PORTAL_WEIGHT);
-    let options = IntegratorOptions { dome_sampling: strategy, portal_pick: PortalPick::SolidAngleRadiance, portal_weight: weight, threads: 1 };
+    let options = IntegratorOptions { portal_pick: PortalPick::SolidAngleRadiance, portal_weight: weight, threads: 1, ..IntegratorOptions::new(strategy) };
     let Ok(integrator) = setup(&scene, &options) else { return };
     let settings = RenderSettings { spp: 1, seed: 0, threads: 1, integrator, sampler: Default::default() };
     if let Ok((image, _)) = render(&scene, &settings, &NoProgress) {

@@ -60,7 +60,7 @@ impl DomeTechnique for LearnedDome {
         Ok(Self::new(context.learned.cloned()))
     }
 
-    fn view<'a>(&'a self, p: Vec3, n: Vec3) -> Option<&'a DirectionalQuadtree> {
+    fn view(&self, p: Vec3, n: Vec3) -> Option<&DirectionalQuadtree> {
         self.guide.as_deref()?.at(p, orientation(n))
     }
 
