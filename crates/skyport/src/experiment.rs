@@ -114,22 +114,26 @@ impl RunSettings {
     pub fn training_rounds(&self) -> u32 {
         self.guiding_rounds.unwrap_or_else(|| GuidingOptions::rounds_for(self.spp))
     }
+
+    /// The integrator's options for `strategy` with these settings.
+    pub fn integrator_options(&self, strategy: DomeStrategy) -> IntegratorOptions {
+        IntegratorOptions {
+            dome_sampling: strategy,
+            portal_pick: self.pick,
+            portal_weight: self.portal_weight,
+            threads: self.threads,
+            training_rounds: self.training_rounds(),
+            seed: self.seed,
+            sampler: self.sampler,
+        }
+    }
 }
 
 /// The render settings of `strategy` in `scene` (with `run.spp` samples per pixel or pass);
 /// this trains the learned dome of `learned` and `auto`, runs the pilot pass of `auto` and
 /// trains the guide of the bounces if on, on `run.threads` threads.
 pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings) -> Result<RenderSettings, ExperimentError> {
-    let options = IntegratorOptions {
-        dome_sampling: strategy,
-        portal_pick: run.pick,
-        portal_weight: run.portal_weight,
-        threads: run.threads,
-        training_rounds: run.training_rounds(),
-        seed: run.seed,
-        sampler: run.sampler,
-    };
-    let mut integrator = setup(scene, &options)?;
+    let mut integrator = setup(scene, &run.integrator_options(strategy))?;
     if run.guiding == Guiding::On {
         let options = GuidingOptions::new(Learn::Bounces, run.training_rounds(), run.seed, run.sampler, run.threads);
         integrator.guide = Some(Arc::new(guiding::train(scene, &integrator, &options)?));

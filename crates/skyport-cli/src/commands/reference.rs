@@ -80,7 +80,8 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         ("portal_weight".into(), run.portal_weight.to_string()),
     ]);
     super::render::sampler_identity(&mut identity, run.sampler);
-    super::render::guiding_identity(&mut identity, &run, strategy.learns() && scene.lights.dome.is_some());
+    let learns = skyport::integrator::setup::trains_learned_dome(&scene, &run.integrator_options(strategy));
+    super::render::guiding_identity(&mut identity, &run, learns);
     let (width, height) = image_size(&scene);
     let state_file = state_path(&output);
     let fresh = || State::new(identity.clone(), 0, width, height);

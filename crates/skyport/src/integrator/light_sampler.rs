@@ -49,13 +49,12 @@ pub(crate) fn sample_light(
                 Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
                 None => dome_sampling.sample(dome, si.p, n, u_extra, u)?,
             };
-            let (direction, radiance, pdf) = (s.direction, s.radiance, s.pdf);
-            if !(pdf > 0.0) || radiance == Rgb::ZERO {
+            if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
                 return None;
             }
             // The light is at infinity: the shadow ray goes on for ever.
-            let shadow = Ray::new(offset_ray_origin(si.p, si.ng, direction), direction);
-            Some(LightSample { wi: direction, radiance, pdf: pdf * selection, shadow, t_max: f32::INFINITY })
+            let shadow = Ray::new(offset_ray_origin(si.p, si.ng, s.direction), s.direction);
+            Some(LightSample { wi: s.direction, radiance: s.radiance, pdf: s.pdf * selection, shadow, t_max: f32::INFINITY })
         }
         LightRef::Area(i) => {
             let mut s = lights.areas[i as usize].sample_li(&scene.triangles, &scene.spheres, si.p, si.ng, u_extra, u)?;

@@ -13,7 +13,7 @@ use portal_sampling::mis::power_heuristic;
 
 use super::dome_sampling::PointMixture;
 use super::guiding::quadtree::DirectionalQuadtree;
-use super::guiding::{mixture_pdf, orientation, Guide, PathRecorder, GUIDE_FRACTION};
+use super::guiding::{orientation, Guide, PathRecorder, GUIDE_FRACTION};
 use super::light_sampler::{emitter_pdf, escaped_pdf, sample_light};
 use super::DomeSampling;
 use crate::geometry::mesh::NO_EMITTER;
@@ -55,8 +55,6 @@ struct PrevVertex {
     p: Vec3,
     /// Its geometric normal, turned to the side the path arrived from.
     n: Vec3,
-    /// Its orientation class ([`orientation`] of `n`).
-    class: usize,
     bsdf_pdf: f32,
     delta: bool,
     /// Which of the path's two mixture slots holds the dome techniques there, kept from
@@ -169,7 +167,7 @@ impl PathIntegrator {
                 if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            recorder.dome_seen(pv.p, pv.class, ray.d, radiance, pv.bsdf_pdf);
+                            recorder.dome_seen(pv.p, orientation(pv.n), ray.d, radiance, pv.bsdf_pdf);
                             power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.n, pv.mixture.map(|i| &mixtures[i]), ray.d))
                         }
                         _ => 1.0,
@@ -232,7 +230,7 @@ impl PathIntegrator {
                                 recorder.dome_seen(si.p, class, ls.wi, ls.radiance, ls.pdf);
                             }
                             let bsdf_pdf = material.pdf_at(&sp, wo, wi);
-                            let weight = power_heuristic(1.0, ls.pdf, 1.0, mixture_pdf(guide, GUIDE_FRACTION, bsdf_pdf, ls.wi));
+                            let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
                             let c = beta * f * ls.radiance * (weight / ls.pdf);
                             recorder.contribution(c);
                             l += c;
@@ -255,7 +253,7 @@ impl PathIntegrator {
                         break;
                     }
                     let f = material.eval_at(&sp, wo, wi);
-                    let pdf = mixture_pdf(guide, GUIDE_FRACTION, material.pdf_at(&sp, wo, wi), wi_world);
+                    let pdf = guided_pdf(guide, material.pdf_at(&sp, wo, wi), wi_world);
                     if f == Rgb::ZERO || !(pdf > 0.0) {
                         break;
                     }
@@ -267,7 +265,7 @@ impl PathIntegrator {
                         if bs.delta {
                             bs.weight /= 1.0 - GUIDE_FRACTION;
                         } else {
-                            let pdf = mixture_pdf(guide, GUIDE_FRACTION, bs.pdf, frame.to_world(bs.wi));
+                            let pdf = guided_pdf(guide, bs.pdf, frame.to_world(bs.wi));
                             bs.weight *= bs.pdf / pdf;
                             bs.pdf = pdf;
                         }
@@ -281,7 +279,7 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, n, class, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
+            prev = Some(PrevVertex { p: si.p, n, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
             slot ^= 1;
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;
@@ -304,6 +302,16 @@ impl PathIntegrator {
             }
         }
         l
+    }
+}
+
+/// The density of the direction `d` (world space) at a vertex whose BSDF gives it
+/// `bsdf_pdf`: that alone without a guide, the guide mixture's with one.
+#[inline]
+fn guided_pdf(guide: Option<&DirectionalQuadtree>, bsdf_pdf: f32, d: Vec3) -> f32 {
+    match guide {
+        Some(q) => GUIDE_FRACTION * q.pdf(d) + (1.0 - GUIDE_FRACTION) * bsdf_pdf,
+        None => bsdf_pdf,
     }
 }
 

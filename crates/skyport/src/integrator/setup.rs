@@ -63,6 +63,15 @@ impl IntegratorOptions {
     }
 }
 
+/// True when [`setup`] trains a learned dome for `options` in `scene`: a scene with a dome,
+/// a strategy that [`learns`](DomeStrategy::learns) one and, for `auto`, at least
+/// [`PROBE_ROUNDS`] training rounds (one round trains a guide that is never refined, which
+/// auto would always reject).
+pub fn trains_learned_dome(scene: &Scene, options: &IntegratorOptions) -> bool {
+    let strategy = options.dome_sampling;
+    scene.lights.dome.is_some() && strategy.learns() && !(strategy == DomeStrategy::Auto && options.training_rounds < PROBE_ROUNDS)
+}
+
 /// The path integrator `scene` asks for, sampling the dome as `options` say. For a strategy
 /// with a learned dome this trains it, for [`DomeStrategy::Auto`] it runs the pilot pass,
 /// both on `options.threads` threads. Errors if a technique's tables cannot be built or the
@@ -74,12 +83,10 @@ pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrato
     };
     integrator.dome_sampling =
         DomeSampling::new(options.dome_sampling, scene.portals.clone(), dome, options.portal_pick, options.portal_weight)?;
-    if options.dome_sampling == DomeStrategy::Auto && options.training_rounds < PROBE_ROUNDS {
-        // One round trains a guide that is never refined: auto would always reject it.
+    if !trains_learned_dome(scene, options) {
         integrator.dome_sampling = integrator.dome_sampling.without(TechniqueKind::Learned);
     }
     let auto = options.dome_sampling == DomeStrategy::Auto && integrator.dome_sampling.weights().members().count() > 1;
-    let untuned = integrator.dome_sampling.clone();
     let tune = |integrator: &PathIntegrator| -> Result<_, DomeSamplingError> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
         Ok(pool.install(|| mixture_tuning::tune(scene, integrator)))
@@ -91,19 +98,22 @@ pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrato
         }
         return Ok(integrator);
     }
+    let untuned = integrator.dome_sampling.clone();
     let mut probe: Option<Result<MixtureTuning, DomeSamplingError>> = None;
     let training = GuidingOptions::new(Learn::Dome, options.training_rounds, options.seed, options.sampler, options.threads);
     let guide = guiding::train_while(scene, &integrator, &training, &mut |round, guide| {
         if !auto || round + 1 != PROBE_ROUNDS {
             return true;
         }
-        let probing = PathIntegrator { dome_sampling: untuned.clone().with_learned_dome(Some(guide.clone())), ..integrator.clone() };
+        let probing = PathIntegrator {
+            dome_sampling: untuned.clone().with_learned_dome(Some(guide.clone())),
+            ..PathIntegrator::from_desc(&scene.settings.integrator)
+        };
         let tuning = tune(&probing);
         let go_on = tuning.as_ref().is_ok_and(|t| t.weights.get(TechniqueKind::Learned) > 0.0);
         probe = Some(tuning);
         go_on
-    })
-    .map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
+    })?;
     let stopped = guide.stats.rounds < options.training_rounds.max(1);
     integrator.dome_sampling = untuned.with_learned_dome(Some(Arc::new(guide)));
     if auto {

@@ -21,7 +21,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use portal_sampling::{MaskedEnvError, PortalSet};
 
-use super::guiding::{Guide, GuideStats};
+use super::guiding::{Guide, GuideStats, GuidingError};
 use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::DomeSample;
 use crate::lights::Dome;
@@ -42,6 +42,9 @@ pub enum DomeSamplingError {
     /// The auto pilot's worker threads could not be started.
     #[error("cannot start worker threads: {0}")]
     Threads(String),
+    /// The learned dome's training could not run.
+    #[error(transparent)]
+    Training(#[from] GuidingError),
     /// A technique that samples portals was asked for in a scene without any.
     #[error("{0} sampling needs portals, and there are none")]
     NoPortals(&'static str),
@@ -171,11 +174,8 @@ impl DomeStrategy {
                 TechniqueWeights::from_pairs(&[(TechniqueKind::PortalSolidAngle, w), (TechniqueKind::Dome, 1.0 - w)])
             }
             DomeStrategy::Auto => {
-                let candidates: Vec<TechniqueKind> = AUTO_CANDIDATES
-                    .into_iter()
-                    .filter(|&k| k != TechniqueKind::PortalMasked || matches!(dome, Dome::EnvMap(_)))
-                    .filter(|k| has_portals || !k.needs_portals())
-                    .collect();
+                let candidates: Vec<TechniqueKind> =
+                    AUTO_CANDIDATES.into_iter().filter(|&k| k != TechniqueKind::PortalMasked || matches!(dome, Dome::EnvMap(_))).collect();
                 let w = 1.0 / candidates.len() as f32;
                 TechniqueWeights::from_pairs(&candidates.iter().map(|&k| (k, w)).collect::<Vec<_>>())
             }
@@ -330,6 +330,9 @@ impl DomeSampling {
     /// This strategy without technique `kind`, the others' probabilities scaled up to sum
     /// to one (the dome's own sampling alone if nothing else is left).
     pub fn without(mut self, kind: TechniqueKind) -> Self {
+        if !self.members.iter().any(|(t, _)| t.kind() == kind) {
+            return self;
+        }
         self.members.retain(|(t, _)| t.kind() != kind);
         let total: f32 = self.members.iter().map(|(_, w)| w).sum();
         if total > 0.0 {

@@ -65,17 +65,6 @@ pub const TIME_BUDGET_ROUNDS: u32 = 4;
 /// Probability of sampling the guide rather than the BSDF at a guided vertex.
 pub const GUIDE_FRACTION: f32 = 0.5;
 
-/// The density of direction `d` under the one-sample mixture that draws from `guide` with
-/// probability `fraction` and otherwise from a technique giving `d` the density `pdf`; `pdf`
-/// alone without a guide.
-#[inline]
-pub fn mixture_pdf(guide: Option<&DirectionalQuadtree>, fraction: f32, pdf: f32, d: Vec3) -> f32 {
-    match guide {
-        Some(q) => fraction * q.pdf(d) + (1.0 - fraction) * pdf,
-        None => pdf,
-    }
-}
-
 /// What a guide learns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Learn {
