@@ -74,19 +74,20 @@ enum Nodes {
     Eight(Vec<Node<8>>),
 }
 
-/// Four triangles as lanes: `p[vertex][axis]`. Unused lanes hold NaN, which no test accepts.
+/// Four triangles as lanes: `p[vertex][axis]`. Unused lanes hold NaN, which no test
+/// accepts. `ids[lane]` is the soup index, with the top bit set when masked (EMPTY when
+/// unused): beside the vertices, so that a hit costs no further cache miss.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(16))]
 struct TriangleBlock {
     p: [[Vec4; 3]; 3],
+    ids: [u32; 4],
 }
 
 /// The wide BVH (see the module docs).
 pub struct WideBvh {
     nodes: Nodes,
     blocks: Vec<TriangleBlock>,
-    /// Per block lane: the soup index, with the top bit set when masked (EMPTY when unused).
-    ids: Vec<u32>,
     depth: u32,
     build_time: Duration,
 }
@@ -241,7 +242,6 @@ impl WideBvh {
         let start = Instant::now();
         let width = if width == NodeWidth::Eight && NodeWidth::best() == NodeWidth::Eight { NodeWidth::Eight } else { NodeWidth::Four };
         let mut blocks = Vec::new();
-        let mut ids = Vec::new();
         let (nodes, depth) = if triangles.is_empty() {
             (Nodes::Four(Vec::new()), 0)
         } else {
@@ -253,14 +253,14 @@ impl WideBvh {
             let bvh2 = obvhs::bvh2::builder::build_bvh2_from_tris(&bvh_tris, params, &mut Duration::default());
             match width {
                 NodeWidth::Four => {
-                    let mut b = Builder::<4> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, ids: &mut ids, depth: 0 };
+                    let mut b = Builder::<4> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, depth: 0 };
                     b.root()?;
                     (Nodes::Four(b.nodes), b.depth)
                 }
                 NodeWidth::Eight => {
                     #[cfg(target_arch = "x86_64")]
                     {
-                        let mut b = Builder::<8> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, ids: &mut ids, depth: 0 };
+                        let mut b = Builder::<8> { bvh2: &bvh2, triangles, masked, nodes: Vec::new(), blocks: &mut blocks, depth: 0 };
                         b.root()?;
                         (Nodes::Eight(b.nodes), b.depth)
                     }
@@ -269,7 +269,7 @@ impl WideBvh {
                 }
             }
         };
-        Ok(Self { nodes, blocks, ids, depth, build_time: start.elapsed() })
+        Ok(Self { nodes, blocks, depth, build_time: start.elapsed() })
     }
 
     /// Levels of nodes below the root.
@@ -284,7 +284,7 @@ impl WideBvh {
             #[cfg(target_arch = "x86_64")]
             Nodes::Eight(n) => n.len(),
         };
-        (nodes, self.blocks.len(), self.ids.iter().filter(|&&i| i != EMPTY).count())
+        (nodes, self.blocks.len(), self.blocks.iter().flat_map(|b| b.ids).filter(|&i| i != EMPTY).count())
     }
 
     /// Children per node.
@@ -318,10 +318,9 @@ impl WideBvh {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                let slot = 4 * block + lane;
                 let [p0, p1, p2] = b.p.map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]));
                 let Some(h) = wray.intersect(p0, p1, p2, 0.0, t_max) else { continue };
-                let id = self.ids[slot];
+                let id = b.ids[lane];
                 let hit = TriangleHit { prim: id & !MASKED_BIT, t: h.t, b1: h.b1, b2: h.b2 };
                 if id & MASKED_BIT != 0 && !filter(&hit) {
                     continue;
@@ -333,6 +332,29 @@ impl WideBvh {
             }
         }
         false
+    }
+
+    /// Starts loading child `code` (a node or a leaf's first block) into the cache, so that
+    /// the misses of the entered siblings overlap instead of being paid one after another.
+    #[inline(always)]
+    fn prefetch<const W: usize>(&self, nodes: &[Node<W>], code: u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let (ptr, bytes) = if code & LEAF_BIT != 0 {
+                let first = ((code & !LEAF_BIT) >> 4) as usize;
+                let count = (code & 15) as usize;
+                (self.blocks.as_ptr().wrapping_add(first) as *const i8, count * std::mem::size_of::<TriangleBlock>())
+            } else {
+                (nodes.as_ptr().wrapping_add(code as usize) as *const i8, std::mem::size_of::<Node<W>>())
+            };
+            let mut off = 0;
+            while off < bytes.min(256) {
+                // SAFETY: prefetching never faults, whatever the address.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(off)) };
+                off += 64;
+            }
+        }
     }
 
     /// Closest-hit traversal of `nodes`, whose boxes `hit` tests (front to back: the
@@ -374,6 +396,7 @@ impl WideBvh {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 let entry = (t_near[i], node.child[i]);
+                self.prefetch(nodes, entry.1);
                 let mut j = n;
                 while j > 0 && order[j - 1].0 < entry.0 {
                     order[j] = order[j - 1];
@@ -527,7 +550,6 @@ struct Builder<'a, const W: usize> {
     masked: &'a [bool],
     nodes: Vec<Node<W>>,
     blocks: &'a mut Vec<TriangleBlock>,
-    ids: &'a mut Vec<u32>,
     depth: u32,
 }
 
@@ -585,19 +607,16 @@ impl<const W: usize> Builder<'_, W> {
         // obvhs collapses leaves to at most LEAF_TRIANGLES triangles, one block.
         assert!(count <= MAX_LEAF_BLOCKS && first + count < 1 << 27, "leaf of {count} blocks at block {first}");
         for chunk in prims.chunks(4) {
-            let mut block = TriangleBlock { p: [[Vec4::NAN; 3]; 3] };
+            let mut block = TriangleBlock { p: [[Vec4::NAN; 3]; 3], ids: [EMPTY; 4] };
             for lane in 0..4 {
-                let Some(&i) = chunk.get(lane) else {
-                    self.ids.push(EMPTY);
-                    continue;
-                };
+                let Some(&i) = chunk.get(lane) else { continue };
                 for (v, p) in self.triangles[i as usize].iter().enumerate() {
                     for axis in 0..3 {
                         block.p[v][axis][lane] = p[axis];
                     }
                 }
                 let masked = self.masked.get(i as usize).copied().unwrap_or(false);
-                self.ids.push(if masked { i | MASKED_BIT } else { i });
+                block.ids[lane] = if masked { i | MASKED_BIT } else { i };
             }
             self.blocks.push(block);
         }
