@@ -67,9 +67,9 @@ pub fn image(data: &[u8]) {
     let path = write_scratch("fuzz-image", data);
     for encoding in [ColorEncoding::Auto, ColorEncoding::Srgb, ColorEncoding::Linear] {
         if let Ok(decoded) = image_io::read_image_channels(&path, encoding) {
-            let ok = |t: &Rgb| t.is_finite() && t.min_element() >= 0.0;
-            assert!(decoded.rgb.texels.iter().all(ok), "read_image_channels let a NaN, infinite or negative texel through");
-            assert_eq!(decoded.rgb.texels.len(), decoded.rgb.width as usize * decoded.rgb.height as usize);
+            let ok = |t: Rgb| t.is_finite() && t.min_element() >= 0.0;
+            assert!(decoded.rgb.texels().all(ok), "read_image_channels let a NaN, infinite or negative texel through");
+            assert_eq!(decoded.rgb.len(), decoded.rgb.width() as usize * decoded.rgb.height() as usize);
         }
     }
     let _ = image_io::read_image_alpha(&path);

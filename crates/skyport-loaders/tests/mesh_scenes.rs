@@ -211,7 +211,7 @@ fn gltf_materials_map_as_documented() {
     );
     let d = load_scene(&p, &constant_env()).unwrap();
     match &d.materials[0].bsdf {
-        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => assert!((b.texels[0] - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
+        Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) => assert!((b.get(0) - Rgb::new(0.5, 0.0, 0.0)).length() < 1e-6),
         other => panic!("{other:?}"),
     }
     assert_eq!(d.meshes[0].uvs.as_ref().unwrap()[2], glam::Vec2::new(0.0, 0.0));

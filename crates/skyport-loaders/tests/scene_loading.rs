@@ -230,7 +230,7 @@ fn sponza_textures_are_cached() {
     let mut bitmaps = Vec::new();
     for m in &scene.materials {
         if let Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(b) }) = &m.bsdf {
-            assert!(b.width > 0 && b.texels.len() == (b.width * b.height) as usize);
+            assert!(b.width() > 0 && b.len() == (b.width() * b.height()) as usize);
             bitmaps.push(b.clone());
         }
     }
@@ -238,7 +238,7 @@ fn sponza_textures_are_cached() {
     // The opacity maps are grey and in [0, 1].
     for m in &scene.materials {
         if let Some(Texture::Bitmap(b)) = &m.opacity {
-            assert!(b.texels.iter().all(|t| t.x == t.y && t.y == t.z && (0.0..=1.0).contains(&t.x)));
+            assert!(b.texels().all(|t| t.x == t.y && t.y == t.z && (0.0..=1.0).contains(&t.x)));
         }
     }
 }
@@ -260,7 +260,7 @@ fn living_room_0_6_dialect() {
     assert_eq!(scene.meshes.iter().filter(|m| m.normals.is_none()).count(), 16);
     match &scene.dome {
         Some(DomeDesc::EnvMap { image, scale, to_world, source }) => {
-            assert_eq!((image.width, image.height), (2048, 1024));
+            assert_eq!((image.width(), image.height()), (2048, 1024));
             assert_eq!(*scale, 1.0);
             assert!(source.ends_with("textures/Sky 19.exr"));
             // Rotation by 90 degrees about +Y: local +X -> world -Z, local +Z -> world +X.
@@ -327,7 +327,7 @@ fn classroom_needs_env_override() {
     assert_eq!(scene.integrator.max_depth, 17);
     match &scene.dome {
         Some(DomeDesc::EnvMap { image, source, to_world, .. }) => {
-            assert_eq!((image.width, image.height), (1024, 512));
+            assert_eq!((image.width(), image.height()), (1024, 512));
             assert_eq!(source, &env);
             assert_eq!(to_world.to_cols_array(), IDENTITY);
         }
@@ -556,9 +556,9 @@ fn images_round_trip_and_are_cached() {
     let png = dir.0.join("t.png");
     image_io::write_png(&png, 2, 2, &px, 0.0).unwrap();
     let srgb = image_io::read_image(&png, ColorEncoding::Auto).unwrap();
-    assert!((srgb.texels[0].y - 0.5).abs() < 0.01 && srgb.texels[2] == Rgb::ONE);
+    assert!((srgb.get(0).y - 0.5).abs() < 0.01 && srgb.get(2) == Rgb::ONE);
     let raw = image_io::read_image(&png, ColorEncoding::Linear).unwrap();
-    assert!((raw.texels[0].y - 0.735).abs() < 0.01, "raw keeps the sRGB-encoded value");
+    assert!((raw.get(0).y - 0.735).abs() < 0.01, "raw keeps the sRGB-encoded value");
     assert!(matches!(image_io::read_image_alpha(&png), Err(ImageError::NoAlpha { .. })));
 
     dir.write("quad.obj", QUAD_OBJ);
@@ -575,9 +575,9 @@ fn images_round_trip_and_are_cached() {
     };
     assert!(Arc::ptr_eq(&tex(0), &tex(1)), "same file and encoding: one image");
     assert!(!Arc::ptr_eq(&tex(0), &tex(2)));
-    assert_eq!(tex(0).texels, srgb.texels);
-    assert_eq!(tex(2).texels, raw.texels);
-    assert!(matches!(&scene.dome, Some(DomeDesc::EnvMap { image, scale, .. }) if image.texels == px && *scale == 3.0));
+    assert_eq!(tex(0).to_rgb_vec(), srgb.to_rgb_vec());
+    assert_eq!(tex(2).to_rgb_vec(), raw.to_rgb_vec());
+    assert!(matches!(&scene.dome, Some(DomeDesc::EnvMap { image, scale, .. }) if image.to_rgb_vec() == px && *scale == 3.0));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -912,9 +912,9 @@ fn blendbsdf_nested_textures_and_errors() {
     <shape type="obj"><string name="filename" value="quad.obj"/><ref id="blend"/></shape>"#;
     let scene = load_ok(&dir.write("scene.xml", scene_v3(FILM, body)));
     let Bsdf::Blend(b) = &scene.materials[0].bsdf else { panic!("{:?}", scene.materials[0].bsdf) };
-    assert!(matches!(&b.weight, Texture::Bitmap(bm) if bm.width == 2 && bm.texels.len() == 4), "weight texture resolved");
+    assert!(matches!(&b.weight, Texture::Bitmap(bm) if bm.width() == 2 && bm.len() == 4), "weight texture resolved");
     assert!(b.first.two_sided);
-    assert!(matches!(&b.first.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(bm) }) if bm.texels == px), "nested texture resolved");
+    assert!(matches!(&b.first.bsdf, Bsdf::Diffuse(Diffuse { reflectance: Texture::Bitmap(bm) }) if bm.to_rgb_vec() == px), "nested texture resolved");
     assert!(matches!(&b.second.bsdf, Bsdf::Dielectric(Dielectric { distribution: Some(m), .. }) if m.kind == MicrofacetKind::Ggx && m.alpha_u == 0.2));
 
     let cases = [

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use image::DynamicImage;
 
-use crate::materials::Bitmap;
+use crate::materials::{Bitmap, Encoding8};
 use crate::spectrum::{linear_to_srgb, srgb_to_linear};
 use crate::{Rgb, SceneError};
 
@@ -172,14 +172,14 @@ pub fn read_image_channels(path: &Path, encoding: ColorEncoding) -> Result<Decod
 pub fn read_rgb(path: &Path) -> Result<(u32, u32, Vec<Rgb>), ImageError> {
     let img = decode(path)?;
     let b = convert(img, ColorEncoding::Auto).rgb;
-    Ok((b.width, b.height, b.texels))
+    Ok((b.width(), b.height(), b.to_rgb_vec()))
 }
 
 /// Reads an OpenEXR (or any float) image's RGB as stored, unchecked; see [`read_rgb`].
 pub fn read_exr_rgb(path: &Path) -> Result<(u32, u32, Vec<Rgb>), ImageError> {
     let img = decode(path)?;
     let b = convert(img, ColorEncoding::Linear).rgb;
-    Ok((b.width, b.height, b.texels))
+    Ok((b.width(), b.height(), b.to_rgb_vec()))
 }
 
 /// Writes linear RGB as an OpenEXR file of 32-bit floats (row 0 at the top).
@@ -342,37 +342,35 @@ fn decode(path: &Path) -> Result<DynamicImage, ImageError> {
     reader.decode().map_err(decode_err)
 }
 
-/// 8-bit sRGB to linear lookup table.
-fn srgb8_table() -> &'static [f32; 256] {
-    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)))
-}
-
 fn convert(img: DynamicImage, encoding: ColorEncoding) -> DecodedImage {
     let (width, height) = (img.width(), img.height());
     let n = width as usize * height as usize;
-    let bitmap = |texels: Vec<Rgb>| Bitmap { width, height, texels };
+    let bitmap = |texels: Vec<Rgb>| Bitmap::new(width, height, texels);
     match img {
         DynamicImage::ImageLuma8(_)
         | DynamicImage::ImageLumaA8(_)
         | DynamicImage::ImageRgb8(_)
         | DynamicImage::ImageRgba8(_) => {
+            // Kept as 8-bit codes: the bitmap decodes them through the same table at lookup.
             let has_alpha = img.color().has_alpha();
             let rgba = img.into_rgba8();
-            let table = srgb8_table();
-            let decode = |v: u8| match encoding {
-                ColorEncoding::Linear => v as f32 / 255.0,
-                _ => table[v as usize],
+            let codes = match encoding {
+                ColorEncoding::Linear => Encoding8::Linear,
+                _ => Encoding8::Srgb,
             };
             let mut rgb = Vec::with_capacity(n);
             let mut alpha = Vec::with_capacity(if has_alpha { n } else { 0 });
             for p in rgba.pixels() {
-                rgb.push(Rgb::new(decode(p[0]), decode(p[1]), decode(p[2])));
+                rgb.push([p[0], p[1], p[2], 0]);
                 if has_alpha {
-                    alpha.push(Rgb::splat(p[3] as f32 / 255.0));
+                    alpha.push([p[3], p[3], p[3], 0]);
                 }
             }
-            DecodedImage { rgb: bitmap(rgb), alpha: has_alpha.then(|| bitmap(alpha)), is_float: false }
+            DecodedImage {
+                rgb: Bitmap::from_bytes(width, height, rgb, codes),
+                alpha: has_alpha.then(|| Bitmap::from_bytes(width, height, alpha, Encoding8::Linear)),
+                is_float: false,
+            }
         }
         DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_) => {
             let has_alpha = img.color().has_alpha();
@@ -417,8 +415,8 @@ fn convert(img: DynamicImage, encoding: ColorEncoding) -> DecodedImage {
 
 fn check_texels(path: &Path, rgb: &Bitmap, alpha: Option<&Bitmap>) -> Result<(), ImageError> {
     let bad = |v: f32| !v.is_finite() || v < 0.0;
-    for (i, c) in rgb.texels.iter().enumerate() {
-        let a = alpha.map(|a| a.texels[i].x);
+    for (i, c) in rgb.texels().enumerate() {
+        let a = alpha.map(|a| a.get(i).x);
         if bad(c.x) || bad(c.y) || bad(c.z) || a.is_some_and(bad) {
             let mut value = vec![c.x, c.y, c.z];
             value.extend(a);
@@ -429,7 +427,7 @@ fn check_texels(path: &Path, rgb: &Bitmap, alpha: Option<&Bitmap>) -> Result<(),
             } else {
                 "negative"
             };
-            let w = rgb.width as usize;
+            let w = rgb.width() as usize;
             return Err(ImageError::BadTexel {
                 path: path.to_path_buf(),
                 x: (i % w) as u32,

@@ -130,7 +130,7 @@ fn env_map_and_camera_orientation_match_mitsuba() {
     let (tx, ty) = ((uv.x * w as f32) as u32, (uv.y * h as f32) as u32);
     texels[(ty * w + tx) as usize] = Rgb::splat(1000.0);
     let centre = EnvMap::uv_to_direction(glam::Vec2::new((tx as f32 + 0.5) / w as f32, (ty as f32 + 0.5) / h as f32));
-    let image = Arc::new(Bitmap { width: w, height: h, texels });
+    let image = Arc::new(Bitmap::new(w, h, texels));
     // Camera at the origin looking along +z: local +X (the image's left) is world +x.
     let desc = SceneDescription {
         source: "orientation".into(),
@@ -173,9 +173,9 @@ fn env_map_and_camera_orientation_match_mitsuba() {
 fn sun_direction_of_shared_sky_matches_its_source() {
     let shared = common::shared_scenes();
     let img = skyport::image_io::read_image(&shared.join("env/rustig_koppie_puresky_1k.hdr"), skyport::image_io::ColorEncoding::Linear).unwrap();
-    let (i, _) = img.texels.iter().enumerate().max_by(|a, b| skyport::spectrum::luminance(*a.1).total_cmp(&skyport::spectrum::luminance(*b.1))).unwrap();
-    let (x, y) = ((i as u32 % img.width) as f32, (i as u32 / img.width) as f32);
-    let d = EnvMap::uv_to_direction(glam::Vec2::new((x + 0.5) / img.width as f32, (y + 0.5) / img.height as f32));
+    let (i, _) = img.texels().enumerate().max_by(|a, b| skyport::spectrum::luminance(a.1).total_cmp(&skyport::spectrum::luminance(b.1))).unwrap();
+    let (x, y) = ((i as u32 % img.width()) as f32, (i as u32 / img.width()) as f32);
+    let d = EnvMap::uv_to_direction(glam::Vec2::new((x + 0.5) / img.width() as f32, (y + 0.5) / img.height() as f32));
     let expected = Vec3::new(-0.506, 0.473, 0.721).normalize();
     assert!(d.dot(expected) > 0.9995, "sun towards {d}, SOURCE.md says {expected}");
 }

@@ -34,7 +34,7 @@ fn lobe_sky() -> DomeDesc {
             Rgb::splat(0.2 + 12.0 * (-(1.0 - d.dot(centre)) / 0.04).exp())
         })
         .collect();
-    DomeDesc::EnvMap { image: Arc::new(Bitmap { width: w, height: h, texels }), scale: 1.0, to_world: Mat4::IDENTITY, source: "lobe sky".into() }
+    DomeDesc::EnvMap { image: Arc::new(Bitmap::new(w, h, texels)), scale: 1.0, to_world: Mat4::IDENTITY, source: "lobe sky".into() }
 }
 
 /// box-room at `width` x `height` under [`lobe_sky`], built.

@@ -26,7 +26,7 @@ use glam::{Mat4, Vec2, Vec3};
 use ::gltf::mesh::Mode;
 
 use skyport::image_io::ColorEncoding;
-use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Material, Microfacet, MicrofacetKind, Plastic, Texture};
+use skyport::materials::{Bitmap, Bsdf, Conductor, Dielectric, Diffuse, Encoding8, Material, Microfacet, MicrofacetKind, Plastic, Texture};
 use skyport::description::{CameraDesc, FovAxis, MeshDesc, SceneDescription};
 use crate::load::common::{mesh_to_world, ImageRequests};
 use crate::load::{frame_bounds, mesh_scene};
@@ -276,13 +276,19 @@ fn decode_embedded(source: ::gltf::image::Source, buffers: &[Vec<u8>]) -> Result
             buf.get(view.offset()..view.offset() + view.length()).ok_or("its buffer view lies outside the buffer")?.to_vec()
         }
     };
-    let img = image::load_from_memory(&bytes).map_err(|e| format!("cannot decode: {e}"))?.to_rgb32f();
-    let (width, height) = img.dimensions();
+    let img = image::load_from_memory(&bytes).map_err(|e| format!("cannot decode: {e}"))?;
+    let (width, height) = (img.width(), img.height());
     if width == 0 || height == 0 {
         return Err("the image is empty".into());
     }
-    let texels = img.pixels().map(|p| Rgb::new(srgb_to_linear(p[0]), srgb_to_linear(p[1]), srgb_to_linear(p[2]))).collect();
-    Ok(Bitmap { width, height, texels })
+    let color = img.color();
+    if color.bits_per_pixel() == 8 * u16::from(color.channel_count()) {
+        // 8-bit: kept as codes, decoded through the sRGB table at lookup.
+        let texels = img.into_rgb8().pixels().map(|p| [p[0], p[1], p[2], 0]).collect();
+        return Ok(Bitmap::from_bytes(width, height, texels, Encoding8::Srgb));
+    }
+    let texels = img.into_rgb32f().pixels().map(|p| Rgb::new(srgb_to_linear(p[0]), srgb_to_linear(p[1]), srgb_to_linear(p[2]))).collect();
+    Ok(Bitmap::new(width, height, texels))
 }
 
 /// Reads one primitive as a triangle mesh in node space; `None` (with a warning) for points
@@ -394,7 +400,7 @@ fn material(m: &::gltf::Material, base_texture: Option<Arc<Bitmap>>, path: &Path
     }
     let albedo = match &base_texture {
         Some(t) if factor == Rgb::ONE => Texture::Bitmap(t.clone()),
-        Some(t) => Texture::Bitmap(Arc::new(Bitmap { width: t.width, height: t.height, texels: t.texels.iter().map(|&x| x * factor).collect() })),
+        Some(t) => Texture::Bitmap(Arc::new(t.map(|x| x * factor))),
         None => Texture::Constant(factor),
     };
     let one = || Texture::Constant(Rgb::ONE);

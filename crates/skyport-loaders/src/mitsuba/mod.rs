@@ -245,7 +245,7 @@ impl TextureRequests {
         if let Some(&i) = self.index.get(&key) {
             return self.list[i].placeholder.clone();
         }
-        let placeholder = Arc::new(Bitmap { width: 0, height: 0, texels: Vec::new() });
+        let placeholder = Arc::new(Bitmap::new(0, 0, Vec::new()));
         self.index.insert(key.clone(), self.list.len());
         self.list.push(TexRequest { key, placeholder: placeholder.clone(), origin });
         placeholder
@@ -312,7 +312,7 @@ impl TextureRequests {
 }
 
 fn grey(b: &Bitmap, f: impl Fn(Rgb) -> f32) -> Bitmap {
-    Bitmap { width: b.width, height: b.height, texels: b.texels.iter().map(|&t| Rgb::splat(f(t))).collect() }
+    b.map(|t| Rgb::splat(f(t)))
 }
 
 /// State while interpreting a scene's elements.

@@ -50,7 +50,7 @@ pub fn equal_area_sphere_to_square(d: Vec3) -> Vec2 {
 
 /// pbrt-v4 `Image::LookupNearest` with `WrapMode::OctahedralSphere` (image row 0 at v = 0).
 fn lookup_nearest(image: &Bitmap, st: Vec2) -> Rgb {
-    let n = image.width as i64;
+    let n = image.width() as i64;
     let (mut x, mut y) = ((st.x * n as f32) as i64, (st.y * n as f32) as i64);
     if x < 0 {
         x = -x - 1;
@@ -77,7 +77,7 @@ fn lookup_nearest(image: &Bitmap, st: Vec2) -> Rgb {
 /// `ImageInfiniteLight::Le`). pbrt looks texels up without interpolation, so each target texel
 /// averages 3 x 3 nearest lookups over its extent, which keeps the radiance integral.
 pub fn equal_area_to_lat_long(image: &Bitmap, light_to_world: Mat3) -> Bitmap {
-    let n = image.width.max(1);
+    let n = image.width().max(1);
     let (w, h) = (2 * n, n);
     let world_to_light = light_to_world.inverse();
     const SUB: u32 = 3;
@@ -102,20 +102,20 @@ pub fn equal_area_to_lat_long(image: &Bitmap, light_to_world: Mat3) -> Bitmap {
                 .collect()
         })
         .collect();
-    Bitmap { width: w, height: h, texels: rows.into_iter().flatten().collect() }
+    Bitmap::new(w, h, rows.into_iter().flatten().collect())
 }
 
 /// The illuminance scale of pbrt-v4's `"float illuminance"` for an image infinite light
 /// (`Light::Create`, "infinite"): the sum over texels of the upper (+z) hemisphere of
 /// luminance x cos(theta), times 2 pi / texel count, exactly as pbrt-v4 computes it.
 pub fn pbrt_upper_hemisphere_illuminance(image: &Bitmap) -> f32 {
-    let (w, h) = (image.width, image.height);
+    let (w, h) = (image.width(), image.height());
     let mut sum = 0.0f64;
     for y in 0..h {
         for x in 0..w {
             let d = equal_area_square_to_sphere(Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32));
             if d.z > 0.0 {
-                sum += (luminance(image.texels[(y * w + x) as usize]) * d.z) as f64;
+                sum += (luminance(image.get((y * w + x) as usize)) * d.z) as f64;
             }
         }
     }
@@ -152,18 +152,18 @@ mod tests {
                 Rgb::splat(if d.z > 0.0 { 2.0 } else { 0.0 })
             })
             .collect();
-        let map = Bitmap { width: n, height: n, texels };
+        let map = Bitmap::new(n, n, texels);
         let ll = equal_area_to_lat_long(&map, Mat3::IDENTITY);
         let mut integral = 0.0;
-        for y in 0..ll.height {
-            let sin = ((y as f32 + 0.5) / ll.height as f32 * PI).sin();
-            for x in 0..ll.width {
-                integral += ll.texels[(y * ll.width + x) as usize].x * sin;
+        for y in 0..ll.height() {
+            let sin = ((y as f32 + 0.5) / ll.height() as f32 * PI).sin();
+            for x in 0..ll.width() {
+                integral += ll.get((y * ll.width() + x) as usize).x * sin;
             }
         }
-        integral *= 2.0 * PI * PI / (ll.width * ll.height) as f32;
+        integral *= 2.0 * PI * PI / (ll.width() * ll.height()) as f32;
         // Each equal-area texel covers 4 pi / n^2 steradians.
-        let expected: f32 = map.texels.iter().map(|t| t.x).sum::<f32>() * 4.0 * PI / (n * n) as f32;
+        let expected: f32 = map.texels().map(|t| t.x).sum::<f32>() * 4.0 * PI / (n * n) as f32;
         assert!((integral - expected).abs() < 0.01 * expected, "{integral} vs {expected}");
     }
 }

@@ -419,5 +419,5 @@ fn k_of(r: f32) -> f32 {
 }
 
 fn map_texels(b: &Bitmap, f: impl Fn(Rgb) -> Rgb) -> Bitmap {
-    Bitmap { width: b.width, height: b.height, texels: b.texels.iter().map(|&t| f(t)).collect() }
+    b.map(f)
 }

@@ -536,13 +536,13 @@ fn lights(
             DomeDesc::Constant { radiance: radiance * s }
         }
         (None, Some((file, img))) => {
-            if img.width != img.height {
+            if img.width() != img.height() {
                 return Err(rec.loc.err(format!(
                     "{}: {} x {} is not square; pbrt-v4 infinite lights take equal-area octahedral (square) images; \
                      convert a lat-long map first (e.g. pbrt's `imgtool makeequiarea`)",
                     file.display(),
-                    img.width,
-                    img.height
+                    img.width(),
+                    img.height()
                 )));
             }
             let mut s = scale;

@@ -197,6 +197,7 @@ impl PathIntegrator {
                 break;
             }
             let material = &scene.materials[si.material as usize];
+            material.prefetch(si.uv);
             let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);
             let sp = shading_point(material, &si, &frame);

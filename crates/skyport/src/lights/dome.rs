@@ -107,8 +107,8 @@ impl EnvMap {
     /// Builds the sampling distribution: texel luminance times sin(theta) of the texel row,
     /// so that sampling is proportional to radiance per solid angle (pbrt-v3, section 14.2.4).
     pub fn new(image: Arc<Bitmap>, scale: f32, to_world: Mat3) -> Result<EnvMap, EnvMapError> {
-        let (w, h) = (image.width as usize, image.height as usize);
-        if w == 0 || h == 0 || image.texels.len() != w * h {
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        if w == 0 || h == 0 {
             return Err(EnvMapError::Image);
         }
         if !(scale.is_finite() && scale >= 0.0) {
@@ -124,7 +124,7 @@ impl EnvMap {
         // texels get two cells per texel on each axis, which follow the interpolant closer
         // (radiance over pdf at most 4x its mean in a cell, against 16x with one).
         let s = if w * h <= 1 << 20 { 2 } else { 1 };
-        let lum: Vec<f32> = image.texels.iter().map(|&t| luminance(t).max(0.0)).collect();
+        let lum: Vec<f32> = image.texels().map(|t| luminance(t).max(0.0)).collect();
         // The integral over sub-cell `k` of `s` of a texel, as weights of (previous, this,
         // next) texel: the interpolant is linear between texel centres.
         let kernel = |k: usize| -> [f32; 3] {
@@ -185,7 +185,7 @@ impl EnvMap {
     }
 
     fn lookup(&self, uv: Vec2) -> Rgb {
-        let (w, h) = (self.image.width as i64, self.image.height as i64);
+        let (w, h) = (self.image.width() as i64, self.image.height() as i64);
         let x = uv.x * w as f32 - 0.5;
         let y = (uv.y * h as f32 - 0.5).clamp(0.0, (h - 1) as f32);
         let (x0, y0) = (x.floor(), y.floor());
@@ -195,8 +195,9 @@ impl EnvMap {
         // Columns x0 and x0 + 1, wrapped (one division, and none inside the image).
         let xa = if (0..w).contains(&x0) { x0 } else { x0.rem_euclid(w) };
         let xb = if xa + 1 == w { 0 } else { xa + 1 };
-        let t = |x: i64, y: i64| self.image.texels[(y * w + x) as usize];
-        t(xa, y0).lerp(t(xb, y0), fx).lerp(t(xa, y1).lerp(t(xb, y1), fx), fy)
+        let i = |x: i64, y: i64| (y * w + x) as usize;
+        let [t00, t10, t01, t11] = self.image.get4([i(xa, y0), i(xb, y0), i(xa, y1), i(xb, y1)]);
+        t00.lerp(t10, fx).lerp(t01.lerp(t11, fx), fy)
     }
 
     /// Samples a direction proportionally to luminance (per solid angle).
@@ -224,7 +225,7 @@ impl EnvMap {
 
     /// Width and height of the image in texels.
     pub fn resolution(&self) -> (u32, u32) {
-        (self.image.width, self.image.height)
+        (self.image.width(), self.image.height())
     }
 
     /// The map-to-world rotation.
@@ -247,7 +248,7 @@ mod tests {
         let (w, h) = (64u32, 32u32);
         let sun = (20 * w + 40) as usize;
         let texels = (0..(w * h) as usize).map(|i| Rgb::splat(if i == sun { 1e4 } else { 1e-3 })).collect();
-        let map = EnvMap::new(Arc::new(Bitmap { width: w, height: h, texels }), 1.0, Mat3::IDENTITY).unwrap();
+        let map = EnvMap::new(Arc::new(Bitmap::new(w, h, texels)), 1.0, Mat3::IDENTITY).unwrap();
         // The power: the mean of radiance / pdf over the map's own samples (its expectation).
         let mut rng = Pcg32::new(3, 5);
         let n = 200_000;

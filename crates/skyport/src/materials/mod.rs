@@ -39,7 +39,7 @@ pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
 pub use principled::{eta_from_specular, Principled, PrincipledThin, SamplingRates, ThinSamplingRates};
 pub use shading::{LocalGeometry, Perturbation, ShadingMap, ShadingPoint};
-pub use texture::{Bitmap, Texture};
+pub use texture::{Bitmap, Encoding8, Texture};
 
 /// Index of a material in the scene's material list.
 pub type MaterialId = u32;
@@ -291,6 +291,18 @@ impl Material {
             s.wi = flip_z(s.wi);
         }
         Some(s)
+    }
+
+    /// Starts loading the albedo texels at `uv` into the cache (a hint: no effect on any
+    /// result), so that the miss of the lookups to come overlaps the work before them.
+    #[inline]
+    pub fn prefetch(&self, uv: Vec2) {
+        match &self.bsdf {
+            Bsdf::Diffuse(m) => m.reflectance.prefetch(uv),
+            Bsdf::Plastic(m) => m.diffuse_reflectance.prefetch(uv),
+            Bsdf::Principled(m) => m.base_color.prefetch(uv),
+            _ => {}
+        }
     }
 
     /// True when the material has a non-delta component, so that light sampling can help.

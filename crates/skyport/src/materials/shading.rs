@@ -196,7 +196,7 @@ mod tests {
         // h = 2u (texels 0, 0.5, 1, 1.5 across a 4 x 1 image), bump scale 0.5: dh/du = 0.5 *
         // 2 = 1 on the flat unit parameterisation, so n ∝ (-1, 0, 1).
         let texels = (0..4).map(|i| Rgb::splat(0.5 * i as f32)).collect();
-        let height = Texture::Bitmap(Arc::new(Bitmap { width: 4, height: 1, texels }));
+        let height = Texture::Bitmap(Arc::new(Bitmap::new(4, 1, texels)));
         let p = perturbation(ShadingMap::BumpMap { height, scale: 0.5 });
         let n = p.normal(Vec2::new(0.4, 0.5), &LocalGeometry::FLAT).normalize();
         assert!((n - Vec3::new(-1.0, 0.0, 1.0).normalize()).length() < 1e-5, "{n}");
