@@ -83,22 +83,24 @@ impl LocalRectangle {
         2.0 * (triple.atan2(d1) + triple.atan2(d2))
     }
 
-    /// Interior angles `γ0..γ3` at the corners `(x1,y0)`, `(x1,y1)`, `(x0,y1)`, `(x0,y0)`:
-    /// the angles between the planes through the viewpoint and consecutive edges, whose
-    /// normals are `(0, z0, -y0)`, `(-z0, 0, x1)`, `(0, -z0, y1)`, `(z0, 0, -x0)` (sec. 4).
-    /// Evaluated as `atan2(|n_a × n_b|, -n_a · n_b)` so angles near 0 and π stay accurate.
-    fn interior_angles(&self) -> [f32; 4] {
+    /// Interior angle `γ_corner` (0..4) at the corners `(x1,y0)`, `(x1,y1)`, `(x0,y1)`,
+    /// `(x0,y0)`: the angle between the planes through the viewpoint and consecutive edges,
+    /// whose normals are `(0, z0, -y0)`, `(-z0, 0, x1)`, `(0, -z0, y1)`, `(z0, 0, -x0)`
+    /// (sec. 4). Evaluated as `atan2(|n_a × n_b|, -n_a · n_b)` so angles near 0 and π stay
+    /// accurate. One at a time: sampling needs only `γ2` and `γ3` (each an `atan2`).
+    #[inline]
+    fn interior_angle(&self, corner: usize) -> f32 {
         let Self {
             x0, x1, y0, y1, z0, ..
         } = *self;
         let r = |x: f32, y: f32| (x * x + y * y + z0 * z0).sqrt();
         let z = z0.abs();
-        [
-            (z * r(x1, y0)).atan2(y0 * x1),
-            (z * r(x1, y1)).atan2(-x1 * y1),
-            (z * r(x0, y1)).atan2(x0 * y1),
-            (z * r(x0, y0)).atan2(-x0 * y0),
-        ]
+        match corner {
+            0 => (z * r(x1, y0)).atan2(y0 * x1),
+            1 => (z * r(x1, y1)).atan2(-x1 * y1),
+            2 => (z * r(x0, y1)).atan2(x0 * y1),
+            _ => (z * r(x0, y0)).atan2(-x0 * y0),
+        }
     }
 }
 
@@ -141,7 +143,7 @@ impl SphericalRectangle {
         if !(solid_angle > 0.0 && solid_angle.is_finite()) {
             return None;
         }
-        let [_, _, g2, g3] = local.interior_angles();
+        let (g2, g3) = (local.interior_angle(2), local.interior_angle(3));
         Some(Self {
             corner: rectangle.corner,
             axis_x: rectangle.axis_u,
@@ -235,7 +237,7 @@ mod tests {
             if rect.solid_angle() < MIN_WELL_CONDITIONED_SOLID_ANGLE {
                 continue;
             }
-            let [g0, g1, g2, g3] = rect.local.interior_angles();
+            let [g0, g1, g2, g3] = [0, 1, 2, 3].map(|c| rect.local.interior_angle(c));
             let relative =
                 ((g0 + g1 + g2 + g3 - TAU) - rect.solid_angle()).abs() / rect.solid_angle();
             worst = worst.max(relative);
