@@ -12,7 +12,7 @@ use super::dome_sampling::PointMixture;
 use super::DomeSampling;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::lights::{Dome, LightRef, LightSample};
+use crate::lights::{Dome, LightRef, LightSample, SampleRadiance};
 use crate::scene::Scene;
 use crate::Rgb;
 
@@ -49,7 +49,9 @@ pub(crate) fn sample_light(
                 Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
                 None => dome_sampling.sample(dome, si.p, n, u_extra, u)?,
             };
-            if !(s.pdf > 0.0) || s.radiance == Rgb::ZERO {
+            // A zero radiance known now saves the shadow ray; one in a map is read only once
+            // the shadow ray is free (SampleRadiance).
+            if !(s.pdf > 0.0) || s.radiance == SampleRadiance::Known(Rgb::ZERO) {
                 return None;
             }
             // The light is at infinity: the shadow ray goes on for ever.

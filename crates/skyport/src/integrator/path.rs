@@ -227,12 +227,13 @@ impl PathIntegrator {
                     if f != Rgb::ZERO {
                         counters.shadow_rays += 1;
                         if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
+                            let radiance = scene.lights.resolve(ls.radiance);
                             if ls.t_max == f32::INFINITY {
-                                recorder.dome_seen(si.p, class, ls.wi, ls.radiance, ls.pdf);
+                                recorder.dome_seen(si.p, class, ls.wi, radiance, ls.pdf);
                             }
                             let bsdf_pdf = material.pdf_at(&sp, wo, wi);
                             let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
-                            let c = beta * f * ls.radiance * (weight / ls.pdf);
+                            let c = beta * f * radiance * (weight / ls.pdf);
                             recorder.contribution(c);
                             l += c;
                         }

@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 use portal_sampling::distribution::Distribution1D;
 use portal_sampling::warp;
 
-use super::LightSample;
+use super::{LightSample, SampleRadiance};
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, Sphere, SurfaceInteraction, TriangleSoup};
 use crate::Rgb;
@@ -107,7 +107,7 @@ impl AreaLight {
         if !(len > 0.0) || span.dot(wi) <= 0.0 {
             return None;
         }
-        Some(LightSample { wi, radiance: self.radiance, pdf: s.pdf_area * dist2 / cos_light, shadow: Ray::new(origin, span / len), t_max: len * (1.0 - 1e-4) })
+        Some(LightSample { wi, radiance: SampleRadiance::Known(self.radiance), pdf: s.pdf_area * dist2 / cos_light, shadow: Ray::new(origin, span / len), t_max: len * (1.0 - 1e-4) })
     }
 
     /// Solid-angle pdf with which [`sample_li`](Self::sample_li) from `p` picks the point

@@ -20,8 +20,22 @@ pub struct DomeSample {
     pub direction: Vec3,
     /// Solid-angle pdf.
     pub pdf: f32,
-    /// Radiance arriving from that direction.
-    pub radiance: Rgb,
+    /// Radiance arriving from that direction, read with [`Dome::resolve`].
+    pub radiance: SampleRadiance,
+}
+
+/// The radiance of a dome sample, read only where it is needed: an environment map's texels
+/// are a cache miss, which next-event estimation need not pay for a sample whose shadow ray
+/// is blocked (most of them, inside a room).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SampleRadiance {
+    /// Known already (a constant dome).
+    Known(Rgb),
+    /// The environment map's radiance at its coordinates `uv` (where its own sampling
+    /// landed, so that no direction has to be converted back).
+    EnvMapAt(Vec2),
+    /// The dome's radiance in the sample's direction (what other techniques sampled).
+    Towards(Vec3),
 }
 
 /// An environment light at infinity.
@@ -55,13 +69,25 @@ impl Dome {
         }
     }
 
+    /// The radiance of a sample of this dome (see [`SampleRadiance`]).
+    #[inline]
+    pub fn resolve(&self, radiance: SampleRadiance) -> Rgb {
+        match (radiance, self) {
+            (SampleRadiance::Known(c), _) => c,
+            (SampleRadiance::EnvMapAt(uv), Dome::EnvMap(m)) => m.radiance_at(uv),
+            (SampleRadiance::Towards(d), _) => self.radiance(d),
+            // A map coordinate of a constant dome: only a mixed-up caller makes one.
+            (SampleRadiance::EnvMapAt(_), Dome::Constant { radiance }) => *radiance,
+        }
+    }
+
     /// Samples a direction with the dome's own strategy: uniform over the sphere for a
     /// constant dome, the image's luminance distribution for an env map.
     pub fn sample(&self, u: Vec2) -> Option<DomeSample> {
         match self {
             Dome::Constant { radiance } => {
                 let direction = warp::sample_uniform_sphere(u);
-                Some(DomeSample { direction, pdf: warp::uniform_sphere_pdf(), radiance: *radiance })
+                Some(DomeSample { direction, pdf: warp::uniform_sphere_pdf(), radiance: SampleRadiance::Known(*radiance) })
             }
             Dome::EnvMap(m) => m.sample(u),
         }
@@ -180,7 +206,12 @@ impl EnvMap {
 
     /// Radiance from world direction `d`, bilinearly interpolated (wrapping in u, clamped in v).
     pub fn radiance(&self, d: Vec3) -> Rgb {
-        let uv = Self::direction_to_uv(self.to_local * d);
+        self.radiance_at(Self::direction_to_uv(self.to_local * d))
+    }
+
+    /// Radiance at map coordinates `uv` (as [`EnvMap::radiance`] of their direction).
+    #[inline]
+    pub fn radiance_at(&self, uv: Vec2) -> Rgb {
         self.lookup(uv) * self.scale
     }
 
@@ -210,7 +241,7 @@ impl EnvMap {
         let direction = self.to_world * Self::uv_to_direction(uv);
         // d omega = 2 pi^2 sin(theta) du dv.
         let pdf = pdf_uv / (2.0 * PI * PI * sin_theta);
-        Some(DomeSample { direction, pdf, radiance: self.lookup(uv) * self.scale })
+        Some(DomeSample { direction, pdf, radiance: SampleRadiance::EnvMapAt(uv) })
     }
 
     /// Solid-angle pdf of [`EnvMap::sample`] producing world direction `d`.
@@ -251,8 +282,12 @@ mod tests {
         let map = EnvMap::new(Arc::new(Bitmap::new(w, h, texels)), 1.0, Mat3::IDENTITY).unwrap();
         // The power: the mean of radiance / pdf over the map's own samples (its expectation).
         let mut rng = Pcg32::new(3, 5);
+        let resolve = |r: SampleRadiance| match r {
+            SampleRadiance::EnvMapAt(uv) => map.radiance_at(uv),
+            other => panic!("an env map's own sample is read at its uv, not {other:?}"),
+        };
         let n = 200_000;
-        let power: f64 = (0..n).filter_map(|_| map.sample(rng.next_vec2())).map(|s| f64::from(s.radiance.x / s.pdf)).sum::<f64>() / n as f64;
+        let power: f64 = (0..n).filter_map(|_| map.sample(rng.next_vec2())).map(|s| f64::from(resolve(s.radiance).x / s.pdf)).sum::<f64>() / n as f64;
         // Directions over the sun's 5 x 5 texel neighbourhood and everywhere else.
         let mut worst = 0.0f64;
         for k in 0..400_000 {

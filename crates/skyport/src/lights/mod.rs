@@ -9,7 +9,7 @@ pub mod dome;
 use glam::Vec3;
 
 pub use area::AreaLight;
-pub use dome::Dome;
+pub use dome::{Dome, SampleRadiance};
 
 use crate::geometry::Ray;
 use crate::Rgb;
@@ -19,8 +19,9 @@ use crate::Rgb;
 pub struct LightSample {
     /// Unit direction from the shading point towards the light.
     pub wi: Vec3,
-    /// Radiance arriving along `wi` if nothing blocks it.
-    pub radiance: Rgb,
+    /// Radiance arriving along `wi` if nothing blocks it, read with [`Lights::resolve`]
+    /// once the shadow ray is free.
+    pub radiance: SampleRadiance,
     /// Solid-angle pdf (the light's own; the caller includes the light's selection).
     pub pdf: f32,
     /// The shadow ray.
@@ -62,6 +63,16 @@ impl Lights {
     #[inline]
     pub fn escaped(&self, d: Vec3) -> Option<Rgb> {
         self.dome.as_ref().map(|dome| dome.radiance(d))
+    }
+
+    /// The radiance of a light sample (see [`SampleRadiance`]).
+    #[inline]
+    pub fn resolve(&self, radiance: SampleRadiance) -> Rgb {
+        match (radiance, &self.dome) {
+            (SampleRadiance::Known(c), _) => c,
+            (r, Some(dome)) => dome.resolve(r),
+            (_, None) => Rgb::ZERO,
+        }
     }
 
     /// Probability that [`Lights::choose`] picks any given light.

@@ -23,7 +23,7 @@ use portal_sampling::{MaskedEnvError, PortalSet};
 
 use super::guiding::{Guide, GuideStats, GuidingError};
 use super::mixture_tuning::MixtureTuning;
-use crate::lights::dome::DomeSample;
+use crate::lights::dome::{DomeSample, SampleRadiance};
 use crate::lights::Dome;
 pub use portal::PortalPick;
 pub use technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
@@ -504,7 +504,7 @@ impl DomeSampling {
         let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
         let (direction, pdf) = self.sample_member(dome, point, chosen, u_rest, u)?;
         let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, point, direction, Some((chosen, pdf))) };
-        Some(DomeSample { direction, pdf, radiance: dome.radiance(direction) })
+        Some(DomeSample { direction, pdf, radiance: SampleRadiance::Towards(direction) })
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p` with normal `n`.
