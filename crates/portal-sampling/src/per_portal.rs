@@ -26,6 +26,21 @@ impl<T: Copy> PerPortal<T> {
         Self { len, inline, spilled }
     }
 
+    /// [`collect`](Self::collect) into `self`, in place: the values are large (a view of
+    /// every portal), and a renderer refills them at every shading point.
+    pub(crate) fn refill(&mut self, len: usize, mut value: impl FnMut(usize) -> Option<T>) {
+        self.len = len;
+        if len <= INLINE_PORTALS {
+            for (index, slot) in self.inline.iter_mut().take(len).enumerate() {
+                *slot = value(index);
+            }
+            self.spilled.clear();
+        } else {
+            self.spilled.clear();
+            self.spilled.extend((0..len).map(value));
+        }
+    }
+
     /// The values, one per portal.
     pub(crate) fn as_slice(&self) -> &[Option<T>] {
         if self.len <= INLINE_PORTALS {

@@ -52,24 +52,38 @@ impl PortalSet {
     /// once, then sampled and evaluated as often as needed (a renderer asks for the pdf of
     /// the same point's directions several times).
     pub fn at(&self, p: Vec3, strategy: PortalStrategy, selection: PortalSelection) -> PortalViews<'_> {
+        let mut views = PortalViews {
+            set: self,
+            strategy,
+            views: PerPortal::collect(0, |_| None),
+            total: 0.0,
+        };
+        self.refill(&mut views, p, strategy, selection);
+        views
+    }
+
+    /// [`at`](Self::at), written into `views` (a view of this set, of an earlier point) in
+    /// place: the views of every portal are hundreds of bytes, which building and moving a
+    /// new [`PortalViews`] per shading point would copy several times.
+    ///
+    /// # Panics
+    /// When `views` belongs to another set.
+    pub fn refill<'a>(&'a self, views: &mut PortalViews<'a>, p: Vec3, strategy: PortalStrategy, selection: PortalSelection) {
+        assert!(std::ptr::eq(views.set, self), "PortalSet::refill: the views belong to another set");
         let usable = match selection {
             PortalSelection::SolidAngleWeighted(weights) => weights.len() == self.portals.len(),
             _ => true,
         };
         let with_solid_angle =
             strategy == PortalStrategy::SolidAngle || selection != PortalSelection::Uniform;
-        let views = PerPortal::collect(if usable { self.portals.len() } else { 0 }, |index| {
+        views.views.refill(if usable { self.portals.len() } else { 0 }, |index| {
             let view = self.portals[index].view(p, with_solid_angle)?;
             let weight = selection_weight(selection, index, &view);
             (weight > 0.0).then_some((view, weight))
         });
-        let total: f32 = views.as_slice().iter().flatten().map(|(_, w)| w).sum();
-        PortalViews {
-            set: self,
-            strategy,
-            views,
-            total: if total > 0.0 && total.is_finite() { total } else { 0.0 },
-        }
+        let total: f32 = views.views.as_slice().iter().flatten().map(|(_, w)| w).sum();
+        views.strategy = strategy;
+        views.total = if total > 0.0 && total.is_finite() { total } else { 0.0 };
     }
 
     /// Probability of selecting portal `index` at `p` (the strategy does not matter).

@@ -204,3 +204,34 @@ fn nothing_to_sample() {
             .is_some());
     }
 }
+
+#[test]
+fn views_refilled_in_place_equal_fresh_ones() {
+    // A renderer refills one PortalViews per shading point: after a refill at another point
+    // (and another strategy), every sample and pdf equals that of views made there afresh,
+    // for a set held inline (4 portals) and one spilled to the heap (12).
+    let few = scene();
+    let many = PortalSet::new((0..12).map(|i| Portal::new(Vec3::new(-1.0 + 0.15 * i as f32, -1.0, -0.1 * i as f32), Vec3::X * 0.5, Vec3::Y * 2.0).unwrap()).collect());
+    let points = [SHADING_POINT, Vec3::new(-0.4, 0.3, 0.7), Vec3::new(0.0, 0.0, -5.0), Vec3::new(0.9, -0.2, 2.5)];
+    for set in [&few, &many] {
+        let mut views = set.at(points[0], PortalStrategy::Area, PortalSelection::Uniform);
+        for (k, &p) in points.iter().enumerate().skip(1) {
+            for strategy in STRATEGIES {
+                let selection = if k % 2 == 0 { PortalSelection::SolidAngle } else { PortalSelection::Uniform };
+                set.refill(&mut views, p, strategy, selection);
+                let fresh = set.at(p, strategy, selection);
+                assert_eq!(views.is_empty(), fresh.is_empty(), "{p}");
+                for i in 0..set.len() {
+                    assert_eq!(views.selection_probability(i), fresh.selection_probability(i), "{p} portal {i}");
+                }
+                for j in 0..64 {
+                    let u = Vec2::new((j as f32 + 0.5) / 64.0, ((j * 37) % 64) as f32 / 64.0);
+                    let (a, b) = (views.sample(u.x, u), fresh.sample(u.x, u));
+                    assert_eq!(a.map(|s| (s.direction, s.pdf)), b.map(|s| (s.direction, s.pdf)), "{p} {strategy:?}");
+                    let d = sample_uniform_sphere(u);
+                    assert_eq!(views.pdf(d), fresh.pdf(d));
+                }
+            }
+        }
+    }
+}

@@ -429,7 +429,7 @@ impl DomeSampling {
         let PointMixture { probabilities, views, dome_only } = point;
         *probabilities = [0.0; MAX_MIXTURE];
         for (i, (technique, weight)) in self.members.iter().enumerate() {
-            views[i] = technique.view(p, n);
+            technique.update_view(&mut views[i], p, n);
             if views[i].is_some() {
                 probabilities[i] = *weight;
             }

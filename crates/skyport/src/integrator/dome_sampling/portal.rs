@@ -101,6 +101,11 @@ impl DomeTechnique for PortalTechnique {
         Some(self.portals.at(p, self.strategy, self.selection())).filter(|views| !views.is_empty())
     }
 
+    fn refill_view<'a>(&'a self, view: &mut PortalViews<'a>, p: Vec3, _n: Vec3) -> bool {
+        self.portals.refill(view, p, self.strategy, self.selection());
+        !view.is_empty()
+    }
+
     fn sample(&self, view: &PortalViews<'_>, _dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
         view.sample(u_select, u).map(|s| (s.direction, s.pdf))
     }

@@ -65,6 +65,20 @@ pub trait DomeTechnique: Sized {
     /// point, no energy shows through them, nothing was learned there).
     fn view<'a>(&'a self, p: Vec3, n: Vec3) -> Option<Self::View<'a>>;
 
+    /// [`view`](Self::view) written over `view` (this technique's view of an earlier point),
+    /// false where the technique cannot sample at `p` (then `view` is left unspecified).
+    /// Techniques whose views are large refill them in place instead of building and moving
+    /// a new one per shading point.
+    fn refill_view<'a>(&'a self, view: &mut Self::View<'a>, p: Vec3, n: Vec3) -> bool {
+        match self.view(p, n) {
+            Some(v) => {
+                *view = v;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// A direction and this technique's own solid-angle pdf of it; `u_select` chooses among
     /// parts (portals), `u` warps within one.
     fn sample(&self, view: &Self::View<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)>;
@@ -144,6 +158,20 @@ macro_rules! dome_techniques {
 
             pub(crate) fn view(&self, p: Vec3, n: Vec3) -> Option<TechniqueView<'_>> {
                 match self { $( Technique::$kind(t) => t.view(p, n).map(TechniqueView::$kind), )* }
+            }
+
+            /// [`Technique::view`] written into `slot`, in place where it already holds this
+            /// technique's view (see [`DomeTechnique::refill_view`]).
+            pub(crate) fn update_view<'a>(&'a self, slot: &mut Option<TechniqueView<'a>>, p: Vec3, n: Vec3) {
+                let refilled = match (self, slot.as_mut()) {
+                    $( (Technique::$kind(t), Some(TechniqueView::$kind(v))) => Some(t.refill_view(v, p, n)), )*
+                    _ => None,
+                };
+                match refilled {
+                    Some(true) => {}
+                    Some(false) => *slot = None,
+                    None => *slot = self.view(p, n),
+                }
             }
 
             pub(crate) fn sample(&self, view: &TechniqueView<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {
