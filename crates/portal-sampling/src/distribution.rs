@@ -4,6 +4,7 @@
 //! CDFs are kept in `f64` so that, even for 1024×512 maps with a bright sun, every cell
 //! with positive weight keeps a CDF interval of positive width.
 
+use crate::cache::prefetch;
 use crate::float::{next_down, next_up, unit_interval, ONE_MINUS_EPSILON};
 use glam::Vec2;
 use std::fmt;
@@ -216,6 +217,17 @@ impl Distribution1D {
         }
     }
 
+    /// Starts loading the guide entries that sampling with `u` reads first into the cache
+    /// (a hint: no effect on any result), so that the miss overlaps the caller's work
+    /// before the sample.
+    #[inline]
+    pub fn prefetch(&self, u: f32) {
+        let n = self.len();
+        let j = ((f64::from(unit_interval(u)) * n as f64) as usize).min(n - 1);
+        prefetch(self.entries.as_ptr().wrapping_add(j));
+        prefetch(self.entries.as_ptr().wrapping_add(j + 1));
+    }
+
     /// Cell whose CDF interval contains `u` and `u`'s position inside that interval.
     /// Zero-probability cells have empty intervals and are never returned.
     #[inline]
@@ -336,6 +348,16 @@ impl Distribution2D {
         let (v, _, row) = self.marginal.sample_continuous(u.y)?;
         let (x, _, column) = self.rows[row].sample_continuous(u.x)?;
         Some((Vec2::new(x, v), self.density(row, column)))
+    }
+
+    /// Starts loading what [`sample`](Self::sample) with `u` reads from the row it picks
+    /// into the cache (a hint, as [`Distribution1D::prefetch`]); the marginal, one entry
+    /// per row, is small enough to stay cached.
+    #[inline]
+    pub fn prefetch(&self, u: Vec2) {
+        if let Some((row, _)) = self.marginal.find(u.y) {
+            self.rows[row].prefetch(u.x);
+        }
     }
 
     /// Density at `uv` (0 outside `[0, 1]^2`).

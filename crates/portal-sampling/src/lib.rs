@@ -16,6 +16,7 @@
 
 #![deny(missing_docs)]
 
+pub mod cache;
 pub mod chi2;
 pub mod distribution;
 mod float;

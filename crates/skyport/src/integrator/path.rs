@@ -198,6 +198,14 @@ impl PathIntegrator {
             }
             let material = &scene.materials[si.material as usize];
             material.prefetch(si.uv);
+            // Next-event estimation's random numbers, drawn whether or not they are used so
+            // that each path consumes its stream in the same pattern; drawn here so that the
+            // dome's sampling tables load while the vertex is shaded.
+            let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            let mask_seed = sampler.next_u64();
+            if let Some(dome) = &scene.lights.dome {
+                self.dome_sampling.prefetch(dome, u_light2);
+            }
             let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);
             let sp = shading_point(material, &si, &frame);
@@ -208,10 +216,7 @@ impl PathIntegrator {
             let class = orientation(n);
             let guide: Option<&DirectionalQuadtree> = self.guide.as_deref().filter(|_| guidable).and_then(|g| g.at(si.p, class));
 
-            // Next-event estimation. The random numbers are drawn whether or not they are
-            // used, so that each path consumes its stream in the same pattern.
-            let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
-            let mask_seed = sampler.next_u64();
+            // Next-event estimation.
             let mut kept = None;
             if material.has_smooth_component() {
                 if scene.lights.dome.is_some() {

@@ -93,6 +93,15 @@ impl Dome {
         }
     }
 
+    /// Starts loading what [`Dome::sample`] with `u` reads first into the cache (a hint: no
+    /// effect on any result), so that its misses overlap the caller's work before it.
+    #[inline]
+    pub fn prefetch_sample(&self, u: Vec2) {
+        if let Dome::EnvMap(m) = self {
+            m.distribution.prefetch(u);
+        }
+    }
+
     /// Solid-angle pdf of [`Dome::sample`] producing `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
         match self {

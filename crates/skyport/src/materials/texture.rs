@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, OnceLock, Weak};
 
 use glam::Vec2;
+use portal_sampling::cache::prefetch;
 
 use crate::spectrum::{luminance, srgb_to_linear};
 use crate::Rgb;
@@ -222,25 +223,18 @@ impl Bitmap {
     /// any result), so that the miss overlaps the work before the lookup.
     #[inline]
     pub fn prefetch(&self, uv: Vec2) {
-        #[cfg(target_arch = "x86_64")]
         if let Some(f) = self.footprint(uv) {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let at = |i: usize| -> *const i8 {
+            let at = |i: usize| -> *const u8 {
                 match &self.texels {
-                    Texels::Rgb(t) => t.as_ptr().wrapping_add(i) as *const i8,
-                    Texels::Grey(t) => t.as_ptr().wrapping_add(i) as *const i8,
-                    Texels::Rgb8(t, _) => t.as_ptr().wrapping_add(i) as *const i8,
-                    Texels::Grey8(t, _) => t.as_ptr().wrapping_add(i) as *const i8,
+                    Texels::Rgb(t) => t.as_ptr().wrapping_add(i).cast(),
+                    Texels::Grey(t) => t.as_ptr().wrapping_add(i).cast(),
+                    Texels::Rgb8(t, _) => t.as_ptr().wrapping_add(i).cast(),
+                    Texels::Grey8(t, _) => t.as_ptr().wrapping_add(i).cast(),
                 }
             };
-            // SAFETY: prefetching never faults, whatever the address.
-            unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(at(f.index[0]));
-                _mm_prefetch::<_MM_HINT_T0>(at(f.index[2]));
-            }
+            prefetch(at(f.index[0]));
+            prefetch(at(f.index[2]));
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = uv;
     }
 
     /// The uv gradient of the bilinear interpolant of the first channel at `uv`, as

@@ -18,6 +18,7 @@ use glam::{BVec4A, Vec3, Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
 use obvhs::triangle::Triangle as BvhTriangle;
 use obvhs::BvhBuildParams;
+use portal_sampling::cache::prefetch;
 
 use super::{Accel, AccelError, HitFilter, TriangleHit};
 use crate::geometry::triangle::WatertightRay;
@@ -338,22 +339,17 @@ impl WideBvh {
     /// the misses of the entered siblings overlap instead of being paid one after another.
     #[inline(always)]
     fn prefetch<const W: usize>(&self, nodes: &[Node<W>], code: u32) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let (ptr, bytes) = if code & LEAF_BIT != 0 {
-                let first = ((code & !LEAF_BIT) >> 4) as usize;
-                let count = (code & 15) as usize;
-                (self.blocks.as_ptr().wrapping_add(first) as *const i8, count * std::mem::size_of::<TriangleBlock>())
-            } else {
-                (nodes.as_ptr().wrapping_add(code as usize) as *const i8, std::mem::size_of::<Node<W>>())
-            };
-            let mut off = 0;
-            while off < bytes.min(256) {
-                // SAFETY: prefetching never faults, whatever the address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(off)) };
-                off += 64;
-            }
+        let (ptr, bytes): (*const u8, usize) = if code & LEAF_BIT != 0 {
+            let first = ((code & !LEAF_BIT) >> 4) as usize;
+            let count = (code & 15) as usize;
+            (self.blocks.as_ptr().wrapping_add(first).cast(), count * std::mem::size_of::<TriangleBlock>())
+        } else {
+            (nodes.as_ptr().wrapping_add(code as usize).cast(), std::mem::size_of::<Node<W>>())
+        };
+        let mut off = 0;
+        while off < bytes.min(256) {
+            prefetch(ptr.wrapping_add(off));
+            off += 64;
         }
     }
 

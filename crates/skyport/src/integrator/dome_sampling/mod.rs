@@ -481,6 +481,16 @@ impl DomeSampling {
         self.sample_at(dome, &self.at(p, n), u_select, u)
     }
 
+    /// Starts loading what the dome's own sampling with `u` reads first into the cache (a
+    /// hint: no effect on any result), where this strategy may use it.
+    #[inline]
+    pub(crate) fn prefetch(&self, dome: &Dome, u: Vec2) {
+        if self.members.is_empty() || self.members.iter().any(|(t, _)| matches!(t, Technique::Dome(_))) {
+            dome.prefetch_sample(u);
+        }
+    }
+
+
     /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
     pub(crate) fn sample_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
         if point.dome_only {
