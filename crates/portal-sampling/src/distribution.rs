@@ -228,6 +228,17 @@ impl Distribution1D {
         prefetch(self.entries.as_ptr().wrapping_add(j + 1));
     }
 
+    /// The second step of [`prefetch`](Self::prefetch), once the guide entries have
+    /// arrived: starts loading the CDF entries that the search for `u` reads after them.
+    #[inline]
+    pub fn prefetch_cells(&self, u: f32) {
+        let n = self.len();
+        let j = ((f64::from(unit_interval(u)) * n as f64) as usize).min(n - 1);
+        let (lo, hi) = (self.entries[j].guide as usize, self.entries[j + 1].guide as usize);
+        prefetch(self.entries.as_ptr().wrapping_add(lo));
+        prefetch(self.entries.as_ptr().wrapping_add(hi + 1));
+    }
+
     /// Cell whose CDF interval contains `u` and `u`'s position inside that interval.
     /// Zero-probability cells have empty intervals and are never returned.
     #[inline]
@@ -357,6 +368,15 @@ impl Distribution2D {
     pub fn prefetch(&self, u: Vec2) {
         if let Some((row, _)) = self.marginal.find(u.y) {
             self.rows[row].prefetch(u.x);
+        }
+    }
+
+    /// The second step of [`prefetch`](Self::prefetch), once its loads have arrived (as
+    /// [`Distribution1D::prefetch_cells`]).
+    #[inline]
+    pub fn prefetch_cells(&self, u: Vec2) {
+        if let Some((row, _)) = self.marginal.find(u.y) {
+            self.rows[row].prefetch_cells(u.x);
         }
     }
 

@@ -163,6 +163,16 @@ impl PathIntegrator {
         loop {
             counters.rays += 1;
             let show_emitters = depth > 0 || !self.hide_emitters;
+            // Next-event estimation's random numbers for the vertex this ray finds, drawn
+            // whether or not they are used so that each path consumes its stream in the same
+            // pattern, and before the ray is traced so that the dome's sampling tables load
+            // during the traversal.
+            let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            let mask_seed = sampler.next_u64();
+            let dome = scene.lights.dome.as_ref().filter(|_| depth + 1 < max_depth);
+            if let Some(dome) = dome {
+                self.dome_sampling.prefetch(dome, u_light2);
+            }
             let Some(si) = scene.intersect(&ray, f32::INFINITY, sampler.next_u64()) else {
                 if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
@@ -198,13 +208,8 @@ impl PathIntegrator {
             }
             let material = &scene.materials[si.material as usize];
             material.prefetch(si.uv);
-            // Next-event estimation's random numbers, drawn whether or not they are used so
-            // that each path consumes its stream in the same pattern; drawn here so that the
-            // dome's sampling tables load while the vertex is shaded.
-            let (u_light, u_light_extra, u_light2) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
-            let mask_seed = sampler.next_u64();
-            if let Some(dome) = &scene.lights.dome {
-                self.dome_sampling.prefetch(dome, u_light2);
+            if let Some(dome) = dome {
+                self.dome_sampling.prefetch_cells(dome, u_light2);
             }
             let frame = si.shading_frame();
             let wo = frame.to_local(wo_world);

@@ -102,6 +102,15 @@ impl Dome {
         }
     }
 
+    /// The second step of [`prefetch_sample`](Self::prefetch_sample), once its loads have
+    /// arrived.
+    #[inline]
+    pub fn prefetch_sample_cells(&self, u: Vec2) {
+        if let Dome::EnvMap(m) = self {
+            m.distribution.prefetch_cells(u);
+        }
+    }
+
     /// Solid-angle pdf of [`Dome::sample`] producing `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
         match self {

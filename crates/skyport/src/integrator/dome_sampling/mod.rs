@@ -485,9 +485,23 @@ impl DomeSampling {
     /// hint: no effect on any result), where this strategy may use it.
     #[inline]
     pub(crate) fn prefetch(&self, dome: &Dome, u: Vec2) {
-        if self.members.is_empty() || self.members.iter().any(|(t, _)| matches!(t, Technique::Dome(_))) {
+        if self.uses_dome_sampling() {
             dome.prefetch_sample(u);
         }
+    }
+
+    /// The second step of [`prefetch`](Self::prefetch), once its loads have arrived.
+    #[inline]
+    pub(crate) fn prefetch_cells(&self, dome: &Dome, u: Vec2) {
+        if self.uses_dome_sampling() {
+            dome.prefetch_sample_cells(u);
+        }
+    }
+
+    /// Whether the dome's own sampling is one of this strategy's techniques.
+    #[inline]
+    fn uses_dome_sampling(&self) -> bool {
+        self.members.is_empty() || self.members.iter().any(|(t, _)| matches!(t, Technique::Dome(_)))
     }
 
 
