@@ -244,3 +244,29 @@ fn environment_map_cells_stay_reachable() {
     }
     assert_eq!(unreachable, 0);
 }
+
+/// The cache hints take any `u` (NaN, negative, 1 and above, a zero table) without
+/// panicking, and sampling after them gives what it gave before.
+#[test]
+fn prefetch_hints_take_any_input_and_change_nothing() {
+    let odd = [f32::NAN, -1.0, -0.0, 0.0, 0.5, 0.999_999_9, 1.0, 2.0, f32::INFINITY, f32::NEG_INFINITY];
+    let d1 = Distribution1D::new(&VALUES_1D).unwrap();
+    let zero1 = Distribution1D::new(&[0.0; 4]).unwrap();
+    let d2 = Distribution2D::new(&map_2d(), 16, 8).unwrap();
+    let zero2 = Distribution2D::new(&[0.0; 6], 3, 2).unwrap();
+    let before: Vec<_> = uniform_points(64, 11).map(|u| (d1.sample_continuous(u.x), d2.sample(u))).collect();
+    for &a in &odd {
+        d1.prefetch(a);
+        d1.prefetch_cells(a);
+        zero1.prefetch(a);
+        zero1.prefetch_cells(a);
+        for &b in &odd {
+            d2.prefetch(Vec2::new(a, b));
+            d2.prefetch_cells(Vec2::new(a, b));
+            zero2.prefetch(Vec2::new(a, b));
+            zero2.prefetch_cells(Vec2::new(a, b));
+        }
+    }
+    let after: Vec<_> = uniform_points(64, 11).map(|u| (d1.sample_continuous(u.x), d2.sample(u))).collect();
+    assert_eq!(before, after);
+}
