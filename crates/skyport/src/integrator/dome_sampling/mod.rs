@@ -504,7 +504,6 @@ impl DomeSampling {
         self.members.is_empty() || self.members.iter().any(|(t, _)| matches!(t, Technique::Dome(_)))
     }
 
-
     /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
     pub(crate) fn sample_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
         if point.dome_only {
