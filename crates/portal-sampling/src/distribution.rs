@@ -208,8 +208,7 @@ impl Distribution1D {
     #[inline]
     fn cell_of_u(&self, u: f64) -> usize {
         let n = self.len();
-        let j = ((u * n as f64) as usize).min(n - 1);
-        let (lo, hi) = (self.entries[j].guide as usize, self.entries[j + 1].guide as usize);
+        let (lo, hi) = self.guide_cells(u);
         if self.cdf(lo) <= u && u < self.cdf(hi + 1) {
             lo + self.entries[lo + 1..=hi].partition_point(|e| e.cdf <= u)
         } else {
@@ -217,13 +216,26 @@ impl Distribution1D {
         }
     }
 
+    /// The guide slot of `u ∈ [0, 1)`: its cell lies between the cells that entries `j`
+    /// and `j + 1` guide to.
+    #[inline]
+    fn guide_slot(&self, u: f64) -> usize {
+        ((u * self.len() as f64) as usize).min(self.len() - 1)
+    }
+
+    /// The first and last cell that the search for `u ∈ [0, 1)` considers.
+    #[inline]
+    fn guide_cells(&self, u: f64) -> (usize, usize) {
+        let j = self.guide_slot(u);
+        (self.entries[j].guide as usize, self.entries[j + 1].guide as usize)
+    }
+
     /// Starts loading the guide entries that sampling with `u` reads first into the cache
     /// (a hint: no effect on any result), so that the miss overlaps the caller's work
     /// before the sample.
     #[inline]
     pub fn prefetch(&self, u: f32) {
-        let n = self.len();
-        let j = ((f64::from(unit_interval(u)) * n as f64) as usize).min(n - 1);
+        let j = self.guide_slot(f64::from(unit_interval(u)));
         prefetch(self.entries.as_ptr().wrapping_add(j));
         prefetch(self.entries.as_ptr().wrapping_add(j + 1));
     }
@@ -232,9 +244,7 @@ impl Distribution1D {
     /// arrived: starts loading the CDF entries that the search for `u` reads after them.
     #[inline]
     pub fn prefetch_cells(&self, u: f32) {
-        let n = self.len();
-        let j = ((f64::from(unit_interval(u)) * n as f64) as usize).min(n - 1);
-        let (lo, hi) = (self.entries[j].guide as usize, self.entries[j + 1].guide as usize);
+        let (lo, hi) = self.guide_cells(f64::from(unit_interval(u)));
         prefetch(self.entries.as_ptr().wrapping_add(lo));
         prefetch(self.entries.as_ptr().wrapping_add(hi + 1));
     }
