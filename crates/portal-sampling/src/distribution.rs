@@ -348,6 +348,16 @@ impl Distribution2D {
         })
     }
 
+    /// The distribution over rows (the marginal of `v`).
+    pub fn marginal(&self) -> &Distribution1D {
+        &self.marginal
+    }
+
+    /// The distribution within row `y` (over `u`, given the row).
+    pub fn row(&self, y: usize) -> Option<&Distribution1D> {
+        self.rows.get(y)
+    }
+
     /// Number of columns.
     pub fn width(&self) -> usize {
         self.rows[0].len()

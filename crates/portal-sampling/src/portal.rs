@@ -17,7 +17,7 @@ const FACING_EPSILON_RELATIVE: f32 = 1e-5;
 /// (the largest excess seen over 1.4M samples of the tests' views was 0.43 units). The
 /// slack widens the support by that error: ~1e-4 of the area for typical views, ~1e-3
 /// for a view 0.1° above the plane.
-const INTERSECT_SLACK_ULPS: f32 = 1.0;
+pub const INTERSECT_SLACK_ULPS: f32 = 1.0;
 
 /// Why a portal could not be built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -198,6 +198,27 @@ impl Portal {
     /// Area of the rectangle.
     pub fn area(&self) -> f32 {
         self.area
+    }
+
+    /// Unit vector along `edge_u`.
+    pub fn axis_u(&self) -> Vec3 {
+        self.axis_u
+    }
+
+    /// Unit vector along the (made perpendicular) `edge_v`.
+    pub fn axis_v(&self) -> Vec3 {
+        self.axis_v
+    }
+
+    /// Lengths of the two edges.
+    pub fn lengths(&self) -> Vec2 {
+        Vec2::new(self.length_u, self.length_v)
+    }
+
+    /// Least height above the plane at which a point faces the portal (1e-5 of the
+    /// longer edge): what [`faces`](Self::faces) compares with.
+    pub fn facing_epsilon(&self) -> f32 {
+        self.facing_epsilon
     }
 
     /// Unit normal, pointing into the room.

@@ -89,6 +89,14 @@ const fn byte_tables(matrix: &[u32; 32]) -> [[u32; 256]; 4] {
 /// [`byte_tables`] of dimensions 1 ..= 3 (12 KiB, built at compile time).
 static TABLES: [[[u32; 256]; 4]; SOBOL_DIMENSIONS - 1] = [byte_tables(&MATRICES[0]), byte_tables(&MATRICES[1]), byte_tables(&MATRICES[2])];
 
+/// The generator matrix of Sobol dimension `dim` (1 ..= 3; dimension 0 is the bit
+/// reversal): column `bit` is what bit `bit` of the index XORs in, so that
+/// [`sobol_u32`] is the XOR of the columns of the index's set bits. For a port of the
+/// sequence to another processor (a GPU shader).
+pub fn generator_matrix(dim: usize) -> Option<[u32; 32]> {
+    (1..SOBOL_DIMENSIONS).contains(&dim).then(|| MATRICES[dim - 1])
+}
+
 /// Point `index` of Sobol dimension `dim` as a 32-bit fixed-point number (value `/ 2^32`).
 /// `dim` must be below [`SOBOL_DIMENSIONS`]; larger ones are taken modulo it.
 #[inline]

@@ -16,6 +16,20 @@ pub enum CameraError {
     Transform,
 }
 
+/// The numbers [`Camera::generate_ray`] works from, for a renderer that generates the same
+/// rays elsewhere (a GPU): the ray through film position `(x, y)` (pixels) has direction
+/// `to_world * ((1 - 2x / w) tan_half.x, (1 - 2y / h) tan_half.y, 1)`, normalised, from
+/// `to_world`'s origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pinhole {
+    /// Camera to world.
+    pub to_world: Mat4,
+    /// Tangents of the half fields of view along x and y.
+    pub tan_half: Vec2,
+    /// Film width and height in pixels (`w`, `h`).
+    pub film_size: Vec2,
+}
+
 /// A pinhole camera generating primary rays for continuous positions on the full image.
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -72,7 +86,12 @@ impl Camera {
         Ray::new(self.origin, d)
     }
 
-    /// Camera position.
+    /// What [`generate_ray`](Self::generate_ray) computes rays from.
+    pub fn pinhole(&self) -> Pinhole {
+        Pinhole { to_world: self.to_world, tan_half: Vec2::new(self.tan_half_x, self.tan_half_y), film_size: Vec2::new(self.width, self.height) }
+    }
+
+    /// The camera's position.
     pub fn origin(&self) -> Vec3 {
         self.origin
     }

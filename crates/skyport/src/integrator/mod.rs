@@ -9,6 +9,6 @@ pub mod mixture_tuning;
 pub mod path;
 pub mod setup;
 
-pub use dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, TechniqueKind, TechniqueWeights};
+pub use dome_sampling::{portal_radiance_weights, DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, TechniqueKind, TechniqueWeights};
 pub use path::{PathCounters, PathIntegrator};
 pub use setup::{setup, IntegratorOptions};

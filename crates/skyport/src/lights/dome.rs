@@ -272,6 +272,23 @@ impl EnvMap {
         self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta)
     }
 
+    /// The image (row 0 at the top: +Y of map space), before [`scale`](Self::scale).
+    pub fn image(&self) -> &Bitmap {
+        &self.image
+    }
+
+    /// The factor the texels are multiplied by.
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
+    /// The distribution over map coordinates that [`sample`](Self::sample) draws from:
+    /// cells of the bilinearly interpolated luminance times `sin theta` (see
+    /// [`new`](Self::new)), possibly finer than the texels.
+    pub fn distribution(&self) -> &Distribution2D {
+        &self.distribution
+    }
+
     /// Width and height of the image in texels.
     pub fn resolution(&self) -> (u32, u32) {
         (self.image.width(), self.image.height())

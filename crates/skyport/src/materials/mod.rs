@@ -39,7 +39,7 @@ pub use ior::{conductor_ior, dielectric_ior};
 pub use plastic::Plastic;
 pub use principled::{eta_from_specular, Principled, PrincipledThin, SamplingRates, ThinSamplingRates};
 pub use shading::{LocalGeometry, Perturbation, ShadingMap, ShadingPoint};
-pub use texture::{Bitmap, Encoding8, Texture};
+pub use texture::{Bitmap, BitmapStorage, Encoding8, Texture};
 
 /// Index of a material in the scene's material list.
 pub type MaterialId = u32;

@@ -46,6 +46,19 @@ enum Texels {
     Grey8(Vec<u8>, &'static [f32; 256]),
 }
 
+/// The texels of a [`Bitmap`] as it stores them, row-major from the top row.
+#[derive(Clone, Copy, Debug)]
+pub enum BitmapStorage<'a> {
+    /// Linear RGB floats.
+    Rgb(&'a [Rgb]),
+    /// One linear float per texel, the same in R, G and B.
+    Grey(&'a [f32]),
+    /// 8-bit codes `[r, g, b, 0]` and the table that decodes a code to linear.
+    Rgb8(&'a [[u8; 4]], &'static [f32; 256]),
+    /// One 8-bit code per texel (R = G = B) and its table.
+    Grey8(&'a [u8], &'static [f32; 256]),
+}
+
 /// A decoded image in linear RGB, row 0 at the top.
 #[derive(Clone, Debug)]
 pub struct Bitmap {
@@ -91,6 +104,16 @@ impl Bitmap {
             Texels::Rgb8(texels.into_iter().map(|[r, g, b, _]| [r, g, b, 0]).collect(), table)
         };
         Self { width, height, texels }
+    }
+
+    /// How the texels are stored, for a renderer that copies them elsewhere (a GPU).
+    pub fn storage(&self) -> BitmapStorage<'_> {
+        match &self.texels {
+            Texels::Rgb(t) => BitmapStorage::Rgb(t),
+            Texels::Grey(t) => BitmapStorage::Grey(t),
+            Texels::Rgb8(t, table) => BitmapStorage::Rgb8(t, table),
+            Texels::Grey8(t, table) => BitmapStorage::Grey8(t, table),
+        }
     }
 
     /// Width in texels.

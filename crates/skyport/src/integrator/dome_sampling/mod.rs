@@ -25,7 +25,7 @@ use super::guiding::{Guide, GuideStats, GuidingError};
 use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::{DomeSample, SampleRadiance};
 use crate::lights::Dome;
-pub use portal::PortalPick;
+pub use portal::{portal_radiance_weights, PortalPick};
 pub use technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
 use technique::{Technique, TechniqueView};
 
@@ -390,6 +390,11 @@ impl DomeSampling {
     /// The portals.
     pub fn portals(&self) -> &PortalSet {
         &self.portals
+    }
+
+    /// How the portal techniques pick a portal among those facing a point.
+    pub fn portal_pick(&self) -> PortalPick {
+        self.pick
     }
 
     /// The technique probabilities (before a shading point's unavailable ones are left out).

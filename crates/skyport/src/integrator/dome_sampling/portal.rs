@@ -89,8 +89,7 @@ impl DomeTechnique for PortalTechnique {
             _ => PortalStrategy::SolidAngle,
         };
         let radiance_weights = if context.pick == PortalPick::SolidAngleRadiance {
-            let normals: Vec<Vec3> = context.portals.portals().iter().map(|p| p.normal()).collect();
-            mean_luminance_outside(context.dome, &normals)
+            portal_radiance_weights(context.dome, context.portals)
         } else {
             Vec::new()
         };
@@ -113,6 +112,13 @@ impl DomeTechnique for PortalTechnique {
     fn pdf(&self, view: &PortalViews<'_>, _dome: &Dome, d: Vec3) -> f32 {
         view.pdf(d)
     }
+}
+
+/// The weights of [`PortalPick::SolidAngleRadiance`], one per portal: the mean dome
+/// luminance over the directions that leave the room through the portal's plane.
+pub fn portal_radiance_weights(dome: &Dome, portals: &PortalSet) -> Vec<f32> {
+    let normals: Vec<Vec3> = portals.portals().iter().map(|p| p.normal()).collect();
+    mean_luminance_outside(dome, &normals)
 }
 
 /// Per portal normal `n` (inward): mean luminance of the dome over the hemisphere of
