@@ -1,0 +1,150 @@
+//! The GPU image agrees with the CPU image of the same scene and settings within their
+//! standard errors (independent seeds): the image mean, and the mean of every block of
+//! pixels, for every dome strategy the backend supports, with no non-finite pixel.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use skyport::film::{AccumulationImage, Image};
+use skyport::integrator::DomeStrategy;
+use skyport::render::{render_samples, NoProgress};
+use skyport::sampler::SamplerKind;
+use skyport::scene::Scene;
+use skyport_gpu::{Gpu, GpuRenderer, GpuScene};
+
+/// Block side in pixels.
+const BLOCK: u32 = 8;
+
+/// z-scores of the difference of two independent estimates, per block of pixels and
+/// channel: (mean a - mean b) / sqrt(var a + var b).
+fn block_z(a: &Image, b: &Image) -> Vec<f64> {
+    let mut z = Vec::new();
+    for by in 0..a.height / BLOCK {
+        for bx in 0..a.width / BLOCK {
+            for c in 0..3 {
+                let (mut ma, mut mb, mut va, mut vb) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+                for y in by * BLOCK..(by + 1) * BLOCK {
+                    for x in bx * BLOCK..(bx + 1) * BLOCK {
+                        let i = (y * a.width + x) as usize;
+                        ma += a.pixels[i][c] as f64;
+                        mb += b.pixels[i][c] as f64;
+                        va += a.variance[i][c] as f64;
+                        vb += b.variance[i][c] as f64;
+                    }
+                }
+                let n = (BLOCK * BLOCK) as f64;
+                let sd = ((va + vb) / (n * n)).sqrt();
+                if sd > 0.0 {
+                    z.push((ma - mb) / n / sd);
+                }
+            }
+        }
+    }
+    z
+}
+
+fn cpu_image(scene: &Scene, strategy: DomeStrategy, sampler: SamplerKind, spp: u32, seed: u64) -> Image {
+    let settings = common::settings(scene, strategy, sampler, seed);
+    let (w, h) = skyport::render::image_size(scene);
+    let mut acc = AccumulationImage::new(w, h);
+    render_samples(scene, &settings, 0..spp, &mut acc, &AtomicBool::new(false), &NoProgress).unwrap();
+    acc.to_image()
+}
+
+fn gpu_image(gpu: &Gpu, scene: &Scene, strategy: DomeStrategy, sampler: SamplerKind, spp: u32, seed: u64) -> Image {
+    let settings = common::settings(scene, strategy, sampler, seed);
+    let uploaded = GpuScene::new(gpu, scene, &settings.integrator.dome_sampling).unwrap();
+    let mut renderer = GpuRenderer::new(gpu, &uploaded, &settings).unwrap();
+    let (w, h) = skyport::render::image_size(scene);
+    let mut acc = AccumulationImage::new(w, h);
+    let stats = renderer.render_samples(0..spp, &mut acc).unwrap();
+    assert_eq!(stats.dropped_samples, 0, "{}: non-finite samples", strategy.name());
+    acc.to_image()
+}
+
+/// Asserts that the two images agree: the image means within 4 standard errors, and at
+/// most 1% of the blocks (+1) beyond 4 (a normal z exceeds 4 with probability 6e-5).
+fn assert_agree(name: &str, cpu: &Image, gpu: &Image) {
+    assert!(gpu.pixels.iter().all(|p| p.is_finite()), "{name}: non-finite pixel");
+    let se = (cpu.mean_standard_error().powi(2) + gpu.mean_standard_error().powi(2)).sqrt();
+    let z_mean = (gpu.mean() - cpu.mean()) / se;
+    let z = block_z(cpu, gpu);
+    let outliers = z.iter().filter(|z| z.abs() > 4.0).count();
+    let chi2 = z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64;
+    eprintln!(
+        "{name}: mean cpu {:.5} gpu {:.5} (z {z_mean:.2}), blocks {} with |z| > 4: {outliers}, mean z^2 {chi2:.3}",
+        cpu.mean(),
+        gpu.mean(),
+        z.len()
+    );
+    assert!(z_mean.abs() < 4.0, "{name}: image means differ by {z_mean:.2} standard errors");
+    assert!(outliers <= z.len() / 100 + 1, "{name}: {outliers} of {} blocks differ by more than 4 standard errors", z.len());
+}
+
+const STRATEGIES: [DomeStrategy; 4] = [DomeStrategy::DOME, DomeStrategy::PORTAL_AREA, DomeStrategy::PORTAL_SOLID_ANGLE, DomeStrategy::Mix];
+
+/// Independent samples, so that the per-pixel variances the z-scores use are unbiased (a
+/// Sobol render's sample variance overstates its error).
+fn check_scene(name: &str, scene: &Scene, spp: u32) {
+    let gpu = common::gpu();
+    for strategy in STRATEGIES {
+        let cpu = cpu_image(scene, strategy, SamplerKind::Independent, spp, 1);
+        let gpu_img = gpu_image(&gpu, scene, strategy, SamplerKind::Independent, spp, 2);
+        assert_agree(&format!("{name}, {}", strategy.name()), &cpu, &gpu_img);
+    }
+}
+
+#[test]
+fn demo_room_gpu_image_agrees_with_the_cpu_for_every_supported_strategy() {
+    check_scene("demo room", &common::demo(64, 48), 64);
+}
+
+#[test]
+#[ignore = "needs ../shared/scenes"]
+fn box_room_gpu_image_agrees_with_the_cpu_for_every_supported_strategy() {
+    check_scene("box-room", &common::shared("box-room/scene-with-portals.xml", 64, 48), 64);
+}
+
+#[test]
+fn demo_room_under_a_sky_with_a_sun_gpu_image_agrees_with_the_cpu() {
+    let mut desc = skyport::demo::demo_scene(64, 48);
+    desc.dome = Some(common::sky());
+    let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
+    check_scene("demo room under a sky with a sun", &scene, 64);
+}
+
+#[test]
+fn sobol_gpu_image_agrees_with_the_cpu() {
+    let gpu = common::gpu();
+    let scene = common::demo(64, 48);
+    let strategy = DomeStrategy::PORTAL_SOLID_ANGLE;
+    let cpu = cpu_image(&scene, strategy, SamplerKind::Sobol, 64, 1);
+    let gpu_img = gpu_image(&gpu, &scene, strategy, SamplerKind::Sobol, 64, 2);
+    assert_agree("demo room, sobol, portal-solid-angle", &cpu, &gpu_img);
+}
+
+#[test]
+fn tiles_and_passes_give_the_same_image_bit_for_bit() {
+    let gpu = common::gpu();
+    let scene = common::demo(40, 30);
+    let settings = common::settings(&scene, DomeStrategy::PORTAL_SOLID_ANGLE, SamplerKind::Sobol, 3);
+    let uploaded = GpuScene::new(&gpu, &scene, &settings.integrator.dome_sampling).unwrap();
+    let render = |tile: Option<u32>, passes: Vec<std::ops::Range<u32>>| {
+        let mut renderer = GpuRenderer::new(&gpu, &uploaded, &settings).unwrap();
+        if let Some(t) = tile {
+            renderer.set_tile_size(t);
+        }
+        let mut acc = AccumulationImage::new(40, 30);
+        for p in passes {
+            renderer.render_samples(p, &mut acc).unwrap();
+        }
+        acc
+    };
+    let whole = render(None, vec![0..8]);
+    let tiled = render(Some(173), vec![0..8]);
+    let passes = render(None, vec![0..3, 3..8]);
+    assert!(whole.pixels.iter().zip(&tiled.pixels).all(|(a, b)| a.sums() == b.sums()), "tiles change the image");
+    assert!(whole.pixels.iter().zip(&passes.pixels).all(|(a, b)| a.sums() == b.sums()), "passes change the image");
+    assert!(whole.to_image().mean() > 0.0);
+}
