@@ -24,6 +24,7 @@
 //! (about half a second each), a checkpoint whenever the interval has passed, and a stop
 //! after the rows in flight when interrupted.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -174,6 +175,27 @@ pub struct Outcome {
     pub checkpoints: u32,
 }
 
+/// What renders the samples of a chunk: the CPU, or the GPU backend (`--backend gpu`).
+pub trait Backend {
+    /// Adds to every pixel of `acc` its samples after those it holds, up to `samples.end`
+    /// (each pixel from `samples.start + held`), as `skyport::render::render_samples`.
+    fn render(&mut self, samples: Range<u32>, acc: &mut AccumulationImage, cancel: &AtomicBool, progress: &dyn Progress) -> Result<RenderStats>;
+}
+
+/// The CPU renderer (`skyport::render::render_samples`).
+pub struct CpuBackend<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// How it is rendered.
+    pub settings: &'a RenderSettings,
+}
+
+impl Backend for CpuBackend<'_> {
+    fn render(&mut self, samples: Range<u32>, acc: &mut AccumulationImage, cancel: &AtomicBool, progress: &dyn Progress) -> Result<RenderStats> {
+        Ok(render_samples(self.scene, self.settings, samples, acc, cancel, progress)?)
+    }
+}
+
 /// Longest a chunk of passes is meant to take: the granularity of checkpoints and of the
 /// progress bar (an interruption stops sooner, after the rows in flight).
 const CHUNK_TIME: Duration = Duration::from_millis(500);
@@ -182,8 +204,7 @@ const CHUNK_TIME: Duration = Duration::from_millis(500);
 /// pixel's samples in index order, so the image does not depend on the chunking), saving
 /// checkpoints as planned, until done, out of time, or interrupted.
 pub fn render_checkpointed<'p>(
-    scene: &Scene,
-    settings: &RenderSettings,
+    backend: &mut dyn Backend,
     state: &mut State,
     plan: &Plan,
     progress: &dyn Fn(u32) -> Box<dyn Progress + 'p>,
@@ -200,7 +221,7 @@ pub fn render_checkpointed<'p>(
         // Pixels ahead of the others (an interrupted chunk) are caught up with first.
         let end = (done + n).max(state.acc.sample_counts().1);
         let bar = progress(end - done);
-        let s = render_samples(scene, settings, plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())?;
+        let s = backend.render(plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())?;
         add_stats(&mut stats, &s, passes == 0);
         passes += end - done;
         done = state.acc.sample_counts().0;

@@ -11,6 +11,7 @@ mod args;
 mod checkpoint;
 mod commands;
 mod font;
+mod gpu;
 mod interrupt;
 mod measure;
 mod output;

@@ -125,6 +125,7 @@ fn sobol_gpu_image_agrees_with_the_cpu() {
 }
 
 #[test]
+#[allow(clippy::single_range_in_vec_init)]
 fn tiles_and_passes_give_the_same_image_bit_for_bit() {
     let gpu = common::gpu();
     let scene = common::demo(40, 30);

@@ -15,6 +15,7 @@ use skyport::sampler::SamplerKind;
 use crate::args::sampling::{one_strategy, one_value, SamplingArgs};
 use crate::args::scene::SceneArgs;
 use crate::output::{output_kind, write_outputs};
+use crate::gpu::BackendKind;
 use crate::progress::BarProgress;
 use crate::{checkpoint, interrupt, measure, progress, timed};
 
@@ -70,6 +71,10 @@ pub struct RenderArgs {
     /// <output>.state (or --checkpoint FILE) for a bit-exact merge.
     #[arg(long, value_name = "I/N", value_parser = parse_pass)]
     pub pass: Option<(u32, u32)>,
+    /// Which processor renders: cpu, or gpu (the wgpu backend of builds with the `gpu`
+    /// feature; it prints its adapter and refuses, by name, what it does not cover yet).
+    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
+    pub backend: BackendKind,
     /// Write FILE.png: where the sky light that crosses none of the scene's portals lands
     /// (false colour, the share per region, over the image in grey).
     #[arg(long, value_name = "FILE.png")]
@@ -200,6 +205,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let done = if hi > lo { format!("{lo}..{hi}") } else { lo.to_string() };
         eprintln!("resuming {}: {done} of {} spp done", args.resume.as_deref().unwrap_or(Path::new("")).display(), samples.len());
     }
+    let gpu_state;
+    let mut backend: Box<dyn checkpoint::Backend> = match args.backend {
+        BackendKind::Cpu => Box::new(checkpoint::CpuBackend { scene: &scene, settings: &settings }),
+        BackendKind::Gpu => {
+            gpu_state = crate::gpu::open(&scene, &settings)?;
+            crate::gpu::backend(&gpu_state, &settings)?
+        }
+    };
     let cancel = interrupt::install()?;
     let plan = checkpoint::Plan {
         samples: samples.clone(),
@@ -210,14 +223,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let outcome = if let Some(limit) = args.time_limit {
         let bar = progress::RunsBar::new(args.quiet, vec![(format!("1-spp passes for {} s", limit.as_secs_f64()), progress::Work::Time(limit))]);
         bar.start(0);
-        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|_| Box::new(&bar));
+        let outcome = checkpoint::render_checkpointed(backend.as_mut(), &mut state, &plan, &|_| Box::new(&bar));
         bar.finish();
         outcome?
     } else {
         let bar = BarProgress::new(args.quiet, width as u64);
         let todo = samples.len() as u64 - state.acc.sample_counts().0 as u64;
         let rows = std::cell::Cell::new(0u64);
-        let outcome = checkpoint::render_checkpointed(&scene, &settings, &mut state, &plan, &|chunk| {
+        let outcome = checkpoint::render_checkpointed(backend.as_mut(), &mut state, &plan, &|chunk| {
             let base = rows.get();
             rows.set(base + chunk as u64 * height as u64);
             Box::new(ChunkProgress { bar: &bar, base, per_row: chunk as u64, total: todo * height as u64 })
@@ -302,6 +315,10 @@ fn render_identity(args: &RenderArgs, run: &RunSettings, settings: &RenderSettin
     ]);
     sampler_identity(&mut pairs, settings.sampler);
     guiding_identity(&mut pairs, run, ds.learned_training().is_some());
+    // GPU and CPU images agree statistically, not bit for bit: their passes do not merge.
+    if args.backend == BackendKind::Gpu {
+        pairs.push(("backend".into(), "gpu".into()));
+    }
     pairs
 }
 

@@ -1,0 +1,120 @@
+//! `--backend gpu`: the GPU backend (crate `skyport-gpu`, in builds with the `gpu` feature)
+//! behind the render loop's [`Backend`].
+
+use anyhow::Result;
+use clap::ValueEnum;
+use skyport::render::RenderSettings;
+use skyport::scene::Scene;
+
+use crate::checkpoint::Backend;
+
+/// Which processor renders.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum BackendKind {
+    /// The CPU renderer (every feature).
+    #[default]
+    Cpu,
+    /// The GPU backend (wgpu; diffuse triangle and sphere scenes, dome and portal sampling
+    /// by area or solid angle; refuses anything else by name).
+    Gpu,
+}
+
+#[cfg(feature = "gpu")]
+mod enabled {
+    use std::ops::Range;
+    use std::sync::atomic::AtomicBool;
+
+    use anyhow::{bail, Result};
+    use skyport::film::AccumulationImage;
+    use skyport::render::{Progress, RenderSettings, RenderStats};
+    use skyport::scene::Scene;
+    use skyport_gpu::{Gpu, GpuRenderer, GpuScene};
+
+    use crate::checkpoint::Backend;
+
+    /// The device and the scene on it.
+    pub struct GpuState {
+        gpu: Gpu,
+        scene: GpuScene,
+    }
+
+    /// Opens the GPU (printing the adapter) and uploads `scene` for `settings`.
+    pub fn open(scene: &Scene, settings: &RenderSettings) -> Result<GpuState> {
+        let gpu = Gpu::new()?;
+        eprintln!("GPU backend on {}", gpu.description());
+        let uploaded = GpuScene::new(&gpu, scene, &settings.integrator.dome_sampling)?;
+        eprintln!("uploaded {} triangles ({:.1} MB)", uploaded.triangles, uploaded.bytes as f64 / 1e6);
+        Ok(GpuState { gpu, scene: uploaded })
+    }
+
+    struct GpuBackend<'a> {
+        renderer: GpuRenderer<'a>,
+        height: u64,
+    }
+
+    impl Backend for GpuBackend<'_> {
+        fn render(&mut self, samples: Range<u32>, acc: &mut AccumulationImage, _cancel: &AtomicBool, progress: &dyn Progress) -> Result<RenderStats> {
+            let (lo, hi) = acc.sample_counts();
+            if lo != hi {
+                bail!("the GPU backend continues only renders whose pixels hold equal sample counts (this one holds {lo} to {hi}): finish it with --backend cpu");
+            }
+            let start = samples.start.saturating_add(lo);
+            if start >= samples.end {
+                return Ok(RenderStats::default());
+            }
+            let cpu_start = skyport::cpu_time::process_cpu_time();
+            let s = self.renderer.render_samples(start..samples.end, acc)?;
+            progress.rows_done(self.height, self.height, s.rays + s.shadow_rays);
+            Ok(RenderStats {
+                time: s.time,
+                cpu_time: skyport::cpu_time::cpu_time_since(cpu_start),
+                samples: s.samples,
+                rays: s.rays,
+                shadow_rays: s.shadow_rays,
+                dropped_samples: s.dropped_samples,
+            })
+        }
+    }
+
+    /// The render loop's backend on the GPU.
+    pub fn backend<'a>(state: &'a GpuState, settings: &RenderSettings) -> Result<Box<dyn Backend + 'a>> {
+        let renderer = GpuRenderer::new(&state.gpu, &state.scene, settings)?;
+        Ok(Box::new(GpuBackend { renderer, height: u64::from(state.scene.size().1) }))
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
+mod enabled {
+    use anyhow::{bail, Result};
+    use skyport::render::RenderSettings;
+    use skyport::scene::Scene;
+
+    use crate::checkpoint::Backend;
+
+    /// Stands for the device in a build without the GPU backend.
+    pub enum GpuState {}
+
+    /// Says that this build has no GPU backend.
+    pub fn open(_scene: &Scene, _settings: &RenderSettings) -> Result<GpuState> {
+        bail!("this skyport was built without the GPU backend: build it with `cargo build --release -p skyport-cli --features gpu`")
+    }
+
+    /// Never called: no [`GpuState`] exists.
+    pub fn backend<'a>(state: &'a GpuState, _settings: &RenderSettings) -> Result<Box<dyn Backend + 'a>> {
+        match *state {}
+    }
+}
+
+pub use enabled::GpuState;
+
+/// Opens the GPU backend for `scene` rendered with `settings` (an error naming the cause
+/// where there is no adapter, the scene uses what the backend does not cover, or the build
+/// has no backend).
+pub fn open(scene: &Scene, settings: &RenderSettings) -> Result<GpuState> {
+    enabled::open(scene, settings)
+}
+
+/// The render loop's backend on an opened GPU.
+pub fn backend<'a>(state: &'a GpuState, settings: &RenderSettings) -> Result<Box<dyn Backend + 'a>> {
+    enabled::backend(state, settings)
+}
