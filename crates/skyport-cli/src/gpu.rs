@@ -76,6 +76,52 @@ mod enabled {
         }
     }
 
+    /// The GPU alone, for [`GpuPasses`] (which uploads each strategy's scene itself).
+    pub struct GpuDevice(Gpu);
+
+    /// Opens the GPU, printing the adapter.
+    pub fn device() -> Result<GpuDevice> {
+        let gpu = Gpu::new()?;
+        eprintln!("GPU backend on {}", gpu.description());
+        Ok(GpuDevice(gpu))
+    }
+
+    impl skyport::experiment::PassRenderer for GpuDevice {
+        fn render_for(
+            &self,
+            scene: &Scene,
+            settings: &RenderSettings,
+            passes: Range<u32>,
+            budget: std::time::Duration,
+            acc: &mut AccumulationImage,
+            progress: &dyn Progress,
+        ) -> std::result::Result<(u32, RenderStats), skyport::experiment::ExperimentError> {
+            let fail = |e: skyport_gpu::GpuError| skyport::experiment::ExperimentError::Backend(e.to_string());
+            let uploaded = GpuScene::new(&self.0, scene, &settings.integrator.dome_sampling).map_err(fail)?;
+            let mut renderer = GpuRenderer::new(&self.0, &uploaded, settings).map_err(fail)?;
+            let cpu_start = skyport::cpu_time::process_cpu_time();
+            let mut total = RenderStats::default();
+            let mut done = 0u32;
+            let height = u64::from(uploaded.size().1);
+            for pass in passes {
+                let samples = pass * settings.spp..(pass + 1) * settings.spp;
+                let s = renderer.render_samples(samples, acc).map_err(fail)?;
+                total.time += s.time;
+                total.samples += s.samples;
+                total.rays += s.rays;
+                total.shadow_rays += s.shadow_rays;
+                total.dropped_samples += s.dropped_samples;
+                done += 1;
+                progress.rows_done(height, height, total.rays + total.shadow_rays);
+                if total.time + total.time / done > budget {
+                    break;
+                }
+            }
+            total.cpu_time = skyport::cpu_time::cpu_time_since(cpu_start);
+            Ok((done, total))
+        }
+    }
+
     /// The render loop's backend on the GPU.
     pub fn backend<'a>(state: &'a GpuState, settings: &RenderSettings) -> Result<Box<dyn Backend + 'a>> {
         let renderer = GpuRenderer::new(&state.gpu, &state.scene, settings)?;
@@ -96,7 +142,33 @@ mod enabled {
 
     /// Says that this build has no GPU backend.
     pub fn open(_scene: &Scene, _settings: &RenderSettings) -> Result<GpuState> {
+        open_error()
+    }
+
+    /// Stands for the device in a build without the GPU backend.
+    pub enum GpuDevice {}
+
+    /// Says that this build has no GPU backend.
+    pub fn device() -> Result<GpuDevice> {
+        open_error()
+    }
+
+    fn open_error<T>() -> Result<T> {
         bail!("this skyport was built without the GPU backend: build it with `cargo build --release -p skyport-cli --features gpu`")
+    }
+
+    impl skyport::experiment::PassRenderer for GpuDevice {
+        fn render_for(
+            &self,
+            _scene: &Scene,
+            _settings: &RenderSettings,
+            _passes: std::ops::Range<u32>,
+            _budget: std::time::Duration,
+            _acc: &mut skyport::film::AccumulationImage,
+            _progress: &dyn skyport::render::Progress,
+        ) -> std::result::Result<(u32, skyport::render::RenderStats), skyport::experiment::ExperimentError> {
+            match *self {}
+        }
     }
 
     /// Never called: no [`GpuState`] exists.
@@ -105,7 +177,7 @@ mod enabled {
     }
 }
 
-pub use enabled::GpuState;
+pub use enabled::{device, GpuState};
 
 /// Opens the GPU backend for `scene` rendered with `settings` (an error naming the cause
 /// where there is no adapter, the scene uses what the backend does not cover, or the build

@@ -3,6 +3,7 @@
 //! are built on this.
 
 use std::fmt::Write as _;
+use std::ops::Range;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -27,6 +28,9 @@ pub enum ExperimentError {
     /// The guide could not be trained.
     #[error(transparent)]
     Guiding(#[from] GuidingError),
+    /// Another backend than the CPU ([`PassRenderer`]) could not render; its message.
+    #[error("{0}")]
+    Backend(String),
     /// The image could not be compared with the reference.
     #[error(transparent)]
     Compare(#[from] CompareError),
@@ -163,6 +167,40 @@ fn add_setup(settings: &RenderSettings, stats: &mut RenderStats) {
     }
 }
 
+/// What renders the passes of a run: the CPU renderer ([`CpuPasses`]), or another backend
+/// adding samples to the same film (the CLI's GPU backend).
+pub trait PassRenderer {
+    /// Renders passes of `settings.spp` samples per pixel from `passes.start` into `acc` as
+    /// long as the next is expected to end within `budget`, at least one and at most up to
+    /// `passes.end`; returns the passes rendered and their stats ([`render_for`]'s contract).
+    fn render_for(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        passes: Range<u32>,
+        budget: Duration,
+        acc: &mut AccumulationImage,
+        progress: &dyn Progress,
+    ) -> Result<(u32, RenderStats), ExperimentError>;
+}
+
+/// The CPU renderer ([`render_for`]).
+pub struct CpuPasses;
+
+impl PassRenderer for CpuPasses {
+    fn render_for(
+        &self,
+        scene: &Scene,
+        settings: &RenderSettings,
+        passes: Range<u32>,
+        budget: Duration,
+        acc: &mut AccumulationImage,
+        progress: &dyn Progress,
+    ) -> Result<(u32, RenderStats), ExperimentError> {
+        Ok(render_for(scene, settings, passes, budget, acc, progress)?)
+    }
+}
+
 /// Renders `scene` with `strategy` and the given settings. The time includes the pilot
 /// pass of `auto`.
 pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), ExperimentError> {
@@ -172,26 +210,33 @@ pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings,
     Ok((image, stats))
 }
 
-/// Renders `scene` with `strategy` in whole passes of `run.spp` samples per pixel for as long
-/// as `budget` allows (at least one pass; see [`render_for`]). Returns the image, the stats
-/// and the samples per pixel reached. Pass `k` always covers the same sample indices, so the
-/// image is reproducible from the sample count alone.
-pub fn render_strategy_for(
+/// Renders `scene` with `strategy` on `renderer`: one pass of `run.spp` samples per pixel
+/// ([`render_strategy`]'s image), or with `budget`, whole passes of `run.spp` for as long as
+/// it allows (at least one; see [`render_for`]). Returns the image, the stats and the
+/// samples per pixel reached. Pass `k` always covers the same sample indices, so the image
+/// is reproducible from the sample count alone.
+pub fn render_strategy_on(
+    renderer: &dyn PassRenderer,
     scene: &Scene,
     strategy: DomeStrategy,
     run: &RunSettings,
-    budget: Duration,
+    budget: Option<Duration>,
     progress: &dyn Progress,
 ) -> Result<(Image, RenderStats, u32), ExperimentError> {
     let (width, height) = image_size(scene);
     let mut acc = AccumulationImage::new(width, height);
-    let max_passes = u32::MAX / run.spp.max(1);
-    let run = RunSettings { guiding_rounds: Some(run.guiding_rounds.unwrap_or(guiding::TIME_BUDGET_ROUNDS)), ..*run };
+    let run = match budget {
+        Some(_) => RunSettings { guiding_rounds: Some(run.guiding_rounds.unwrap_or(guiding::TIME_BUDGET_ROUNDS)), ..*run },
+        None => *run,
+    };
     let settings = render_settings(scene, strategy, &run)?;
-    let setup = setup_time(&settings);
-    let (passes, mut stats) = render_for(scene, &settings, 0..max_passes, budget.saturating_sub(setup), &mut acc, progress)?;
+    let (passes, budget) = match budget {
+        Some(budget) => (0..u32::MAX / run.spp.max(1), budget.saturating_sub(setup_time(&settings))),
+        None => (0..1, Duration::MAX),
+    };
+    let (done, mut stats) = renderer.render_for(scene, &settings, passes, budget, &mut acc, progress)?;
     add_setup(&settings, &mut stats);
-    Ok((acc.to_image(), stats, passes * run.spp))
+    Ok((acc.to_image(), stats, done * run.spp))
 }
 
 /// Error metrics of `image` against `reference`, or a clear error if their sizes differ.
@@ -229,16 +274,26 @@ pub fn run_budget(
     reference: &Image,
     progress: &dyn Progress,
 ) -> Result<StrategyRun, ExperimentError> {
+    run_budget_on(&CpuPasses, scene, strategy, budget, run, reference, progress)
+}
+
+/// [`run_budget`] on `renderer`.
+pub fn run_budget_on(
+    renderer: &dyn PassRenderer,
+    scene: &Scene,
+    strategy: DomeStrategy,
+    budget: Budget,
+    run: &RunSettings,
+    reference: &Image,
+    progress: &dyn Progress,
+) -> Result<StrategyRun, ExperimentError> {
     let (width, height) = image_size(scene);
     if (width, height) != (reference.width, reference.height) {
         return Err(ExperimentError::ReferenceSize { width, height, reference_width: reference.width, reference_height: reference.height });
     }
     let (image, stats, spp) = match budget {
-        Budget::Spp(spp) => {
-            let (image, stats) = render_strategy(scene, strategy, &RunSettings { spp, ..*run }, progress)?;
-            (image, stats, spp)
-        }
-        Budget::Time(limit) => render_strategy_for(scene, strategy, run, limit, progress)?,
+        Budget::Spp(spp) => render_strategy_on(renderer, scene, strategy, &RunSettings { spp, ..*run }, None, progress)?,
+        Budget::Time(limit) => render_strategy_on(renderer, scene, strategy, run, Some(limit), progress)?,
     };
     let metrics = measure(&image, reference)?;
     let technique = Technique { strategy, sampler: run.sampler, guiding: run.guiding };

@@ -8,13 +8,15 @@ use std::path::PathBuf;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use skyport::experiment::{
-    applicable_strategies, bench_csv, bench_markdown, compares_samplers_or_guiding, run_budget, BenchPlan, Budget, RunSettings, StrategyRun,
+    applicable_strategies, bench_csv, bench_markdown, compares_samplers_or_guiding, run_budget_on, BenchPlan, Budget, CpuPasses, PassRenderer,
+    RunSettings, StrategyRun,
 };
 use skyport::image_io;
 use skyport::render::image_size;
 
 use crate::args::sampling::SamplingArgs;
 use crate::args::scene::SceneArgs;
+use crate::gpu::BackendKind;
 use crate::measure::read_reference;
 use crate::progress::{RunsBar, Work};
 use crate::timed::parse_duration;
@@ -53,6 +55,10 @@ pub struct BenchArgs {
     /// Output folder (default: bench-output/<scene name>, e.g. bench-output/sponza-scene-with-portals).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Which processor renders: cpu, or gpu (builds with the `gpu` feature; see `render
+    /// --backend`). Times are wall-clock seconds either way.
+    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
+    backend: BackendKind,
     /// Seed of the random streams (keep it unlike the reference's).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -106,11 +112,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
         Budget::Time(t) => Work::Time(*t),
     };
     let bar = RunsBar::new(args.quiet, plan.iter().map(|(b, t)| (format!("{} at {}", t.label(full), b.label()), work(b))).collect());
+    let gpu_device;
+    let renderer: &dyn PassRenderer = match args.backend {
+        BackendKind::Cpu => &CpuPasses,
+        BackendKind::Gpu => {
+            gpu_device = crate::gpu::device()?;
+            &gpu_device
+        }
+    };
     let mut runs: Vec<StrategyRun> = Vec::with_capacity(plan.len());
     for (k, &(budget, technique)) in plan.iter().enumerate() {
         bar.start(k);
         let run = RunSettings { sampler: technique.sampler, guiding: technique.guiding, ..run };
-        let r = run_budget(&scene, technique.strategy, budget, &run, &reference, &bar)?;
+        let r = run_budget_on(renderer, &scene, technique.strategy, budget, &run, &reference, &bar)?;
         bar.end();
         let path = images.join(format!("{}-{}.exr", technique.label(full).replace(' ', "-"), budget.file_label()));
         image_io::write_exr(&path, r.image.width, r.image.height, &r.image.pixels)?;
