@@ -105,3 +105,32 @@ pub fn dome_pdfs(gpu: &Gpu, scene: &GpuScene, p: Vec3, directions: &[Vec3]) -> R
     let out = run(gpu, scene, [0; 4], "probe_dome_pdf", directions.len() as u32, &input, directions.len() + 1)?;
     Ok(out[1..].iter().map(|w| f32::from_bits(w[0])).collect())
 }
+
+/// A sample of a material's BSDF taken on the GPU (at uv (0.5, 0.5), in the local frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsdfProbe {
+    /// The sampled direction (zero where nothing was sampled).
+    pub wi: Vec3,
+    /// The pdf sampling returned (0: no sample; a delta lobe: its probability).
+    pub pdf: f32,
+    /// The BSDF's pdf of `wi`, evaluated on its own (0 for a delta lobe).
+    pub pdf_evaluated: f32,
+    /// Whether a delta lobe was sampled.
+    pub delta: bool,
+}
+
+/// Samples of material `material` of the scene at outgoing directions `wo` with random
+/// numbers `u`, one per entry of `inputs`.
+pub fn bsdf_samples(gpu: &Gpu, scene: &GpuScene, material: u32, inputs: &[(Vec3, Vec2)]) -> Result<Vec<BsdfProbe>, GpuError> {
+    let input: Vec<[f32; 4]> = inputs.iter().flat_map(|(wo, u)| [[wo.x, wo.y, wo.z, f32::from_bits(material)], [u.x, u.y, 0.0, 0.0]]).collect();
+    let out = run(gpu, scene, [0; 4], "probe_bsdf", inputs.len() as u32, &input, 2 * inputs.len())?;
+    Ok(out
+        .chunks(2)
+        .map(|c| BsdfProbe {
+            wi: Vec3::new(f32::from_bits(c[0][0]), f32::from_bits(c[0][1]), f32::from_bits(c[0][2])),
+            pdf: f32::from_bits(c[0][3]),
+            pdf_evaluated: f32::from_bits(c[1][0]),
+            delta: c[1][1] != 0,
+        })
+        .collect())
+}

@@ -4,7 +4,7 @@ use crate::device::Gpu;
 use crate::GpuError;
 
 /// The kernels of the module, by entry point.
-pub(crate) const KERNELS: [&str; 8] = ["generate", "extend", "shade", "shadow", "finish", "probe_sampler", "probe_dome", "probe_dome_pdf"];
+pub(crate) const KERNELS: [&str; 9] = ["generate", "extend", "shade", "shadow", "finish", "probe_sampler", "probe_dome", "probe_dome_pdf", "probe_bsdf"];
 
 /// Bindings of the one bind group: 0 the globals (uniform), 1..=12 the scene (read), 13..=17
 /// the wavefront's state (read-write), 18 the probes' input (read), 19 their output.
@@ -22,6 +22,7 @@ fn source() -> String {
         include_str!("shaders/scene.wgsl"),
         include_str!("shaders/geometry.wgsl"),
         include_str!("shaders/sampling.wgsl"),
+        include_str!("shaders/bsdf.wgsl"),
         include_str!("shaders/path.wgsl"),
         include_str!("shaders/probe.wgsl"),
     ] {

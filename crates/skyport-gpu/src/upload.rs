@@ -11,7 +11,7 @@ use obvhs::triangle::Triangle as BvhTriangle;
 use obvhs::BvhBuildParams;
 use skyport::integrator::{portal_radiance_weights, DomeSampling, PortalPick, TechniqueKind};
 use skyport::lights::Dome;
-use skyport::materials::{Bitmap, BitmapStorage, Bsdf, Material, Texture};
+use skyport::materials::{Bitmap, BitmapStorage, Bsdf, Material, MicrofacetKind, Texture};
 use skyport::render::RenderSettings;
 use skyport::scene::Scene;
 use wgpu::util::DeviceExt;
@@ -46,7 +46,11 @@ struct GpuMaterial {
     opacity_texture: u32,
     opacity: f32,
     flags: u32,
-    pad: u32,
+    kind: u32,
+    eta: [f32; 4],
+    k: [f32; 4],
+    distribution: u32,
+    pad: [u32; 3],
 }
 
 #[repr(C)]
@@ -109,8 +113,13 @@ pub(crate) fn check_supported(scene: &Scene, sampling: &DomeSampling) -> Result<
         return refuse("area lights (emitting shapes)".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
-        if !matches!(m.bsdf, Bsdf::Diffuse(_)) {
-            return refuse(format!("the '{}' material (material {i}; supported: diffuse)", bsdf_name(&m.bsdf)));
+        match &m.bsdf {
+            Bsdf::Diffuse(_) => {}
+            // Anisotropic roughness needs the CPU's tangent frame (from dp/du), which the
+            // GPU does not build.
+            Bsdf::Conductor(c) if c.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
+            Bsdf::Conductor(_) => return refuse(format!("anisotropic roughness (material {i})")),
+            _ => return refuse(format!("the '{}' material (material {i}; supported: diffuse, conductor, roughconductor)", bsdf_name(&m.bsdf))),
         }
         if m.shading.is_some() {
             return refuse(format!("normal and bump maps (material {i})"));
@@ -207,8 +216,18 @@ impl TextureSet {
 }
 
 fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
-    let Bsdf::Diffuse(d) = &m.bsdf else { unreachable!("checked by check_supported") };
-    let (albedo, albedo_texture) = match &d.reflectance {
+    let (kind, reflectance, eta, k, distribution) = match &m.bsdf {
+        Bsdf::Diffuse(d) => (0, &d.reflectance, [0.0; 4], [0.0; 4], 0),
+        Bsdf::Conductor(c) => {
+            let (alpha, distribution) = match c.distribution {
+                None => ((0.0, 0.0), 0),
+                Some(md) => ((md.alpha_u, md.alpha_v), if md.kind == MicrofacetKind::Ggx { 1 } else { 2 }),
+            };
+            (1, &c.specular_reflectance, [c.eta.x, c.eta.y, c.eta.z, alpha.0], [c.k.x, c.k.y, c.k.z, alpha.1], distribution)
+        }
+        _ => unreachable!("checked by check_supported"),
+    };
+    let (albedo, albedo_texture) = match reflectance {
         Texture::Constant(c) => ([c.x, c.y, c.z], NO_TEXTURE),
         t => ([0.0; 3], textures.add(t)),
     };
@@ -222,7 +241,11 @@ fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
         opacity_texture,
         opacity,
         flags: if m.two_sided { TWO_SIDED } else { 0 },
-        pad: 0,
+        kind,
+        eta,
+        k,
+        distribution,
+        pad: [0; 3],
     }
 }
 

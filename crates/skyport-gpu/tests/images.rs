@@ -115,6 +115,32 @@ fn demo_room_under_a_sky_with_a_sun_gpu_image_agrees_with_the_cpu() {
 }
 
 #[test]
+fn demo_room_with_conductors_gpu_image_agrees_with_the_cpu() {
+    use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+    use skyport::Rgb;
+    let conductor = |distribution: Option<Microfacet>, two_sided: bool| Material {
+        bsdf: Bsdf::Conductor(Conductor {
+            distribution,
+            eta: Rgb::new(0.2, 0.42, 1.37),
+            k: Rgb::new(3.9, 2.4, 1.9),
+            specular_reflectance: Texture::Constant(Rgb::ONE),
+        }),
+        two_sided,
+        opacity: None,
+        shading: None,
+    };
+    let mut desc = skyport::demo::demo_scene(64, 48);
+    desc.materials[4] = conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.25, alpha_v: 0.25 }), false);
+    desc.materials.push(conductor(None, true));
+    desc.materials.push(conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }), true));
+    let (tall, low) = (desc.meshes.len() - 2, desc.meshes.len() - 1);
+    desc.meshes[tall].material = 5;
+    desc.meshes[low].material = 6;
+    let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
+    check_scene("demo room with conductors", &scene, 64);
+}
+
+#[test]
 fn sobol_gpu_image_agrees_with_the_cpu() {
     let gpu = common::gpu();
     let scene = common::demo(64, 48);

@@ -4,7 +4,7 @@
 mod common;
 
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions};
-use skyport::materials::{Bsdf, Conductor, Material, Texture};
+use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 use skyport_gpu::{GpuError, GpuScene};
@@ -23,16 +23,19 @@ fn refusal(scene: &Scene, strategy: DomeStrategy) -> String {
 
 #[test]
 fn unsupported_materials_lights_and_strategies_are_refused_by_name() {
+    let material = |bsdf| Material { bsdf, two_sided: true, opacity: None, shading: None };
     let mut desc = skyport::demo::demo_scene(16, 12);
-    desc.materials[4] = Material {
-        bsdf: Bsdf::Conductor(Conductor { distribution: None, eta: Rgb::splat(0.2), k: Rgb::splat(3.0), specular_reflectance: Texture::Constant(Rgb::ONE) }),
-        two_sided: false,
-        opacity: None,
-        shading: None,
-    };
+    desc.materials[4] = material(Bsdf::Plastic(Plastic::new(None, 1.5, Texture::Constant(Rgb::splat(0.5)), Texture::Constant(Rgb::ONE), false)));
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let message = refusal(&scene, DomeStrategy::DOME);
-    assert!(message.contains("'conductor' material"), "{message}");
+    assert!(message.contains("'plastic' material"), "{message}");
+
+    let mut desc = skyport::demo::demo_scene(16, 12);
+    let rough = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.1, alpha_v: 0.4 };
+    desc.materials[4] = material(Bsdf::Conductor(Conductor { distribution: Some(rough), eta: Rgb::ONE, k: Rgb::ONE, specular_reflectance: Texture::Constant(Rgb::ONE) }));
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let message = refusal(&scene, DomeStrategy::DOME);
+    assert!(message.contains("anisotropic roughness"), "{message}");
 
     let mut desc = skyport::demo::demo_scene(16, 12);
     desc.meshes[0].emission = Some(Rgb::ONE);

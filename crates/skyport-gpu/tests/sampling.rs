@@ -113,3 +113,64 @@ fn gpu_dome_and_portal_samples_follow_the_cpus_pdf() {
         }
     }
 }
+
+/// The GPU's BSDF samples (diffuse and conductors, from both sides) against the CPU
+/// material's pdf: chi-square, and each sample's pdf against the CPU's.
+#[test]
+fn gpu_bsdf_samples_follow_the_cpus_pdf() {
+    use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+    let gpu = common::gpu();
+    let conductor = |distribution: Option<Microfacet>| Material {
+        bsdf: Bsdf::Conductor(Conductor { distribution, eta: Rgb::new(0.2, 0.42, 1.37), k: Rgb::new(3.9, 2.4, 1.9), specular_reflectance: Texture::Constant(Rgb::ONE) }),
+        two_sided: true,
+        opacity: None,
+        shading: None,
+    };
+    let mut desc = skyport::demo::demo_scene(8, 8);
+    let materials = [
+        ("diffuse", Material::diffuse(Rgb::splat(0.5))),
+        ("roughconductor ggx 0.3", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
+        ("roughconductor ggx 0.05", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.05, alpha_v: 0.05 }))),
+        ("roughconductor beckmann 0.2", conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.2, alpha_v: 0.2 }))),
+    ];
+    let first = desc.materials.len() as u32;
+    desc.materials.extend(materials.iter().map(|(_, m)| m.clone()));
+    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
+    let uploaded = GpuScene::new(&gpu, &scene, &skyport::integrator::DomeSampling::dome()).unwrap();
+    // Normal, moderate, grazing, and from behind. (Where a sampler loses between 0 and 0.1% of
+    // its samples below the horizon, the harness expects none lost: such angles are avoided.)
+    let wos = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.35, 0.0, 0.9367), Vec3::new(-0.3, 0.9, 0.3).normalize(), Vec3::new(0.2, 0.1, -0.975).normalize()];
+    let tests = materials.len() * wos.len();
+    let significance = sidak_significance(0.01, tests);
+    let uv = Vec2::splat(0.5);
+    for (k, (name, material)) in materials.iter().enumerate() {
+        for (j, &wo) in wos.iter().enumerate() {
+            let label = format!("{name}, wo {j}");
+            let seed = 100 + j as u64;
+            let mut rng = Pcg32::new(seed, 0xc2);
+            let inputs: Vec<(Vec3, Vec2)> = (0..SAMPLES)
+                .map(|_| {
+                    let u = rng.next_vec2();
+                    let _ = rng.next_f32();
+                    (wo, u)
+                })
+                .collect();
+            let samples = probe::bsdf_samples(&gpu, &uploaded, first + k as u32, &inputs).unwrap();
+            let cpu_pdf = |wi: Vec3| material.pdf(uv, wo, wi) as f64;
+            let mut next = samples.iter();
+            let result = ChiSquareTest::sphere(32, 64).run(SAMPLES, seed, |_, _| next.next().filter(|s| s.pdf > 0.0).map(|s| s.wi), cpu_pdf);
+            let mismatches = samples
+                .iter()
+                .filter(|s| s.pdf > 0.0)
+                .filter(|s| {
+                    let cpu = cpu_pdf(s.wi);
+                    let rel = ((s.pdf as f64 - cpu) / cpu).abs().max(((s.pdf_evaluated as f64 - cpu) / cpu).abs());
+                    rel.is_nan() || rel >= 2e-3
+                })
+                .count();
+            eprintln!("{label}: p = {:.3}, pdf integral {:.4}, pdf mismatches {mismatches}", result.p_value, result.pdf_integral);
+            assert!(result.p_value > significance, "{label}: {result}");
+            assert!(mismatches * 1000 <= SAMPLES, "{label}: {mismatches} pdfs differ from the CPU's");
+        }
+    }
+}

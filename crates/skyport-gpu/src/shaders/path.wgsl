@@ -171,25 +171,6 @@ fn same_side_consistent(ng: vec3<f32>, wo_world: vec3<f32>, wi_world: vec3<f32>,
     return geometric_reflection == shading_reflection;
 }
 
-// Lambertian reflection with skyport's two-sided logic: seen from behind, a two-sided
-// material is mirrored to the front, a one-sided one is black. Returns f * |cos| in rgb
-// and the pdf in w.
-fn diffuse_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> vec4<f32> {
-    var wo = wo_in;
-    var wi = wi_in;
-    if wo.z < 0.0 {
-        if (m.flags & 1u) == 0u {
-            return vec4<f32>(0.0);
-        }
-        wo.z = -wo.z;
-        wi.z = -wi.z;
-    }
-    if wo.z <= 0.0 || wi.z <= 0.0 {
-        return vec4<f32>(0.0);
-    }
-    return vec4<f32>(material_albedo(m, uv) * (wi.z * INV_PI), wi.z * INV_PI);
-}
-
 @compute @workgroup_size(64)
 fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = path_index(gid, groups);
@@ -228,15 +209,16 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     let wo = to_local(frame, wo_world);
     let n = select(si.ng, -si.ng, dot(si.ng, wo_world) < 0.0);
 
-    // Next-event estimation (the dome is the only light).
-    if globals.dome.x != 0u {
+    // Next-event estimation (the dome is the only light), where the material has a smooth
+    // component.
+    if globals.dome.x != 0u && has_smooth_component(material) {
         let m = point_mixture(si.p);
         let ls = mixture_sample(m, si.p, state.u_light.y, state.u_light.zw);
         if ls.pdf > 0.0 {
             let wi = to_local(frame, ls.d);
             var fe = vec4<f32>(0.0);
             if same_side_consistent(si.ng, wo_world, ls.d, wo, wi) {
-                fe = diffuse_eval(material, si.uv, wo, wi);
+                fe = bsdf_eval(material, si.uv, wo, wi);
             }
             let le = dome_radiance(ls.d);
             if any(fe.xyz != vec3<f32>(0.0)) && any(le != vec3<f32>(0.0)) {
@@ -252,32 +234,25 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         }
     }
 
-    // BSDF sampling: cosine-weighted, mirrored for a two-sided material seen from behind.
+    // BSDF sampling.
+    // The lobe choice of layered materials (none here), drawn as the CPU draws it.
     let u_lobe = next_1d(&s);
     let u_bsdf = next_2d(&s);
-    var flip = false;
-    if wo.z < 0.0 {
-        if (material.flags & 1u) == 0u {
-            paths[i] = state;
-            return;
-        }
-        flip = true;
-    }
-    var wi = sample_cosine_hemisphere(u_bsdf);
-    let pdf = wi.z * INV_PI;
-    if flip {
-        wi.z = -wi.z;
-    }
-    let wi_world = to_world(frame, wi);
-    if !(pdf > 0.0) || !same_side_consistent(si.ng, wo_world, wi_world, wo, wi) {
+    let bs = bsdf_sample(material, si.uv, wo, u_bsdf);
+    if !bs.valid {
         paths[i] = state;
         return;
     }
-    state.beta *= material_albedo(material, si.uv);
+    let wi_world = to_world(frame, bs.wi);
+    if !same_side_consistent(si.ng, wo_world, wi_world, wo, bs.wi) {
+        paths[i] = state;
+        return;
+    }
+    state.beta *= bs.weight;
     state.prev_p = si.p;
     state.prev_n = n;
-    state.prev_bsdf_pdf = pdf;
-    state.flags = HAS_PREV;
+    state.prev_bsdf_pdf = bs.pdf;
+    state.flags = select(HAS_PREV, HAS_PREV | PREV_DELTA, bs.delta);
     state.o = offset_ray_origin(si.p, si.ng, wi_world);
     state.d = wi_world;
     state.depth += 1u;

@@ -51,3 +51,26 @@ fn probe_dome_pdf(@builtin(global_invocation_id) gid: vec3<u32>) {
     let m = point_mixture(p);
     probe_out[i] = vec4<u32>(bitcast<u32>(mixture_pdf(m, p, probe_in[i].xyz)), 0u, 0u, 0u);
 }
+
+// Per input (wo xyz, material index bits in w) and the next input's xy (u): the BSDF's
+// sample at uv (0.5, 0.5) (wi, pdf; weight and delta in the second output) and its pdf
+// evaluated anew.
+@compute @workgroup_size(64)
+fn probe_bsdf(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if 2u * i + 1u >= arrayLength(&probe_in) || 2u * i + 1u >= arrayLength(&probe_out) {
+        return;
+    }
+    let a = probe_in[2u * i];
+    let u = probe_in[2u * i + 1u].xy;
+    let m = materials[bitcast<u32>(a.w)];
+    let uv = vec2<f32>(0.5, 0.5);
+    let s = bsdf_sample(m, uv, a.xyz, u);
+    var pdf = 0.0;
+    if s.valid {
+        pdf = bsdf_eval(m, uv, a.xyz, s.wi).w;
+    }
+    let pdf_out = select(0.0, s.pdf, s.valid);
+    probe_out[2u * i] = vec4<u32>(bitcast<u32>(s.wi.x), bitcast<u32>(s.wi.y), bitcast<u32>(s.wi.z), bitcast<u32>(pdf_out));
+    probe_out[2u * i + 1u] = vec4<u32>(bitcast<u32>(pdf), select(0u, 1u, s.delta), 0u, 0u);
+}

@@ -32,14 +32,24 @@ struct Globals {
 }
 
 struct Material {
-    // rgb: constant albedo; w: albedo texture index as f32 bits (0xffffffff: constant).
+    // rgb: constant albedo (diffuse) or specular reflectance (conductor); w: its texture
+    // index as f32 bits (0xffffffff: constant).
     albedo: vec4<f32>,
     // Texture of the opacity (0xffffffff: constant `opacity`).
     opacity_texture: u32,
     opacity: f32,
     // bit 0: two-sided.
     flags: u32,
-    pad: u32,
+    // 0 diffuse, 1 conductor.
+    kind: u32,
+    // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v.
+    eta: vec4<f32>,
+    k: vec4<f32>,
+    // 0: smooth; 1 GGX, 2 Beckmann.
+    distribution: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 struct TextureInfo {
