@@ -120,9 +120,10 @@ pub struct BsdfProbe {
 }
 
 /// Samples of material `material` of the scene at outgoing directions `wo` with random
-/// numbers `u`, one per entry of `inputs`.
-pub fn bsdf_samples(gpu: &Gpu, scene: &GpuScene, material: u32, inputs: &[(Vec3, Vec2)]) -> Result<Vec<BsdfProbe>, GpuError> {
-    let input: Vec<[f32; 4]> = inputs.iter().flat_map(|(wo, u)| [[wo.x, wo.y, wo.z, f32::from_bits(material)], [u.x, u.y, 0.0, 0.0]]).collect();
+/// numbers `(u_lobe, u)`, one per entry of `inputs`.
+pub fn bsdf_samples(gpu: &Gpu, scene: &GpuScene, material: u32, inputs: &[(Vec3, f32, Vec2)]) -> Result<Vec<BsdfProbe>, GpuError> {
+    let input: Vec<[f32; 4]> =
+        inputs.iter().flat_map(|(wo, u_lobe, u)| [[wo.x, wo.y, wo.z, f32::from_bits(material)], [u.x, u.y, *u_lobe, 0.0]]).collect();
     let out = run(gpu, scene, [0; 4], "probe_bsdf", inputs.len() as u32, &input, 2 * inputs.len())?;
     Ok(out
         .chunks(2)

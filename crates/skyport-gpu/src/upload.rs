@@ -49,6 +49,7 @@ struct GpuMaterial {
     kind: u32,
     eta: [f32; 4],
     k: [f32; 4],
+    transmittance: [f32; 4],
     distribution: u32,
     pad: [u32; 3],
 }
@@ -118,8 +119,15 @@ pub(crate) fn check_supported(scene: &Scene, sampling: &DomeSampling) -> Result<
             // Anisotropic roughness needs the CPU's tangent frame (from dp/du), which the
             // GPU does not build.
             Bsdf::Conductor(c) if c.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
-            Bsdf::Conductor(_) => return refuse(format!("anisotropic roughness (material {i})")),
-            _ => return refuse(format!("the '{}' material (material {i}; supported: diffuse, conductor, roughconductor)", bsdf_name(&m.bsdf))),
+            Bsdf::Dielectric(d) if d.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
+            Bsdf::ThinDielectric(_) => {}
+            Bsdf::Conductor(_) | Bsdf::Dielectric(_) => return refuse(format!("anisotropic roughness (material {i})")),
+            _ => {
+                return refuse(format!(
+                    "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric)",
+                    bsdf_name(&m.bsdf)
+                ))
+            }
         }
         if m.shading.is_some() {
             return refuse(format!("normal and bump maps (material {i})"));
@@ -216,16 +224,27 @@ impl TextureSet {
 }
 
 fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
-    let (kind, reflectance, eta, k, distribution) = match &m.bsdf {
-        Bsdf::Diffuse(d) => (0, &d.reflectance, [0.0; 4], [0.0; 4], 0),
+    let rough = |d: Option<skyport::materials::Microfacet>| match d {
+        None => ((0.0, 0.0), 0),
+        Some(md) => ((md.alpha_u, md.alpha_v), if md.kind == MicrofacetKind::Ggx { 1 } else { 2 }),
+    };
+    let (kind, reflectance, transmittance, eta, k, distribution) = match &m.bsdf {
+        Bsdf::Diffuse(d) => (0, &d.reflectance, None, [0.0; 4], [0.0; 4], 0),
         Bsdf::Conductor(c) => {
-            let (alpha, distribution) = match c.distribution {
-                None => ((0.0, 0.0), 0),
-                Some(md) => ((md.alpha_u, md.alpha_v), if md.kind == MicrofacetKind::Ggx { 1 } else { 2 }),
-            };
-            (1, &c.specular_reflectance, [c.eta.x, c.eta.y, c.eta.z, alpha.0], [c.k.x, c.k.y, c.k.z, alpha.1], distribution)
+            let (alpha, distribution) = rough(c.distribution);
+            (1, &c.specular_reflectance, None, [c.eta.x, c.eta.y, c.eta.z, alpha.0], [c.k.x, c.k.y, c.k.z, alpha.1], distribution)
         }
+        Bsdf::Dielectric(d) => {
+            let (alpha, distribution) = rough(d.distribution);
+            (2, &d.specular_reflectance, Some(&d.specular_transmittance), [d.eta, 0.0, 0.0, alpha.0], [0.0, 0.0, 0.0, alpha.1], distribution)
+        }
+        Bsdf::ThinDielectric(d) => (3, &d.specular_reflectance, Some(&d.specular_transmittance), [d.eta, 0.0, 0.0, 0.0], [0.0; 4], 0),
         _ => unreachable!("checked by check_supported"),
+    };
+    let transmittance = match transmittance {
+        None => [0.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)],
+        Some(Texture::Constant(c)) => [c.x, c.y, c.z, f32::from_bits(NO_TEXTURE)],
+        Some(t) => [0.0, 0.0, 0.0, f32::from_bits(textures.add(t))],
     };
     let (albedo, albedo_texture) = match reflectance {
         Texture::Constant(c) => ([c.x, c.y, c.z], NO_TEXTURE),
@@ -244,6 +263,7 @@ fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
         kind,
         eta,
         k,
+        transmittance,
         distribution,
         pad: [0; 3],
     }

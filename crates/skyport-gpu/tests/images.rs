@@ -141,6 +141,28 @@ fn demo_room_with_conductors_gpu_image_agrees_with_the_cpu() {
 }
 
 #[test]
+fn demo_room_with_glass_gpu_image_agrees_with_the_cpu() {
+    use skyport::materials::{Bsdf, Dielectric, Material, Microfacet, MicrofacetKind, Texture, ThinDielectric};
+    use skyport::Rgb;
+    let material = |bsdf| Material { bsdf, two_sided: false, opacity: None, shading: None };
+    let glass = |distribution| Bsdf::Dielectric(Dielectric { distribution, eta: 1.5, specular_reflectance: Texture::Constant(Rgb::ONE), specular_transmittance: Texture::Constant(Rgb::new(0.9, 0.95, 1.0)) });
+    let mut desc = skyport::demo::demo_scene(64, 48);
+    desc.materials[4] = material(glass(None));
+    desc.materials.push(material(glass(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }))));
+    desc.materials.push(material(Bsdf::ThinDielectric(ThinDielectric { eta: 1.5, specular_reflectance: Texture::Constant(Rgb::ONE), specular_transmittance: Texture::Constant(Rgb::ONE) })));
+    let (tall, low) = (desc.meshes.len() - 2, desc.meshes.len() - 1);
+    desc.meshes[tall].material = 5;
+    desc.meshes[low].material = 6;
+    // Lifted off the floor: a face in the floor's plane would make which of the two a ray
+    // meets first a matter of rounding, which the two backends need not share.
+    for mesh in [tall, low] {
+        desc.meshes[mesh].positions.iter_mut().for_each(|p| p.y += 0.01);
+    }
+    let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
+    check_scene("demo room with glass", &scene, 64);
+}
+
+#[test]
 fn sobol_gpu_image_agrees_with_the_cpu() {
     let gpu = common::gpu();
     let scene = common::demo(64, 48);

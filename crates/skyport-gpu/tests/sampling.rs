@@ -114,12 +114,18 @@ fn gpu_dome_and_portal_samples_follow_the_cpus_pdf() {
     }
 }
 
-/// The GPU's BSDF samples (diffuse and conductors, from both sides) against the CPU
-/// material's pdf: chi-square, and each sample's pdf against the CPU's.
+/// The GPU's BSDF samples (diffuse, rough conductors and rough dielectrics, from both sides)
+/// against the CPU material's pdf: chi-square, and each sample's pdf against the CPU's.
 #[test]
 fn gpu_bsdf_samples_follow_the_cpus_pdf() {
-    use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+    use skyport::materials::{Bsdf, Conductor, Dielectric, Material, Microfacet, MicrofacetKind, Texture};
     let gpu = common::gpu();
+    let glass = |distribution: Option<Microfacet>| Material {
+        bsdf: Bsdf::Dielectric(Dielectric { distribution, eta: 1.5, specular_reflectance: Texture::Constant(Rgb::ONE), specular_transmittance: Texture::Constant(Rgb::ONE) }),
+        two_sided: false,
+        opacity: None,
+        shading: None,
+    };
     let conductor = |distribution: Option<Microfacet>| Material {
         bsdf: Bsdf::Conductor(Conductor { distribution, eta: Rgb::new(0.2, 0.42, 1.37), k: Rgb::new(3.9, 2.4, 1.9), specular_reflectance: Texture::Constant(Rgb::ONE) }),
         two_sided: true,
@@ -132,6 +138,8 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
         ("roughconductor ggx 0.3", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
         ("roughconductor ggx 0.05", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.05, alpha_v: 0.05 }))),
         ("roughconductor beckmann 0.2", conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.2, alpha_v: 0.2 }))),
+        ("roughdielectric ggx 0.3", glass(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
+        ("roughdielectric beckmann 0.15", glass(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }))),
     ];
     let first = desc.materials.len() as u32;
     desc.materials.extend(materials.iter().map(|(_, m)| m.clone()));
@@ -148,11 +156,10 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
             let label = format!("{name}, wo {j}");
             let seed = 100 + j as u64;
             let mut rng = Pcg32::new(seed, 0xc2);
-            let inputs: Vec<(Vec3, Vec2)> = (0..SAMPLES)
+            let inputs: Vec<(Vec3, f32, Vec2)> = (0..SAMPLES)
                 .map(|_| {
                     let u = rng.next_vec2();
-                    let _ = rng.next_f32();
-                    (wo, u)
+                    (wo, rng.next_f32(), u)
                 })
                 .collect();
             let samples = probe::bsdf_samples(&gpu, &uploaded, first + k as u32, &inputs).unwrap();

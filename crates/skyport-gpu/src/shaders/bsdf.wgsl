@@ -1,12 +1,17 @@
 // BSDFs in the local shading frame (z = shading normal), each the port of skyport's model of
-// the Mitsuba 3 plugin: `diffuse` (Lambert) and `conductor` / `roughconductor` (mirror, or
+// the Mitsuba 3 plugin: `diffuse` (Lambert), `conductor` / `roughconductor` (mirror, or
 // Cook-Torrance with GGX or Beckmann and visible-normal sampling: Heitz 2018, "Sampling the
-// GGX Distribution of Visible Normals"; Jakob 2014 for Beckmann), with skyport's two-sided
-// logic: seen from behind, a two-sided material is mirrored to the front, a one-sided one
-// is black. Conventions as skyport's `materials` module: eval returns f * |cos theta_i|.
+// GGX Distribution of Visible Normals"; Jakob 2014 for Beckmann), `dielectric` /
+// `roughdielectric` (Walter et al. 2007, "Microfacet Models for Refraction") and
+// `thindielectric`, with skyport's two-sided logic: seen from behind, a two-sided
+// reflective material is mirrored to the front, a one-sided one is black; dielectrics tell
+// inside from outside by the sign of wo.z. Conventions as skyport's `materials` module:
+// eval returns f * |cos theta_i|.
 
 const MATERIAL_DIFFUSE: u32 = 0u;
 const MATERIAL_CONDUCTOR: u32 = 1u;
+const MATERIAL_DIELECTRIC: u32 = 2u;
+const MATERIAL_THIN_DIELECTRIC: u32 = 3u;
 const DISTRIBUTION_NONE: u32 = 0u;
 const DISTRIBUTION_GGX: u32 = 1u;
 const DISTRIBUTION_BECKMANN: u32 = 2u;
@@ -18,11 +23,17 @@ struct BsdfSample {
     weight: vec3<f32>,
     pdf: f32,
     delta: bool,
+    // Relative index of refraction along wi (1 for reflection).
+    eta: f32,
     valid: bool,
 }
 
 fn no_sample() -> BsdfSample {
-    return BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, false);
+    return BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, 1.0, false);
+}
+
+fn is_inherently_two_sided(m: Material) -> bool {
+    return m.kind == MATERIAL_DIELECTRIC || m.kind == MATERIAL_THIN_DIELECTRIC;
 }
 
 fn is_positive_finite(x: f32) -> bool {
@@ -30,7 +41,18 @@ fn is_positive_finite(x: f32) -> bool {
 }
 
 fn has_smooth_component(m: Material) -> bool {
+    if m.kind == MATERIAL_THIN_DIELECTRIC {
+        return false;
+    }
     return m.kind == MATERIAL_DIFFUSE || m.distribution != DISTRIBUTION_NONE;
+}
+
+fn material_transmittance(m: Material, uv: vec2<f32>) -> vec3<f32> {
+    let t = bitcast<u32>(m.transmittance.w);
+    if t == NO_TEXTURE {
+        return m.transmittance.xyz;
+    }
+    return texture_eval(t, uv);
 }
 
 // --- Special functions (skyport's special_functions.rs, in f32).
@@ -251,8 +273,179 @@ fn fresnel_conductor(cos_theta_i: f32, eta: vec3<f32>, k: vec3<f32>) -> vec3<f32
     return vec3<f32>(fresnel_conductor_1(cos_theta_i, eta.x, k.x), fresnel_conductor_1(cos_theta_i, eta.y, k.y), fresnel_conductor_1(cos_theta_i, eta.z, k.z));
 }
 
-// --- The models, front side (wo.z >= 0 after the two-sided logic).
+struct DielectricFresnel {
+    r: f32,
+    cos_theta_t: f32,
+    eta_it: f32,
+    eta_ti: f32,
+}
+
+fn fresnel_dielectric(cos_theta_i: f32, eta: f32) -> DielectricFresnel {
+    let outside = cos_theta_i >= 0.0;
+    let eta_it = select(1.0 / eta, eta, outside);
+    let eta_ti = select(eta, 1.0 / eta, outside);
+    let cos_t_sqr = 1.0 - (1.0 - cos_theta_i * cos_theta_i) * eta_ti * eta_ti;
+    let cos_i = abs(cos_theta_i);
+    let cos_t = sqrt(max(cos_t_sqr, 0.0));
+    var r: f32;
+    if eta == 1.0 {
+        r = 0.0;
+    } else if cos_i == 0.0 {
+        r = 1.0;
+    } else {
+        let a_s = (cos_i - eta_it * cos_t) / (cos_i + eta_it * cos_t);
+        let a_p = (cos_t - eta_it * cos_i) / (cos_t + eta_it * cos_i);
+        r = clamp(0.5 * (a_s * a_s + a_p * a_p), 0.0, 1.0);
+    }
+    return DielectricFresnel(r, select(cos_t, -cos_t, cos_theta_i >= 0.0), eta_it, eta_ti);
+}
+
+// The generalised half vector of a rough dielectric (Walter et al. 2007, eq. 16), as
+// skyport's `RoughHalfVector`: m in xyz (w 0: none), and the relative eta, wo.m, wi.m.
+struct RoughHalf {
+    m: vec3<f32>,
+    ok: bool,
+    reflect: bool,
+    eta: f32,
+    wo_m: f32,
+    wi_m: f32,
+}
+
+fn rough_half(eta_int_ext: f32, wo: vec3<f32>, wi: vec3<f32>) -> RoughHalf {
+    var h = RoughHalf(vec3<f32>(0.0), false, false, 1.0, 0.0, 0.0);
+    if wo.z == 0.0 || !is_positive_finite(eta_int_ext) {
+        return h;
+    }
+    h.reflect = wo.z * wi.z > 0.0;
+    if !h.reflect {
+        h.eta = select(1.0 / eta_int_ext, eta_int_ext, wo.z > 0.0);
+    }
+    let v = wo + wi * h.eta;
+    let len = length(v);
+    if !(len > 0.0) || !(len < 3.4e38) {
+        return h;
+    }
+    var m = v / len;
+    if m.z < 0.0 {
+        m = -m;
+    }
+    h.m = m;
+    h.ok = m.z > 0.0;
+    h.wo_m = dot(wo, m);
+    h.wi_m = dot(wi, m);
+    return h;
+}
+
+fn rough_half_jacobian(h: RoughHalf) -> f32 {
+    if h.reflect {
+        return 1.0 / (4.0 * h.wi_m);
+    }
+    let denom = h.wo_m + h.eta * h.wi_m;
+    return h.eta * h.eta * h.wi_m / (denom * denom);
+}
+
+fn sign_of(x: f32) -> f32 {
+    return select(-1.0, 1.0, x >= 0.0);
+}
+
+fn dielectric_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    if m.distribution == DISTRIBUTION_NONE {
+        return vec4<f32>(0.0);
+    }
+    let eta = m.eta.x;
+    let h = rough_half(eta, wo, wi);
+    if !h.ok {
+        return vec4<f32>(0.0);
+    }
+    let d = md_d(m, h.m);
+    if d == 0.0 {
+        return vec4<f32>(0.0);
+    }
+    let g = md_smith_g1(m, wo, h.m) * md_smith_g1(m, wi, h.m);
+    let f = fresnel_dielectric(h.wo_m, eta).r;
+    var value: vec3<f32>;
+    if h.reflect {
+        value = material_albedo(m, uv) * (f * d * g / (4.0 * abs(wo.z)));
+    } else {
+        let denom = h.wo_m + h.eta * h.wi_m;
+        value = material_transmittance(m, uv) * abs((1.0 - f) * d * g * h.wo_m * h.wi_m / (wo.z * denom * denom));
+    }
+    var pdf = 0.0;
+    if h.wo_m * wo.z > 0.0 && h.wi_m * wi.z > 0.0 {
+        let p_lobe = select(1.0 - f, f, h.reflect);
+        let p_m = md_pdf_normal(m, wo * sign_of(wo.z), h.m);
+        pdf = p_m * p_lobe * abs(rough_half_jacobian(h));
+        pdf = select(0.0, pdf, pdf < 3.4e38);
+    }
+    return vec4<f32>(value, pdf);
+}
+
+fn dielectric_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+    let eta = m.eta.x;
+    if !is_positive_finite(eta) {
+        return no_sample();
+    }
+    if m.kind == MATERIAL_THIN_DIELECTRIC {
+        let f = fresnel_dielectric(abs(wo.z), eta).r;
+        let r = clamp(2.0 * f / (1.0 + f), 0.0, 1.0);
+        if u_lobe < r {
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), material_albedo(m, uv), r, true, 1.0, true);
+        }
+        return BsdfSample(-wo, material_transmittance(m, uv), 1.0 - r, true, 1.0, true);
+    }
+    if m.distribution == DISTRIBUTION_NONE {
+        let f = fresnel_dielectric(wo.z, eta);
+        if u_lobe < f.r {
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), material_albedo(m, uv), f.r, true, 1.0, true);
+        }
+        let wi = vec3<f32>(-f.eta_ti * wo.x, -f.eta_ti * wo.y, f.cos_theta_t);
+        return BsdfSample(wi, material_transmittance(m, uv) * (f.eta_ti * f.eta_ti), 1.0 - f.r, true, f.eta_it, true);
+    }
+    if wo.z == 0.0 {
+        return no_sample();
+    }
+    let hs = md_sample_normal(m, wo * sign_of(wo.z), u);
+    if hs.w == 0.0 {
+        return no_sample();
+    }
+    let mm = hs.xyz;
+    let wo_m = dot(wo, mm);
+    let f = fresnel_dielectric(wo_m, eta);
+    let reflect = u_lobe < f.r;
+    var wi: vec3<f32>;
+    var weight: vec3<f32>;
+    var p_lobe: f32;
+    var eta_out = 1.0;
+    if reflect {
+        wi = 2.0 * wo_m * mm - wo;
+        weight = material_albedo(m, uv);
+        p_lobe = f.r;
+    } else {
+        wi = mm * (wo_m * f.eta_ti + f.cos_theta_t) - wo * f.eta_ti;
+        weight = material_transmittance(m, uv) * (f.eta_ti * f.eta_ti);
+        p_lobe = 1.0 - f.r;
+        eta_out = f.eta_it;
+    }
+    let g1 = md_smith_g1(m, wi, mm);
+    if g1 == 0.0 || (wi.z * wo.z > 0.0) != reflect {
+        return no_sample();
+    }
+    let h = RoughHalf(mm, true, reflect, select(f.eta_it, 1.0, reflect), wo_m, dot(wi, mm));
+    let pdf = hs.w * p_lobe * abs(rough_half_jacobian(h));
+    if !is_positive_finite(pdf) {
+        return no_sample();
+    }
+    return BsdfSample(normalize(wi), weight * g1, pdf, false, eta_out, true);
+}
+
+// --- The models, front side (wo.z >= 0 after the two-sided logic) for the reflective ones.
 fn model_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    if is_inherently_two_sided(m) {
+        if m.kind == MATERIAL_THIN_DIELECTRIC {
+            return vec4<f32>(0.0);
+        }
+        return dielectric_eval(m, uv, wo, wi);
+    }
     if wo.z <= 0.0 || wi.z <= 0.0 {
         return vec4<f32>(0.0);
     }
@@ -276,7 +469,10 @@ fn model_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<
     return vec4<f32>(material_albedo(m, uv) * f * (d * g / (4.0 * wo.z)), md_pdf_reflection(m, wo, wi));
 }
 
-fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u: vec2<f32>) -> BsdfSample {
+fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+    if is_inherently_two_sided(m) {
+        return dielectric_sample(m, uv, wo, u_lobe, u);
+    }
     if wo.z <= 0.0 {
         return no_sample();
     }
@@ -286,11 +482,11 @@ fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u: vec2<f32>) -> Bsdf
         if wi.z <= 0.0 || !is_positive_finite(pdf) {
             return no_sample();
         }
-        return BsdfSample(wi, material_albedo(m, uv), pdf, false, true);
+        return BsdfSample(wi, material_albedo(m, uv), pdf, false, 1.0, true);
     }
     if m.distribution == DISTRIBUTION_NONE {
         let weight = material_albedo(m, uv) * fresnel_conductor(wo.z, m.eta.xyz, m.k.xyz);
-        return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), weight, 1.0, true, true);
+        return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), weight, 1.0, true, 1.0, true);
     }
     let hs = md_sample_normal(m, wo, u);
     if hs.w == 0.0 {
@@ -307,7 +503,7 @@ fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u: vec2<f32>) -> Bsdf
         return no_sample();
     }
     let weight = material_albedo(m, uv) * fresnel_conductor(wo_m, m.eta.xyz, m.k.xyz) * md_smith_g1(m, wi, h);
-    return BsdfSample(wi, weight, pdf, false, true);
+    return BsdfSample(wi, weight, pdf, false, 1.0, true);
 }
 
 // --- The material with its two-sided logic (skyport's `Material::eval_at`, `pdf_at`,
@@ -315,7 +511,7 @@ fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u: vec2<f32>) -> Bsdf
 fn bsdf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> vec4<f32> {
     var wo = wo_in;
     var wi = wi_in;
-    if wo.z < 0.0 {
+    if wo.z < 0.0 && !is_inherently_two_sided(m) {
         if (m.flags & 1u) == 0u {
             return vec4<f32>(0.0);
         }
@@ -327,17 +523,17 @@ fn bsdf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> 
     return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
 }
 
-fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u: vec2<f32>) -> BsdfSample {
+fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     var wo = wo_in;
     var flip = false;
-    if wo.z < 0.0 {
+    if wo.z < 0.0 && !is_inherently_two_sided(m) {
         if (m.flags & 1u) == 0u {
             return no_sample();
         }
         wo.z = -wo.z;
         flip = true;
     }
-    var s = model_sample(m, uv, wo, u);
+    var s = model_sample(m, uv, wo, u_lobe, u);
     if !s.valid {
         return s;
     }

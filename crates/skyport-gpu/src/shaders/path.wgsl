@@ -235,10 +235,9 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     }
 
     // BSDF sampling.
-    // The lobe choice of layered materials (none here), drawn as the CPU draws it.
     let u_lobe = next_1d(&s);
     let u_bsdf = next_2d(&s);
-    let bs = bsdf_sample(material, si.uv, wo, u_bsdf);
+    let bs = bsdf_sample(material, si.uv, wo, u_lobe, u_bsdf);
     if !bs.valid {
         paths[i] = state;
         return;
@@ -249,6 +248,7 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         return;
     }
     state.beta *= bs.weight;
+    state.eta *= bs.eta;
     state.prev_p = si.p;
     state.prev_n = n;
     state.prev_bsdf_pdf = bs.pdf;

@@ -65,7 +65,7 @@ fn probe_bsdf(@builtin(global_invocation_id) gid: vec3<u32>) {
     let u = probe_in[2u * i + 1u].xy;
     let m = materials[bitcast<u32>(a.w)];
     let uv = vec2<f32>(0.5, 0.5);
-    let s = bsdf_sample(m, uv, a.xyz, u);
+    let s = bsdf_sample(m, uv, a.xyz, probe_in[2u * i + 1u].z, u);
     var pdf = 0.0;
     if s.valid {
         pdf = bsdf_eval(m, uv, a.xyz, s.wi).w;

@@ -40,11 +40,13 @@ struct Material {
     opacity: f32,
     // bit 0: two-sided.
     flags: u32,
-    // 0 diffuse, 1 conductor.
+    // 0 diffuse, 1 conductor, 2 dielectric, 3 thin dielectric.
     kind: u32,
-    // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v.
+    // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v. Dielectric: eta in x.
     eta: vec4<f32>,
     k: vec4<f32>,
+    // Dielectrics: specular transmittance (rgb) and its texture (w, as albedo).
+    transmittance: vec4<f32>,
     // 0: smooth; 1 GGX, 2 Beckmann.
     distribution: u32,
     pad0: u32,
