@@ -6,9 +6,10 @@ use crate::GpuError;
 /// The kernels of the module, by entry point.
 pub(crate) const KERNELS: [&str; 9] = ["generate", "extend", "shade", "shadow", "finish", "probe_sampler", "probe_dome", "probe_dome_pdf", "probe_bsdf"];
 
-/// Bindings of the one bind group: 0 the globals (uniform), 1..=12 the scene (read), 13..=17
-/// the wavefront's state (read-write), 18 the probes' input (read), 19 their output.
-pub(crate) const BINDINGS: u32 = 20;
+/// Bindings of the one bind group: 0 the globals (uniform), 1..=9 the scene (read), 10..=14
+/// the wavefront's state (read-write), 15 the probes' input (read), 16 their output: 16
+/// storage buffers, what GL adapters bind.
+pub(crate) const BINDINGS: u32 = 17;
 
 fn source() -> String {
     let matrix = portal_sampling::sobol::generator_matrix(1).expect("Sobol dimension 1 exists");
@@ -61,7 +62,7 @@ impl Program {
                 ty: if binding == 0 {
                     wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }
                 } else {
-                    let read_only = binding <= 12 || binding == 18;
+                    let read_only = binding <= 9 || binding == 15;
                     wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None }
                 },
                 count: None,

@@ -168,13 +168,12 @@ fn bvh_depth(bvh: &CwBvh) -> u32 {
     deepest
 }
 
-/// Texels and tables of the scene's bitmaps as the shaders read them.
+/// Texels and tables of the scene's bitmaps as the shaders read them: one array of words
+/// (tables, 8-bit texels, float texels as f32 bits) and a header per texture.
 #[derive(Default)]
 struct TextureSet {
     infos: Vec<TextureInfo>,
-    texels8: Vec<u32>,
-    texels_f32: Vec<[f32; 4]>,
-    tables: Vec<f32>,
+    words: Vec<u32>,
     by_bitmap: HashMap<*const Bitmap, u32>,
     by_table: HashMap<*const [f32; 256], u32>,
 }
@@ -182,8 +181,8 @@ struct TextureSet {
 impl TextureSet {
     fn table(&mut self, table: &'static [f32; 256]) -> u32 {
         *self.by_table.entry(table as *const _).or_insert_with(|| {
-            let first = self.tables.len() as u32;
-            self.tables.extend_from_slice(table);
+            let first = self.words.len() as u32;
+            self.words.extend(table.iter().map(|v| v.to_bits()));
             first
         })
     }
@@ -197,23 +196,23 @@ impl TextureSet {
         match bitmap.storage() {
             BitmapStorage::Rgb8(t, table) => {
                 info.table = self.table(table);
-                info.offset = self.texels8.len() as u32;
-                self.texels8.extend(t.iter().map(|&[r, g, b, _]| u32::from_le_bytes([r, g, b, 0])));
+                info.offset = self.words.len() as u32;
+                self.words.extend(t.iter().map(|&[r, g, b, _]| u32::from_le_bytes([r, g, b, 0])));
             }
             BitmapStorage::Grey8(t, table) => {
                 info.table = self.table(table);
-                info.offset = self.texels8.len() as u32;
-                self.texels8.extend(t.iter().map(|&c| u32::from_le_bytes([c, c, c, 0])));
+                info.offset = self.words.len() as u32;
+                self.words.extend(t.iter().map(|&c| u32::from_le_bytes([c, c, c, 0])));
             }
             BitmapStorage::Rgb(t) => {
                 info.kind = 1;
-                info.offset = self.texels_f32.len() as u32;
-                self.texels_f32.extend(t.iter().map(|c| [c.x, c.y, c.z, 0.0]));
+                info.offset = self.words.len() as u32;
+                self.words.extend(t.iter().flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits(), 0]));
             }
             BitmapStorage::Grey(t) => {
                 info.kind = 1;
-                info.offset = self.texels_f32.len() as u32;
-                self.texels_f32.extend(t.iter().map(|&c| [c, c, c, 0.0]));
+                info.offset = self.words.len() as u32;
+                self.words.extend(t.iter().flat_map(|&c| [c.to_bits(), c.to_bits(), c.to_bits(), 0]));
             }
         }
         let i = self.infos.len() as u32;
@@ -342,8 +341,7 @@ impl GpuScene {
 
         // The dome.
         let mut globals = Globals::zeroed();
-        let mut env_texels: Vec<[f32; 4]> = Vec::new();
-        let mut env_cdf: Vec<f32> = Vec::new();
+        let mut env_data: Vec<f32> = Vec::new();
         match &scene.lights.dome {
             None => {}
             Some(Dome::Constant { radiance }) => {
@@ -353,9 +351,9 @@ impl GpuScene {
             Some(Dome::EnvMap(map)) => {
                 globals.dome[0] = 2;
                 globals.dome_radiance = [0.0, 0.0, 0.0, map.scale()];
-                env_texels = map.image().texels().map(|t| [t.x, t.y, t.z, 0.0]).collect();
+                env_data = map.image().texels().flat_map(|t| [t.x, t.y, t.z, 0.0]).collect();
                 let dist = map.distribution();
-                env_cdf = env_cdfs(dist);
+                env_data.extend(env_cdfs(dist));
                 let (w, h) = map.resolution();
                 globals.env_size = [w, h, dist.width() as u32, dist.height() as u32];
                 let to_world = Mat4::from_mat3(map.to_world());
@@ -446,11 +444,8 @@ impl GpuScene {
         upload("triangle normals and uvs", bytemuck::cast_slice(&attributes))?;
         upload("materials", bytemuck::cast_slice(&materials))?;
         upload("texture headers", bytemuck::cast_slice(&textures.infos))?;
-        upload("8-bit textures", bytemuck::cast_slice(&textures.texels8))?;
-        upload("float textures", bytemuck::cast_slice(&textures.texels_f32))?;
-        upload("texture tables", bytemuck::cast_slice(&textures.tables))?;
-        upload("environment map", bytemuck::cast_slice(&env_texels))?;
-        upload("environment sampling tables", bytemuck::cast_slice(&env_cdf))?;
+        upload("textures", bytemuck::cast_slice(&textures.words))?;
+        upload("environment map and its sampling tables", bytemuck::cast_slice(&env_data))?;
         upload("portals", bytemuck::cast_slice(&portals))?;
         upload("spheres", bytemuck::cast_slice(&spheres))?;
         Ok(Self { buffers, globals, width, height, bytes, triangles: bvh.primitive_indices.len() })

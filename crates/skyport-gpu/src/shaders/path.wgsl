@@ -37,12 +37,12 @@ struct ShadowRay {
     seed: vec4<u32>,
 }
 
-@group(0) @binding(13) var<storage, read_write> paths: array<PathState>;
-@group(0) @binding(14) var<storage, read_write> shadows: array<ShadowRay>;
-@group(0) @binding(15) var<storage, read_write> hits: array<vec4<u32>>;
-@group(0) @binding(16) var<storage, read_write> radiance: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read_write> paths: array<PathState>;
+@group(0) @binding(11) var<storage, read_write> shadows: array<ShadowRay>;
+@group(0) @binding(12) var<storage, read_write> hits: array<vec4<u32>>;
+@group(0) @binding(13) var<storage, read_write> radiance: array<vec4<f32>>;
 // 0: paths alive after the last shade; 1: closest-hit rays; 2: shadow rays.
-@group(0) @binding(17) var<storage, read_write> counters: array<atomic<u32>, 4>;
+@group(0) @binding(14) var<storage, read_write> counters: array<atomic<u32>, 4>;
 
 const ALIVE: u32 = 1u;
 const HAS_PREV: u32 = 2u;

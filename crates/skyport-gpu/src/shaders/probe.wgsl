@@ -2,8 +2,8 @@
 // reads its inputs from `probe_in` and writes what the routine returned to `probe_out`,
 // raw bits, so that the CPU can compare them with its own routines.
 
-@group(0) @binding(18) var<storage, read> probe_in: array<vec4<f32>>;
-@group(0) @binding(19) var<storage, read_write> probe_out: array<vec4<u32>>;
+@group(0) @binding(15) var<storage, read> probe_in: array<vec4<f32>>;
+@group(0) @binding(16) var<storage, read_write> probe_out: array<vec4<u32>>;
 
 // Per invocation i, the sampler of pixel (i % 61, i / 61), sample index i * 7 + 3 draws
 // next_1d, next_2d, next_u64, next_1d, next_2d: seven words in two outputs.

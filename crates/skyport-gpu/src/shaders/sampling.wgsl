@@ -65,7 +65,13 @@ fn env_uv_to_direction(uv: vec2<f32>) -> vec3<f32> {
 }
 
 fn env_texel(x: i32, y: i32) -> vec3<f32> {
-    return env_texels[u32(y) * globals.env_size.x + u32(x)].xyz;
+    let i = 4u * (u32(y) * globals.env_size.x + u32(x));
+    return vec3<f32>(env_data[i], env_data[i + 1u], env_data[i + 2u]);
+}
+
+// Entry `k` of the env map's sampling tables (after its texels).
+fn env_cdf(k: u32) -> f32 {
+    return env_data[4u * globals.env_size.x * globals.env_size.y + k];
 }
 
 fn env_radiance_at(uv: vec2<f32>) -> vec3<f32> {
@@ -102,7 +108,7 @@ fn find_interval(first: u32, n: u32, u: f32) -> u32 {
     var hi = n;
     while hi - lo > 1u {
         let mid = (lo + hi) / 2u;
-        if env_cdf[first + mid] <= u {
+        if env_cdf(first + mid) <= u {
             lo = mid;
         } else {
             hi = mid;
@@ -121,15 +127,15 @@ fn env_sample(u_in: vec2<f32>) -> DirectionSample {
     let uy = unit_interval(u_in.y);
     let ux = unit_interval(u_in.x);
     let row = find_interval(0u, ch, uy);
-    let row_p = env_cdf[row + 1u] - env_cdf[row];
+    let row_p = env_cdf(row + 1u) - env_cdf(row);
     let first = env_row_first(row);
     let column = find_interval(first, cw, ux);
-    let column_p = env_cdf[first + column + 1u] - env_cdf[first + column];
+    let column_p = env_cdf(first + column + 1u) - env_cdf(first + column);
     if !(row_p > 0.0) || !(column_p > 0.0) {
         return DirectionSample(vec3<f32>(0.0), 0.0);
     }
-    let v = (f32(row) + clamp((uy - env_cdf[row]) / row_p, 0.0, ONE_MINUS_EPSILON)) / f32(ch);
-    let u = (f32(column) + clamp((ux - env_cdf[first + column]) / column_p, 0.0, ONE_MINUS_EPSILON)) / f32(cw);
+    let v = (f32(row) + clamp((uy - env_cdf(row)) / row_p, 0.0, ONE_MINUS_EPSILON)) / f32(ch);
+    let u = (f32(column) + clamp((ux - env_cdf(first + column)) / column_p, 0.0, ONE_MINUS_EPSILON)) / f32(cw);
     let sin_theta = sin(v * PI);
     if !(sin_theta > 0.0) {
         return DirectionSample(vec3<f32>(0.0), 0.0);
@@ -150,7 +156,7 @@ fn env_pdf(d: vec3<f32>) -> f32 {
     let row = min(u32(uv.y * f32(ch)), ch - 1u);
     let column = min(u32(uv.x * f32(cw)), cw - 1u);
     let first = env_row_first(row);
-    let p = (env_cdf[row + 1u] - env_cdf[row]) * (env_cdf[first + column + 1u] - env_cdf[first + column]);
+    let p = (env_cdf(row + 1u) - env_cdf(row)) * (env_cdf(first + column + 1u) - env_cdf(first + column));
     return p * f32(cw) * f32(ch) / (2.0 * PI * PI * sin_theta);
 }
 

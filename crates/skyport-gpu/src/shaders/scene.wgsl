@@ -88,16 +88,17 @@ struct Portal {
 @group(0) @binding(3) var<storage, read> attributes: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> materials: array<Material>;
 @group(0) @binding(5) var<storage, read> textures: array<TextureInfo>;
-@group(0) @binding(6) var<storage, read> texels8: array<u32>;
-@group(0) @binding(7) var<storage, read> texels_f32: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read> tables: array<f32>;
-// Env map: texels (rgb), then the marginal CDF (h + 1 entries), then each row's CDF (w + 1).
-@group(0) @binding(9) var<storage, read> env_texels: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read> env_cdf: array<f32>;
-@group(0) @binding(11) var<storage, read> portals: array<Portal>;
+// Every texture's words: the 8-bit decoding tables (256 f32 bits each), 8-bit texels (one
+// word, RGBA codes), float texels (four words, f32 bits); a header's offsets point into it.
+// (Few bindings: GL adapters bind 16 storage buffers per shader.)
+@group(0) @binding(6) var<storage, read> texture_data: array<u32>;
+// Env map: texels (rgb + pad, row-major), then the marginal CDF (h + 1 entries), then each
+// row's CDF (w + 1).
+@group(0) @binding(7) var<storage, read> env_data: array<f32>;
+@group(0) @binding(8) var<storage, read> portals: array<Portal>;
 // Per sphere 2 vec4: centre and radius; material and flags (bit 0: normals flipped, bit 1:
 // masked) as f32 bits.
-@group(0) @binding(12) var<storage, read> spheres: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> spheres: array<vec4<f32>>;
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
@@ -121,10 +122,12 @@ fn texel(info: TextureInfo, x: i32, y: i32) -> vec3<f32> {
     let yi = rem_euclid(y, i32(info.height));
     let i = info.offset + u32(yi) * info.width + u32(xi);
     if info.kind == 1u {
-        return texels_f32[i].xyz;
+        let w = info.offset + 4u * (u32(yi) * info.width + u32(xi));
+        return vec3<f32>(bitcast<f32>(texture_data[w]), bitcast<f32>(texture_data[w + 1u]), bitcast<f32>(texture_data[w + 2u]));
     }
-    let c = texels8[i];
-    return vec3<f32>(tables[info.table + (c & 0xffu)], tables[info.table + ((c >> 8u) & 0xffu)], tables[info.table + ((c >> 16u) & 0xffu)]);
+    let c = texture_data[i];
+    let t = info.table;
+    return vec3<f32>(bitcast<f32>(texture_data[t + (c & 0xffu)]), bitcast<f32>(texture_data[t + ((c >> 8u) & 0xffu)]), bitcast<f32>(texture_data[t + ((c >> 16u) & 0xffu)]));
 }
 
 // Bilinear lookup with the OBJ convention (v = 0 at the bottom row), repeating: the CPU's
