@@ -49,7 +49,8 @@ struct GpuMaterial {
     kind: u32,
     eta: [f32; 4],
     k: [f32; 4],
-    transmittance: [f32; 4],
+    texture2: [f32; 4],
+    plastic: [f32; 4],
     distribution: u32,
     pad: [u32; 3],
 }
@@ -121,10 +122,11 @@ pub(crate) fn check_supported(scene: &Scene, sampling: &DomeSampling) -> Result<
             Bsdf::Conductor(c) if c.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
             Bsdf::Dielectric(d) if d.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
             Bsdf::ThinDielectric(_) => {}
-            Bsdf::Conductor(_) | Bsdf::Dielectric(_) => return refuse(format!("anisotropic roughness (material {i})")),
+            Bsdf::Plastic(p) if p.distribution().is_none_or(|d| d.alpha_u == d.alpha_v) => {}
+            Bsdf::Conductor(_) | Bsdf::Dielectric(_) | Bsdf::Plastic(_) => return refuse(format!("anisotropic roughness (material {i})")),
             _ => {
                 return refuse(format!(
-                    "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric)",
+                    "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic)",
                     bsdf_name(&m.bsdf)
                 ))
             }
@@ -187,6 +189,13 @@ impl TextureSet {
         })
     }
 
+    /// Appends `values` (a material's table), returning the word offset of the first.
+    fn table_of(&mut self, values: &[f32]) -> u32 {
+        let first = self.words.len() as u32;
+        self.words.extend(values.iter().map(|v| v.to_bits()));
+        first
+    }
+
     fn add(&mut self, texture: &Texture) -> u32 {
         let Texture::Bitmap(bitmap) = texture else { return NO_TEXTURE };
         if let Some(&i) = self.by_bitmap.get(&Arc::as_ptr(bitmap)) {
@@ -238,9 +247,23 @@ fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
             (2, &d.specular_reflectance, Some(&d.specular_transmittance), [d.eta, 0.0, 0.0, alpha.0], [0.0, 0.0, 0.0, alpha.1], distribution)
         }
         Bsdf::ThinDielectric(d) => (3, &d.specular_reflectance, Some(&d.specular_transmittance), [d.eta, 0.0, 0.0, 0.0], [0.0; 4], 0),
+        Bsdf::Plastic(p) => {
+            let (alpha, distribution) = rough(p.distribution().copied());
+            (4, &p.diffuse_reflectance, Some(&p.specular_reflectance), [p.eta(), 0.0, 0.0, alpha.0], [0.0, 0.0, 0.0, alpha.1], distribution)
+        }
         _ => unreachable!("checked by check_supported"),
     };
-    let transmittance = match transmittance {
+    let plastic = match &m.bsdf {
+        Bsdf::Plastic(p) => {
+            let table = match p.transmittance_table() {
+                Some(t) => textures.table_of(t),
+                None => NO_TEXTURE,
+            };
+            [p.internal_reflectance(), p.specular_sampling_weight(), f32::from_bits(table), if p.nonlinear { 1.0 } else { 0.0 }]
+        }
+        _ => [0.0, 0.0, f32::from_bits(NO_TEXTURE), 0.0],
+    };
+    let texture2 = match transmittance {
         None => [0.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)],
         Some(Texture::Constant(c)) => [c.x, c.y, c.z, f32::from_bits(NO_TEXTURE)],
         Some(t) => [0.0, 0.0, 0.0, f32::from_bits(textures.add(t))],
@@ -262,7 +285,8 @@ fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
         kind,
         eta,
         k,
-        transmittance,
+        texture2,
+        plastic,
         distribution,
         pad: [0; 3],
     }

@@ -115,7 +115,7 @@ fn demo_room_under_a_sky_with_a_sun_gpu_image_agrees_with_the_cpu() {
 }
 
 #[test]
-fn demo_room_with_conductors_gpu_image_agrees_with_the_cpu() {
+fn demo_room_with_conductors_and_plastics_gpu_image_agrees_with_the_cpu() {
     use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
     use skyport::Rgb;
     let conductor = |distribution: Option<Microfacet>, two_sided: bool| Material {
@@ -136,8 +136,18 @@ fn demo_room_with_conductors_gpu_image_agrees_with_the_cpu() {
     let (tall, low) = (desc.meshes.len() - 2, desc.meshes.len() - 1);
     desc.meshes[tall].material = 5;
     desc.meshes[low].material = 6;
+    // Plastic walls: smooth and rough.
+    use skyport::materials::Plastic;
+    let plastic = |distribution| Material {
+        bsdf: Bsdf::Plastic(Plastic::new(distribution, 1.5, Texture::Constant(Rgb::new(0.7, 0.15, 0.12)), Texture::Constant(Rgb::ONE), false)),
+        two_sided: true,
+        opacity: None,
+        shading: None,
+    };
+    desc.materials[2] = plastic(None);
+    desc.materials[3] = plastic(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }));
     let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
-    check_scene("demo room with conductors", &scene, 64);
+    check_scene("demo room with conductors and plastics", &scene, 64);
 }
 
 #[test]

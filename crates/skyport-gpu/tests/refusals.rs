@@ -4,7 +4,7 @@
 mod common;
 
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions};
-use skyport::materials::{Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Plastic, Texture};
+use skyport::materials::{Blend, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 use skyport_gpu::{GpuError, GpuScene};
@@ -25,10 +25,11 @@ fn refusal(scene: &Scene, strategy: DomeStrategy) -> String {
 fn unsupported_materials_lights_and_strategies_are_refused_by_name() {
     let material = |bsdf| Material { bsdf, two_sided: true, opacity: None, shading: None };
     let mut desc = skyport::demo::demo_scene(16, 12);
-    desc.materials[4] = material(Bsdf::Plastic(Plastic::new(None, 1.5, Texture::Constant(Rgb::splat(0.5)), Texture::Constant(Rgb::ONE), false)));
+    let blend = Blend { weight: Texture::Constant(Rgb::splat(0.5)), first: Box::new(Material::diffuse(Rgb::ONE)), second: Box::new(Material::diffuse(Rgb::ZERO)) };
+    desc.materials[4] = material(Bsdf::Blend(blend));
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let message = refusal(&scene, DomeStrategy::DOME);
-    assert!(message.contains("'plastic' material"), "{message}");
+    assert!(message.contains("'blendbsdf' material"), "{message}");
 
     let mut desc = skyport::demo::demo_scene(16, 12);
     let rough = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.1, alpha_v: 0.4 };

@@ -114,11 +114,11 @@ fn gpu_dome_and_portal_samples_follow_the_cpus_pdf() {
     }
 }
 
-/// The GPU's BSDF samples (diffuse, rough conductors and rough dielectrics, from both sides)
+/// The GPU's BSDF samples (diffuse, rough conductors, dielectrics and plastics, from both sides)
 /// against the CPU material's pdf: chi-square, and each sample's pdf against the CPU's.
 #[test]
 fn gpu_bsdf_samples_follow_the_cpus_pdf() {
-    use skyport::materials::{Bsdf, Conductor, Dielectric, Material, Microfacet, MicrofacetKind, Texture};
+    use skyport::materials::{Bsdf, Conductor, Dielectric, Material, Microfacet, MicrofacetKind, Plastic, Texture};
     let gpu = common::gpu();
     let glass = |distribution: Option<Microfacet>| Material {
         bsdf: Bsdf::Dielectric(Dielectric { distribution, eta: 1.5, specular_reflectance: Texture::Constant(Rgb::ONE), specular_transmittance: Texture::Constant(Rgb::ONE) }),
@@ -132,6 +132,12 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
         opacity: None,
         shading: None,
     };
+    let plastic = |distribution: Option<Microfacet>, nonlinear: bool| Material {
+        bsdf: Bsdf::Plastic(Plastic::new(distribution, 1.5, Texture::Constant(Rgb::new(0.6, 0.3, 0.1)), Texture::Constant(Rgb::ONE), nonlinear)),
+        two_sided: true,
+        opacity: None,
+        shading: None,
+    };
     let mut desc = skyport::demo::demo_scene(8, 8);
     let materials = [
         ("diffuse", Material::diffuse(Rgb::splat(0.5))),
@@ -140,14 +146,15 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
         ("roughconductor beckmann 0.2", conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.2, alpha_v: 0.2 }))),
         ("roughdielectric ggx 0.3", glass(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
         ("roughdielectric beckmann 0.15", glass(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }))),
+        ("roughplastic ggx 0.2", plastic(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }), false)),
+        ("roughplastic beckmann 0.3 nonlinear", plastic(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.3, alpha_v: 0.3 }), true)),
     ];
     let first = desc.materials.len() as u32;
     desc.materials.extend(materials.iter().map(|(_, m)| m.clone()));
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let uploaded = GpuScene::new(&gpu, &scene, &skyport::integrator::DomeSampling::dome()).unwrap();
-    // Normal, moderate, grazing, and from behind. (Where a sampler loses between 0 and 0.1% of
-    // its samples below the horizon, the harness expects none lost: such angles are avoided.)
-    let wos = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.35, 0.0, 0.9367), Vec3::new(-0.3, 0.9, 0.3).normalize(), Vec3::new(0.2, 0.1, -0.975).normalize()];
+    // Normal, moderate, grazing, and from behind.
+    let wos = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.6, 0.0, 0.8), Vec3::new(-0.3, 0.9, 0.3).normalize(), Vec3::new(0.5, 0.3, -0.81).normalize()];
     let tests = materials.len() * wos.len();
     let significance = sidak_significance(0.01, tests);
     let uv = Vec2::splat(0.5);
@@ -164,8 +171,19 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
                 .collect();
             let samples = probe::bsdf_samples(&gpu, &uploaded, first + k as u32, &inputs).unwrap();
             let cpu_pdf = |wi: Vec3| material.pdf(uv, wo, wi) as f64;
-            let mut next = samples.iter();
-            let result = ChiSquareTest::sphere(32, 64).run(SAMPLES, seed, |_, _| next.next().filter(|s| s.pdf > 0.0).map(|s| s.wi), cpu_pdf);
+            // A sampler loses the samples that would leave below the horizon (the CPU's as
+            // much as the GPU's): their share is 1 - the pdf's integral. The chi-square test
+            // then bins the others against the pdf conditioned on being kept.
+            let test = ChiSquareTest::sphere(32, 64);
+            let integral = test.integrate(cpu_pdf);
+            let kept: Vec<Vec3> = samples.iter().filter(|s| s.pdf > 0.0).map(|s| s.wi).collect();
+            let (lost, expected_lost) = ((SAMPLES - kept.len()) as f64, SAMPLES as f64 * (1.0 - integral).max(0.0));
+            assert!(
+                (lost - expected_lost).abs() <= 5.0 * expected_lost.max(1.0).sqrt() + 1e-3 * SAMPLES as f64,
+                "{label}: {lost} samples lost where the pdf's integral {integral} expects {expected_lost:.1}"
+            );
+            let mut next = kept.iter();
+            let result = test.run(kept.len(), seed, |_, _| next.next().copied(), |wi| cpu_pdf(wi) / integral);
             let mismatches = samples
                 .iter()
                 .filter(|s| s.pdf > 0.0)
@@ -175,7 +193,7 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
                     rel.is_nan() || rel >= 2e-3
                 })
                 .count();
-            eprintln!("{label}: p = {:.3}, pdf integral {:.4}, pdf mismatches {mismatches}", result.p_value, result.pdf_integral);
+            eprintln!("{label}: p = {:.3}, pdf integral {integral:.4}, {lost} of {SAMPLES} samples lost, pdf mismatches {mismatches}", result.p_value);
             assert!(result.p_value > significance, "{label}: {result}");
             assert!(mismatches * 1000 <= SAMPLES, "{label}: {mismatches} pdfs differ from the CPU's");
         }

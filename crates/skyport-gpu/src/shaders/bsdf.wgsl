@@ -3,7 +3,8 @@
 // Cook-Torrance with GGX or Beckmann and visible-normal sampling: Heitz 2018, "Sampling the
 // GGX Distribution of Visible Normals"; Jakob 2014 for Beckmann), `dielectric` /
 // `roughdielectric` (Walter et al. 2007, "Microfacet Models for Refraction") and
-// `thindielectric`, with skyport's two-sided logic: seen from behind, a two-sided
+// `thindielectric`, `plastic` / `roughplastic` (a diffuse base under a smooth or rough
+// dielectric coating, Mitsuba 3's model), with skyport's two-sided logic: seen from behind, a two-sided
 // reflective material is mirrored to the front, a one-sided one is black; dielectrics tell
 // inside from outside by the sign of wo.z. Conventions as skyport's `materials` module:
 // eval returns f * |cos theta_i|.
@@ -12,6 +13,7 @@ const MATERIAL_DIFFUSE: u32 = 0u;
 const MATERIAL_CONDUCTOR: u32 = 1u;
 const MATERIAL_DIELECTRIC: u32 = 2u;
 const MATERIAL_THIN_DIELECTRIC: u32 = 3u;
+const MATERIAL_PLASTIC: u32 = 4u;
 const DISTRIBUTION_NONE: u32 = 0u;
 const DISTRIBUTION_GGX: u32 = 1u;
 const DISTRIBUTION_BECKMANN: u32 = 2u;
@@ -44,13 +46,13 @@ fn has_smooth_component(m: Material) -> bool {
     if m.kind == MATERIAL_THIN_DIELECTRIC {
         return false;
     }
-    return m.kind == MATERIAL_DIFFUSE || m.distribution != DISTRIBUTION_NONE;
+    return m.kind == MATERIAL_DIFFUSE || m.kind == MATERIAL_PLASTIC || m.distribution != DISTRIBUTION_NONE;
 }
 
-fn material_transmittance(m: Material, uv: vec2<f32>) -> vec3<f32> {
-    let t = bitcast<u32>(m.transmittance.w);
+fn material_second_texture(m: Material, uv: vec2<f32>) -> vec3<f32> {
+    let t = bitcast<u32>(m.texture2.w);
     if t == NO_TEXTURE {
-        return m.transmittance.xyz;
+        return m.texture2.xyz;
     }
     return texture_eval(t, uv);
 }
@@ -368,7 +370,7 @@ fn dielectric_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> 
         value = material_albedo(m, uv) * (f * d * g / (4.0 * abs(wo.z)));
     } else {
         let denom = h.wo_m + h.eta * h.wi_m;
-        value = material_transmittance(m, uv) * abs((1.0 - f) * d * g * h.wo_m * h.wi_m / (wo.z * denom * denom));
+        value = material_second_texture(m, uv) * abs((1.0 - f) * d * g * h.wo_m * h.wi_m / (wo.z * denom * denom));
     }
     var pdf = 0.0;
     if h.wo_m * wo.z > 0.0 && h.wi_m * wi.z > 0.0 {
@@ -391,7 +393,7 @@ fn dielectric_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: 
         if u_lobe < r {
             return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), material_albedo(m, uv), r, true, 1.0, true);
         }
-        return BsdfSample(-wo, material_transmittance(m, uv), 1.0 - r, true, 1.0, true);
+        return BsdfSample(-wo, material_second_texture(m, uv), 1.0 - r, true, 1.0, true);
     }
     if m.distribution == DISTRIBUTION_NONE {
         let f = fresnel_dielectric(wo.z, eta);
@@ -399,7 +401,7 @@ fn dielectric_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: 
             return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), material_albedo(m, uv), f.r, true, 1.0, true);
         }
         let wi = vec3<f32>(-f.eta_ti * wo.x, -f.eta_ti * wo.y, f.cos_theta_t);
-        return BsdfSample(wi, material_transmittance(m, uv) * (f.eta_ti * f.eta_ti), 1.0 - f.r, true, f.eta_it, true);
+        return BsdfSample(wi, material_second_texture(m, uv) * (f.eta_ti * f.eta_ti), 1.0 - f.r, true, f.eta_it, true);
     }
     if wo.z == 0.0 {
         return no_sample();
@@ -422,7 +424,7 @@ fn dielectric_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: 
         p_lobe = f.r;
     } else {
         wi = mm * (wo_m * f.eta_ti + f.cos_theta_t) - wo * f.eta_ti;
-        weight = material_transmittance(m, uv) * (f.eta_ti * f.eta_ti);
+        weight = material_second_texture(m, uv) * (f.eta_ti * f.eta_ti);
         p_lobe = 1.0 - f.r;
         eta_out = f.eta_it;
     }
@@ -438,6 +440,102 @@ fn dielectric_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: 
     return BsdfSample(normalize(wi), weight * g1, pdf, false, eta_out, true);
 }
 
+// --- Plastic (skyport's plastic.rs).
+fn coating_transmittance(m: Material, cos_theta: f32) -> f32 {
+    let table = bitcast<u32>(m.plastic.z);
+    if table == NO_TEXTURE {
+        return 1.0 - fresnel_dielectric(cos_theta, m.eta.x).r;
+    }
+    let x = clamp(cos_theta, 0.0, 1.0) * 63.0;
+    let i = min(u32(x), 62u);
+    let w = x - f32(i);
+    return (1.0 - w) * bitcast<f32>(texture_data[table + i]) + w * bitcast<f32>(texture_data[table + i + 1u]);
+}
+
+fn plastic_p_spec(m: Material, wo: vec3<f32>) -> f32 {
+    let f_o = 1.0 - coating_transmittance(m, wo.z);
+    let w = m.plastic.y;
+    let ps = f_o * w;
+    let pd = (1.0 - f_o) * (1.0 - w);
+    return select(f_o, ps / (ps + pd), ps + pd > 0.0);
+}
+
+fn plastic_eval_diffuse(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    let t_o = coating_transmittance(m, wo.z);
+    let t_i = coating_transmittance(m, wi.z);
+    let rho = material_albedo(m, uv);
+    let fdr = m.plastic.x;
+    var denom = vec3<f32>(1.0 - fdr);
+    if m.plastic.w != 0.0 {
+        denom = vec3<f32>(1.0) - rho * fdr;
+    }
+    var diff = rho / max(denom, vec3<f32>(1e-6));
+    if !all(abs(diff) < vec3<f32>(3.4e38)) {
+        diff = vec3<f32>(0.0);
+    }
+    let eta = m.eta.x;
+    return diff * (t_o * t_i * wi.z * INV_PI / (eta * eta));
+}
+
+fn plastic_pdf(m: Material, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    let p_spec = plastic_p_spec(m, wo);
+    let p_diffuse = (1.0 - p_spec) * select(0.0, wi.z * INV_PI, wi.z > 0.0);
+    if m.distribution == DISTRIBUTION_NONE {
+        return p_diffuse;
+    }
+    return p_spec * md_pdf_reflection(m, wo, wi) + p_diffuse;
+}
+
+fn plastic_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    if wo.z <= 0.0 || wi.z <= 0.0 || !is_positive_finite(m.eta.x) {
+        return vec4<f32>(0.0);
+    }
+    var value = plastic_eval_diffuse(m, uv, wo, wi);
+    if m.distribution != DISTRIBUTION_NONE {
+        let hv = half_vector(wo, wi);
+        if hv.w == 0.0 {
+            return vec4<f32>(0.0);
+        }
+        let h = hv.xyz;
+        let d = md_d(m, h);
+        if d > 0.0 {
+            let f = fresnel_dielectric(dot(wo, h), m.eta.x).r;
+            let g = md_smith_g1(m, wo, h) * md_smith_g1(m, wi, h);
+            value += material_second_texture(m, uv) * (f * d * g / (4.0 * wo.z));
+        }
+    }
+    return vec4<f32>(value, plastic_pdf(m, wo, wi));
+}
+
+fn plastic_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+    if wo.z <= 0.0 || !is_positive_finite(m.eta.x) {
+        return no_sample();
+    }
+    let p_spec = plastic_p_spec(m, wo);
+    var wi: vec3<f32>;
+    if u_lobe < p_spec {
+        if m.distribution == DISTRIBUTION_NONE {
+            let f_o = fresnel_dielectric(wo.z, m.eta.x).r;
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), material_second_texture(m, uv) * (f_o / p_spec), p_spec, true, 1.0, true);
+        }
+        let hs = md_sample_normal(m, wo, u);
+        if hs.w == 0.0 {
+            return no_sample();
+        }
+        wi = 2.0 * dot(wo, hs.xyz) * hs.xyz - wo;
+    } else {
+        wi = sample_cosine_hemisphere(u);
+    }
+    if wi.z <= 0.0 {
+        return no_sample();
+    }
+    let e = plastic_eval(m, uv, wo, wi);
+    if !is_positive_finite(e.w) {
+        return no_sample();
+    }
+    return BsdfSample(wi, e.xyz / e.w, e.w, false, 1.0, true);
+}
+
 // --- The models, front side (wo.z >= 0 after the two-sided logic) for the reflective ones.
 fn model_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
     if is_inherently_two_sided(m) {
@@ -445,6 +543,9 @@ fn model_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<
             return vec4<f32>(0.0);
         }
         return dielectric_eval(m, uv, wo, wi);
+    }
+    if m.kind == MATERIAL_PLASTIC {
+        return plastic_eval(m, uv, wo, wi);
     }
     if wo.z <= 0.0 || wi.z <= 0.0 {
         return vec4<f32>(0.0);
@@ -472,6 +573,9 @@ fn model_eval(m: Material, uv: vec2<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<
 fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     if is_inherently_two_sided(m) {
         return dielectric_sample(m, uv, wo, u_lobe, u);
+    }
+    if m.kind == MATERIAL_PLASTIC {
+        return plastic_sample(m, uv, wo, u_lobe, u);
     }
     if wo.z <= 0.0 {
         return no_sample();

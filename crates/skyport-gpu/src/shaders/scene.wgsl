@@ -40,13 +40,17 @@ struct Material {
     opacity: f32,
     // bit 0: two-sided.
     flags: u32,
-    // 0 diffuse, 1 conductor, 2 dielectric, 3 thin dielectric.
+    // 0 diffuse, 1 conductor, 2 dielectric, 3 thin dielectric, 4 plastic.
     kind: u32,
-    // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v. Dielectric: eta in x.
+    // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v. Dielectric and plastic: eta in x.
     eta: vec4<f32>,
     k: vec4<f32>,
-    // Dielectrics: specular transmittance (rgb) and its texture (w, as albedo).
-    transmittance: vec4<f32>,
+    // A second texture (rgb, and w as albedo's): dielectrics' specular transmittance,
+    // plastic's specular reflectance (albedo is then its diffuse reflectance).
+    texture2: vec4<f32>,
+    // Plastic: internal reflectance, specular sampling weight, the word offset of its rough
+    // coating's transmittance table in texture_data (f32 bits; 0xffffffff: smooth), nonlinear.
+    plastic: vec4<f32>,
     // 0: smooth; 1 GGX, 2 Beckmann.
     distribution: u32,
     pad0: u32,

@@ -287,6 +287,24 @@ impl Plastic {
         self.coating.eta
     }
 
+    /// The coating's hemispherical internal reflectance (what the diffuse albedo is divided
+    /// by), for a port of the model to another processor.
+    pub fn internal_reflectance(&self) -> f32 {
+        self.coating.internal_reflectance
+    }
+
+    /// The rough coating's transmittance at `cos theta = i / 63`, `i = 0..64` (interpolated
+    /// linearly between), or `None` where it is the smooth Fresnel term; for a port.
+    pub fn transmittance_table(&self) -> Option<&[f32]> {
+        self.coating.transmittance.as_deref().map(|t| &t[..])
+    }
+
+    /// The weight of specular sampling before the Fresnel term (Mitsuba's
+    /// `specular_sampling_weight`), for a port.
+    pub fn specular_sampling_weight(&self) -> f32 {
+        specular_sampling_weight(&self.diffuse_reflectance, &self.specular_reflectance)
+    }
+
     /// Probability of sampling the specular lobe: `(1 - t) w / ((1 - t) w + t (1 - w))` with
     /// `t` the coating's transmittance from the viewer (Mitsuba 3).
     fn p_spec(&self, wo: Vec3) -> f32 {
