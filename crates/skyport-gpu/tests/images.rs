@@ -207,3 +207,15 @@ fn tiles_and_passes_give_the_same_image_bit_for_bit() {
     assert!(whole.pixels.iter().zip(&passes.pixels).all(|(a, b)| a.sums() == b.sums()), "passes change the image");
     assert!(whole.to_image().mean() > 0.0);
 }
+
+#[test]
+#[ignore = "needs ../shared/scenes"]
+fn living_room_gpu_image_agrees_with_the_cpu() {
+    let scene = common::shared("living-room/scene-with-portals.xml", 64, 36);
+    let gpu = common::gpu();
+    for strategy in [DomeStrategy::DOME, DomeStrategy::PORTAL_SOLID_ANGLE] {
+        let cpu = cpu_image(&scene, strategy, SamplerKind::Independent, 128, 1);
+        let gpu_img = gpu_image(&gpu, &scene, strategy, SamplerKind::Independent, 128, 2);
+        assert_agree(&format!("living room, {}", strategy.name()), &cpu, &gpu_img);
+    }
+}

@@ -39,7 +39,11 @@ pub fn shared(path: &str, width: u32, height: u32) -> Scene {
         defaults: vec![("resx".into(), width.to_string()), ("resy".into(), height.to_string())],
         ..Default::default()
     };
-    let desc = skyport_loaders::load_scene(&root, &options).unwrap_or_else(|e| panic!("{}: {e}", root.display()));
+    let mut desc = skyport_loaders::load_scene(&root, &options).unwrap_or_else(|e| panic!("{}: {e}", root.display()));
+    // Scenes without the resx / resy defaults: the film itself, as `--width` / `--height`.
+    desc.film.width = width;
+    desc.film.height = height;
+    desc.film.crop = None;
     Scene::build(desc, &BuildOptions::default()).expect("scene builds")
 }
 
