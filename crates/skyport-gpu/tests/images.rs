@@ -219,3 +219,23 @@ fn living_room_gpu_image_agrees_with_the_cpu() {
         assert_agree(&format!("living room, {}", strategy.name()), &cpu, &gpu_img);
     }
 }
+
+/// Unbounded paths (Russian roulette alone ends them, which the host checks every 8 bounces),
+/// hidden emitters, a gaussian pixel filter and a crop window, as the CPU renders them.
+#[test]
+fn unbounded_paths_hidden_emitters_gaussian_filter_and_crop_agree_with_the_cpu() {
+    use skyport::description::{CropWindow, FilterDesc};
+    let mut desc = skyport::demo::demo_scene(80, 60);
+    desc.integrator.max_depth = -1;
+    desc.integrator.rr_depth = 2;
+    desc.integrator.hide_emitters = true;
+    desc.film.filter = FilterDesc::Gaussian { stddev: 0.5 };
+    desc.film.crop = Some(CropWindow { offset_x: 8, offset_y: 4, width: 64, height: 48 });
+    let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
+    let gpu = common::gpu();
+    let strategy = DomeStrategy::PORTAL_SOLID_ANGLE;
+    let cpu = cpu_image(&scene, strategy, SamplerKind::Independent, 64, 1);
+    let gpu_img = gpu_image(&gpu, &scene, strategy, SamplerKind::Independent, 64, 2);
+    assert_eq!((gpu_img.width, gpu_img.height), (64, 48));
+    assert_agree("demo room, unbounded, hidden emitters, gaussian, cropped", &cpu, &gpu_img);
+}
