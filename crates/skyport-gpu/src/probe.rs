@@ -135,3 +135,23 @@ pub fn bsdf_samples(gpu: &Gpu, scene: &GpuScene, material: u32, inputs: &[(Vec3,
         })
         .collect())
 }
+
+/// The closest hit of a ray on the GPU: distance (negative: none), shading normal, and the
+/// first tangent of the shading frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HitProbe {
+    /// Distance along the (unit) direction; negative where the ray hits nothing.
+    pub t: f32,
+    /// The shading normal.
+    pub ns: Vec3,
+    /// The shading frame's first tangent (from dp/du).
+    pub tangent: Vec3,
+}
+
+/// Traces `rays` (origin, unit direction) on the GPU.
+pub fn hits(gpu: &Gpu, scene: &GpuScene, rays: &[(Vec3, Vec3)]) -> Result<Vec<HitProbe>, GpuError> {
+    let input: Vec<[f32; 4]> = rays.iter().flat_map(|(o, d)| [[o.x, o.y, o.z, 0.0], [d.x, d.y, d.z, 0.0]]).collect();
+    let out = run(gpu, scene, [0; 4], "probe_hit", rays.len() as u32, &input, 2 * rays.len())?;
+    let v = |w: &[u32; 4], k: usize| Vec3::new(f32::from_bits(w[k]), f32::from_bits(w[k + 1]), f32::from_bits(w[k + 2]));
+    Ok(out.chunks(2).map(|c| HitProbe { t: f32::from_bits(c[0][0]), ns: v(&c[0], 1), tangent: v(&c[1], 0) }).collect())
+}

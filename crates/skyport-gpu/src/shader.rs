@@ -4,7 +4,8 @@ use crate::device::Gpu;
 use crate::GpuError;
 
 /// The kernels of the module, by entry point.
-pub(crate) const KERNELS: [&str; 9] = ["generate", "extend", "shade", "shadow", "finish", "probe_sampler", "probe_dome", "probe_dome_pdf", "probe_bsdf"];
+pub(crate) const KERNELS: [&str; 10] =
+    ["generate", "extend", "shade", "shadow", "finish", "probe_sampler", "probe_dome", "probe_dome_pdf", "probe_bsdf", "probe_hit"];
 
 /// Bindings of the one bind group: 0 the globals (uniform), 1..=9 the scene (read), 10..=14
 /// the wavefront's state (read-write), 15 the probes' input (read), 16 their output: 16

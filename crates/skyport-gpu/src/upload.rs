@@ -116,14 +116,7 @@ pub(crate) fn check_supported(scene: &Scene, sampling: &DomeSampling) -> Result<
     }
     for (i, m) in scene.materials.iter().enumerate() {
         match &m.bsdf {
-            Bsdf::Diffuse(_) => {}
-            // Anisotropic roughness needs the CPU's tangent frame (from dp/du), which the
-            // GPU does not build.
-            Bsdf::Conductor(c) if c.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
-            Bsdf::Dielectric(d) if d.distribution.is_none_or(|d| d.alpha_u == d.alpha_v) => {}
-            Bsdf::ThinDielectric(_) => {}
-            Bsdf::Plastic(p) if p.distribution().is_none_or(|d| d.alpha_u == d.alpha_v) => {}
-            Bsdf::Conductor(_) | Bsdf::Dielectric(_) | Bsdf::Plastic(_) => return refuse(format!("anisotropic roughness (material {i})")),
+            Bsdf::Diffuse(_) | Bsdf::Conductor(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::Plastic(_) => {}
             _ => {
                 return refuse(format!(
                     "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic)",

@@ -130,7 +130,8 @@ fn demo_room_with_conductors_and_plastics_gpu_image_agrees_with_the_cpu() {
         shading: None,
     };
     let mut desc = skyport::demo::demo_scene(64, 48);
-    desc.materials[4] = conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.25, alpha_v: 0.25 }), false);
+    // Anisotropic on the sphere: its tangent frame (from dp/du) must be the CPU's.
+    desc.materials[4] = conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.05, alpha_v: 0.4 }), false);
     desc.materials.push(conductor(None, true));
     desc.materials.push(conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }), true));
     let (tall, low) = (desc.meshes.len() - 2, desc.meshes.len() - 1);

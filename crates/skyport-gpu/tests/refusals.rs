@@ -4,7 +4,7 @@
 mod common;
 
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions};
-use skyport::materials::{Blend, Bsdf, Conductor, Material, Microfacet, MicrofacetKind, Texture};
+use skyport::materials::{Blend, Bsdf, Material, Texture};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
 use skyport_gpu::{GpuError, GpuScene};
@@ -30,13 +30,6 @@ fn unsupported_materials_lights_and_strategies_are_refused_by_name() {
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let message = refusal(&scene, DomeStrategy::DOME);
     assert!(message.contains("'blendbsdf' material"), "{message}");
-
-    let mut desc = skyport::demo::demo_scene(16, 12);
-    let rough = Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.1, alpha_v: 0.4 };
-    desc.materials[4] = material(Bsdf::Conductor(Conductor { distribution: Some(rough), eta: Rgb::ONE, k: Rgb::ONE, specular_reflectance: Texture::Constant(Rgb::ONE) }));
-    let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
-    let message = refusal(&scene, DomeStrategy::DOME);
-    assert!(message.contains("anisotropic roughness"), "{message}");
 
     let mut desc = skyport::demo::demo_scene(16, 12);
     desc.meshes[0].emission = Some(Rgb::ONE);

@@ -144,6 +144,7 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
         ("roughconductor ggx 0.3", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
         ("roughconductor ggx 0.05", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.05, alpha_v: 0.05 }))),
         ("roughconductor beckmann 0.2", conductor(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.2, alpha_v: 0.2 }))),
+        ("roughconductor ggx 0.1 x 0.4", conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.1, alpha_v: 0.4 }))),
         ("roughdielectric ggx 0.3", glass(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.3, alpha_v: 0.3 }))),
         ("roughdielectric beckmann 0.15", glass(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }))),
         ("roughplastic ggx 0.2", plastic(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }), false)),

@@ -4,6 +4,15 @@
 // Moeller-Trumbore (1997), alpha masks by the CPU's hashed coin.
 
 const STACK_SIZE: u32 = 32u;
+
+// An orthonormal frame around unit `n` (Duff et al. 2017), as portal_sampling's
+// `Frame::from_normal`: columns s, t, n.
+fn frame_from_normal(n: vec3<f32>) -> mat3x3<f32> {
+    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    return mat3x3<f32>(vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), vec3<f32>(b, sign + n.y * n.y * a, -n.y), n);
+}
 const BOX_T_MIN: f32 = 0.0001;
 
 struct Hit {
@@ -157,7 +166,7 @@ fn sphere_surface(i: u32, p: vec3<f32>) -> Interaction {
     }
     let uv = vec2<f32>(u, 1.0 - acos(clamp(d.z, -1.0, 1.0)) * INV_PI);
     let n = select(d, -d, (bitcast<u32>(m.y) & 1u) != 0u);
-    return Interaction(p, n, n, uv, bitcast<u32>(m.x));
+    return Interaction(p, n, n, uv, bitcast<u32>(m.x), vec3<f32>(-d.y, d.x, 0.0) * (2.0 * PI * cr.w));
 }
 
 // `Scene::sphere_hit`: the first crossing of sphere `i` before `t_max` that its mask lets
@@ -272,6 +281,8 @@ struct Interaction {
     ns: vec3<f32>,
     uv: vec2<f32>,
     material: u32,
+    // The surface's derivative along u: the shading frame's first tangent.
+    dp_du: vec3<f32>,
 }
 
 fn interaction(origin: vec3<f32>, dir: vec3<f32>, h: Hit) -> Interaction {
@@ -284,7 +295,8 @@ fn interaction(origin: vec3<f32>, dir: vec3<f32>, h: Hit) -> Interaction {
     let b0 = 1.0 - h.b1 - h.b2;
     let p = t0.xyz * b0 + t1.xyz * h.b1 + t2.xyz * h.b2;
     let c = cross(t1.xyz - t0.xyz, t2.xyz - t0.xyz);
-    var ng = select(vec3<f32>(0.0), normalize(c), dot(c, c) > 0.0);
+    let face_normal = select(vec3<f32>(0.0), normalize(c), dot(c, c) > 0.0);
+    var ng = face_normal;
     var ns = ng;
     let flags = bitcast<u32>(t2.w);
     if (flags & 1u) != 0u {
@@ -297,7 +309,49 @@ fn interaction(origin: vec3<f32>, dir: vec3<f32>, h: Hit) -> Interaction {
             }
         }
     }
-    return Interaction(p, ng, ns, triangle_uv(h.tri, h.b1, h.b2), bitcast<u32>(t0.w));
+    return Interaction(p, ng, ns, triangle_uv(h.tri, h.b1, h.b2), bitcast<u32>(t0.w), triangle_dp_du(h.tri, face_normal));
+}
+
+// `TriangleSoup::partials_with_normal`'s dp/du: from the vertex uvs (pbrt-v4, eq. 6.7), else
+// the first tangent of the face normal's frame.
+fn triangle_dp_du(tri: u32, face_normal: vec3<f32>) -> vec3<f32> {
+    let p0 = triangles[3u * tri].xyz;
+    let dp0 = triangles[3u * tri + 1u].xyz - p0;
+    let dp1 = triangles[3u * tri + 2u].xyz - p0;
+    if (bitcast<u32>(triangles[3u * tri + 2u].w) & 2u) != 0u {
+        let a = attributes[5u * tri + 3u];
+        let b = attributes[5u * tri + 4u];
+        let duv0 = a.zw - a.xy;
+        let duv1 = b.xy - a.xy;
+        let det = duv0.x * duv1.y - duv0.y * duv1.x;
+        if det != 0.0 {
+            let inv = 1.0 / det;
+            let dp_du = (dp0 * duv1.y - dp1 * duv0.y) * inv;
+            let dp_dv = (dp1 * duv0.x - dp0 * duv1.x) * inv;
+            if all(abs(dp_du) < vec3<f32>(3.4e38)) && all(abs(dp_dv) < vec3<f32>(3.4e38)) {
+                return dp_du;
+            }
+        }
+    }
+    let n = select(vec3<f32>(0.0, 0.0, 1.0), face_normal, dot(face_normal, face_normal) > 0.0);
+    return frame_from_normal(n)[0];
+}
+
+// The shading frame of skyport's `frame_from_tangent`: normal `n`, first tangent `tangent`
+// made orthogonal to it (Gram-Schmidt), the normal's own frame where that is degenerate.
+fn frame_from_tangent(n: vec3<f32>, tangent: vec3<f32>) -> mat3x3<f32> {
+    let s = tangent - n * dot(n, tangent);
+    let len2 = dot(s, s);
+    if len2 > 1e-10 * dot(tangent, tangent) && len2 > 0.0 && len2 < 3.4e38 {
+        let u = s * (1.0 / sqrt(len2));
+        return mat3x3<f32>(u, cross(n, u), n);
+    }
+    return frame_from_normal(n);
+}
+
+// The shading frame at a hit (skyport's `SurfaceInteraction::shading_frame`).
+fn shading_frame(si: Interaction) -> mat3x3<f32> {
+    return frame_from_tangent(si.ns, si.dp_du);
 }
 
 // The CPU's `offset_ray_origin` (pbrt-v4's integer-ulp offset along the normal, Waechter

@@ -148,15 +148,6 @@ fn power_heuristic(f: f32, g: f32) -> f32 {
     return f2 / (f2 + g2);
 }
 
-// An orthonormal frame around unit `n` (Duff et al. 2017), as portal_sampling's
-// `Frame::from_normal`: rows s, t, n.
-fn frame_from_normal(n: vec3<f32>) -> mat3x3<f32> {
-    let sign = select(-1.0, 1.0, n.z >= 0.0);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    return mat3x3<f32>(vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), vec3<f32>(b, sign + n.y * n.y * a, -n.y), n);
-}
-
 fn to_local(f: mat3x3<f32>, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(f[0], v), dot(f[1], v), dot(f[2], v));
 }
@@ -205,7 +196,7 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     let si = interaction(state.o, state.d, Hit(bitcast<f32>(hv.x), tri, bitcast<f32>(hv.z), bitcast<f32>(hv.w)));
     let material = materials[si.material];
     let wo_world = -state.d;
-    let frame = frame_from_normal(si.ns);
+    let frame = shading_frame(si);
     let wo = to_local(frame, wo_world);
     let n = select(si.ng, -si.ng, dot(si.ng, wo_world) < 0.0);
 

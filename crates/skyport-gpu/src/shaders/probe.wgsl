@@ -74,3 +74,25 @@ fn probe_bsdf(@builtin(global_invocation_id) gid: vec3<u32>) {
     probe_out[2u * i] = vec4<u32>(bitcast<u32>(s.wi.x), bitcast<u32>(s.wi.y), bitcast<u32>(s.wi.z), bitcast<u32>(pdf_out));
     probe_out[2u * i + 1u] = vec4<u32>(bitcast<u32>(pdf), select(0u, 1u, s.delta), 0u, 0u);
 }
+
+// Per input ray (origin xyz; the next input's xyz: direction): the closest hit's distance,
+// its shading normal and the first tangent of its shading frame.
+@compute @workgroup_size(64)
+fn probe_hit(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if 2u * i + 1u >= arrayLength(&probe_in) || 2u * i + 1u >= arrayLength(&probe_out) {
+        return;
+    }
+    let o = probe_in[2u * i].xyz;
+    let d = probe_in[2u * i + 1u].xyz;
+    let h = trace(o, d, 3.4e38, vec2<u32>(0u, 0u), false);
+    if h.tri == NO_HIT {
+        probe_out[2u * i] = vec4<u32>(bitcast<u32>(-1.0), 0u, 0u, 0u);
+        probe_out[2u * i + 1u] = vec4<u32>(0u);
+        return;
+    }
+    let si = interaction(o, d, h);
+    let f = shading_frame(si);
+    probe_out[2u * i] = vec4<u32>(bitcast<u32>(h.t), bitcast<u32>(si.ns.x), bitcast<u32>(si.ns.y), bitcast<u32>(si.ns.z));
+    probe_out[2u * i + 1u] = vec4<u32>(bitcast<u32>(f[0].x), bitcast<u32>(f[0].y), bitcast<u32>(f[0].z), 0u);
+}
