@@ -114,18 +114,32 @@ pub(crate) fn check_supported(scene: &Scene, sampling: &DomeSampling) -> Result<
     if !scene.lights.areas.is_empty() {
         return refuse("area lights (emitting shapes)".into());
     }
-    for (i, m) in scene.materials.iter().enumerate() {
+    // A leaf model, or (at the top only) a blend of two leaves.
+    let check = |i: usize, m: &Material, nested: bool| -> Result<(), GpuError> {
         match &m.bsdf {
             Bsdf::Diffuse(_) | Bsdf::Conductor(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::Plastic(_) => {}
+            Bsdf::Blend(_) if !nested => {}
+            Bsdf::Blend(_) => return refuse(format!("a blendbsdf inside a blendbsdf (material {i})")),
             _ => {
                 return refuse(format!(
-                    "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic)",
+                    "the '{}' material (material {i}; supported: diffuse, conductor, roughconductor, dielectric, roughdielectric, thindielectric, plastic, roughplastic, blendbsdf)",
                     bsdf_name(&m.bsdf)
                 ))
             }
         }
         if m.shading.is_some() {
             return refuse(format!("normal and bump maps (material {i})"));
+        }
+        if nested && m.opacity.is_some() {
+            return refuse(format!("a mask inside a blendbsdf (material {i})"));
+        }
+        Ok(())
+    };
+    for (i, m) in scene.materials.iter().enumerate() {
+        check(i, m, false)?;
+        if let Bsdf::Blend(b) = &m.bsdf {
+            check(i, &b.first, true)?;
+            check(i, &b.second, true)?;
         }
     }
     for (kind, _) in sampling.weights().members() {
@@ -224,6 +238,25 @@ impl TextureSet {
     }
 }
 
+/// The scene's materials in the shaders' layout, a blend's two nested materials after all of
+/// them.
+fn materials(list: &[Material], textures: &mut TextureSet) -> Vec<GpuMaterial> {
+    let mut out: Vec<GpuMaterial> = list.iter().map(|m| material(m, textures)).collect();
+    for (i, m) in list.iter().enumerate() {
+        if let Bsdf::Blend(b) = &m.bsdf {
+            let first = out.len() as u32;
+            out.push(material(&b.first, textures));
+            out.push(material(&b.second, textures));
+            let (weight, texture) = match &b.weight {
+                Texture::Constant(c) => (c.x, NO_TEXTURE),
+                t => (0.0, textures.add(t)),
+            };
+            out[i].plastic = [weight, f32::from_bits(texture), f32::from_bits(first), f32::from_bits(first + 1)];
+        }
+    }
+    out
+}
+
 fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
     let rough = |d: Option<skyport::materials::Microfacet>| match d {
         None => ((0.0, 0.0), 0),
@@ -244,6 +277,8 @@ fn material(m: &Material, textures: &mut TextureSet) -> GpuMaterial {
             let (alpha, distribution) = rough(p.distribution().copied());
             (4, &p.diffuse_reflectance, Some(&p.specular_reflectance), [p.eta(), 0.0, 0.0, alpha.0], [0.0, 0.0, 0.0, alpha.1], distribution)
         }
+        // The weight and the nested materials are filled in by `materials`.
+        Bsdf::Blend(b) => (5, &b.weight, None, [0.0; 4], [0.0; 4], 0),
         _ => unreachable!("checked by check_supported"),
     };
     let plastic = match &m.bsdf {
@@ -334,7 +369,7 @@ impl GpuScene {
 
         // Triangles in the BVH's primitive order, with their attributes.
         let mut textures = TextureSet::default();
-        let materials: Vec<GpuMaterial> = scene.materials.iter().map(|m| material(m, &mut textures)).collect();
+        let materials = materials(&scene.materials, &mut textures);
         let mut triangles: Vec<[f32; 4]> = Vec::with_capacity(3 * bvh.primitive_indices.len());
         let mut attributes: Vec<[f32; 4]> = Vec::with_capacity(5 * bvh.primitive_indices.len());
         for &soup_index in &bvh.primitive_indices {

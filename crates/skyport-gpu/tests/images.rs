@@ -146,6 +146,14 @@ fn demo_room_with_conductors_and_plastics_gpu_image_agrees_with_the_cpu() {
         shading: None,
     };
     desc.materials[2] = plastic(None);
+    // A blend with a delta lobe on the floor: 30% mirror over diffuse.
+    use skyport::materials::Blend;
+    desc.materials[1] = Material {
+        bsdf: Bsdf::Blend(Blend { weight: Texture::Constant(Rgb::splat(0.3)), first: Box::new(Material::diffuse(Rgb::new(0.55, 0.5, 0.45))), second: Box::new(conductor(None, true)) }),
+        two_sided: true,
+        opacity: None,
+        shading: None,
+    };
     desc.materials[3] = plastic(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }));
     let scene = Scene::build(desc, &skyport::scene::BuildOptions::default()).unwrap();
     check_scene("demo room with conductors and plastics", &scene, 64);

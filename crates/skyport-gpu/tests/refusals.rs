@@ -25,11 +25,12 @@ fn refusal(scene: &Scene, strategy: DomeStrategy) -> String {
 fn unsupported_materials_lights_and_strategies_are_refused_by_name() {
     let material = |bsdf| Material { bsdf, two_sided: true, opacity: None, shading: None };
     let mut desc = skyport::demo::demo_scene(16, 12);
-    let blend = Blend { weight: Texture::Constant(Rgb::splat(0.5)), first: Box::new(Material::diffuse(Rgb::ONE)), second: Box::new(Material::diffuse(Rgb::ZERO)) };
-    desc.materials[4] = material(Bsdf::Blend(blend));
+    let blend = || Blend { weight: Texture::Constant(Rgb::splat(0.5)), first: Box::new(Material::diffuse(Rgb::ONE)), second: Box::new(Material::diffuse(Rgb::ZERO)) };
+    let nested = Blend { first: Box::new(material(Bsdf::Blend(blend()))), ..blend() };
+    desc.materials[4] = material(Bsdf::Blend(nested));
     let scene = Scene::build(desc, &BuildOptions::default()).unwrap();
     let message = refusal(&scene, DomeStrategy::DOME);
-    assert!(message.contains("'blendbsdf' material"), "{message}");
+    assert!(message.contains("a blendbsdf inside a blendbsdf"), "{message}");
 
     let mut desc = skyport::demo::demo_scene(16, 12);
     desc.meshes[0].emission = Some(Rgb::ONE);

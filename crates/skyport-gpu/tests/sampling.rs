@@ -118,7 +118,7 @@ fn gpu_dome_and_portal_samples_follow_the_cpus_pdf() {
 /// against the CPU material's pdf: chi-square, and each sample's pdf against the CPU's.
 #[test]
 fn gpu_bsdf_samples_follow_the_cpus_pdf() {
-    use skyport::materials::{Bsdf, Conductor, Dielectric, Material, Microfacet, MicrofacetKind, Plastic, Texture};
+    use skyport::materials::{Blend, Bsdf, Conductor, Dielectric, Material, Microfacet, MicrofacetKind, Plastic, Texture};
     let gpu = common::gpu();
     let glass = |distribution: Option<Microfacet>| Material {
         bsdf: Bsdf::Dielectric(Dielectric { distribution, eta: 1.5, specular_reflectance: Texture::Constant(Rgb::ONE), specular_transmittance: Texture::Constant(Rgb::ONE) }),
@@ -149,6 +149,19 @@ fn gpu_bsdf_samples_follow_the_cpus_pdf() {
         ("roughdielectric beckmann 0.15", glass(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.15, alpha_v: 0.15 }))),
         ("roughplastic ggx 0.2", plastic(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }), false)),
         ("roughplastic beckmann 0.3 nonlinear", plastic(Some(Microfacet { kind: MicrofacetKind::Beckmann, alpha_u: 0.3, alpha_v: 0.3 }), true)),
+        (
+            "blendbsdf 0.3 of roughconductor over diffuse",
+            Material {
+                bsdf: Bsdf::Blend(Blend {
+                    weight: Texture::Constant(Rgb::splat(0.3)),
+                    first: Box::new(Material::diffuse(Rgb::splat(0.5))),
+                    second: Box::new(conductor(Some(Microfacet { kind: MicrofacetKind::Ggx, alpha_u: 0.2, alpha_v: 0.2 }))),
+                }),
+                two_sided: true,
+                opacity: None,
+                shading: None,
+            },
+        ),
     ];
     let first = desc.materials.len() as u32;
     desc.materials.extend(materials.iter().map(|(_, m)| m.clone()));

@@ -14,6 +14,7 @@ const MATERIAL_CONDUCTOR: u32 = 1u;
 const MATERIAL_DIELECTRIC: u32 = 2u;
 const MATERIAL_THIN_DIELECTRIC: u32 = 3u;
 const MATERIAL_PLASTIC: u32 = 4u;
+const MATERIAL_BLEND: u32 = 5u;
 const DISTRIBUTION_NONE: u32 = 0u;
 const DISTRIBUTION_GGX: u32 = 1u;
 const DISTRIBUTION_BECKMANN: u32 = 2u;
@@ -43,6 +44,13 @@ fn is_positive_finite(x: f32) -> bool {
 }
 
 fn has_smooth_component(m: Material) -> bool {
+    if m.kind == MATERIAL_BLEND {
+        return leaf_has_smooth_component(materials[bitcast<u32>(m.plastic.z)]) || leaf_has_smooth_component(materials[bitcast<u32>(m.plastic.w)]);
+    }
+    return leaf_has_smooth_component(m);
+}
+
+fn leaf_has_smooth_component(m: Material) -> bool {
     if m.kind == MATERIAL_THIN_DIELECTRIC {
         return false;
     }
@@ -611,8 +619,83 @@ fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<
 }
 
 // --- The material with its two-sided logic (skyport's `Material::eval_at`, `pdf_at`,
-// `sample_at`): f * |cos| in rgb, the pdf in w.
+// `sample_at`): f * |cos| in rgb, the pdf in w. A blend (skyport's `Blend`) mixes two leaf
+// materials, each with its own two-sided logic, after its own.
+fn blend_weight(m: Material, uv: vec2<f32>) -> f32 {
+    var w = m.plastic.x;
+    let t = bitcast<u32>(m.plastic.y);
+    if t != NO_TEXTURE {
+        w = texture_eval(t, uv).x;
+    }
+    return select(0.0, clamp(w, 0.0, 1.0), abs(w) < 3.4e38);
+}
+
 fn bsdf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> vec4<f32> {
+    if m.kind != MATERIAL_BLEND {
+        return leaf_eval(m, uv, wo_in, wi_in);
+    }
+    var wo = wo_in;
+    var wi = wi_in;
+    if wo.z < 0.0 && (m.flags & 1u) != 0u {
+        wo.z = -wo.z;
+        wi.z = -wi.z;
+    }
+    let w = blend_weight(m, uv);
+    let a = leaf_eval(materials[bitcast<u32>(m.plastic.z)], uv, wo, wi);
+    let b = leaf_eval(materials[bitcast<u32>(m.plastic.w)], uv, wo, wi);
+    let v = a * (1.0 - w) + b * w;
+    let value = select(vec3<f32>(0.0), max(v.xyz, vec3<f32>(0.0)), all(abs(v.xyz) < vec3<f32>(3.4e38)));
+    return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
+}
+
+fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+    if m.kind != MATERIAL_BLEND {
+        return leaf_sample(m, uv, wo_in, u_lobe, u);
+    }
+    var wo = wo_in;
+    let flip = wo.z < 0.0 && (m.flags & 1u) != 0u;
+    if flip {
+        wo.z = -wo.z;
+    }
+    let w = blend_weight(m, uv);
+    var chosen: Material;
+    var p_choice: f32;
+    var u_rest: f32;
+    if u_lobe < w {
+        chosen = materials[bitcast<u32>(m.plastic.w)];
+        p_choice = w;
+        u_rest = u_lobe / w;
+    } else {
+        chosen = materials[bitcast<u32>(m.plastic.z)];
+        p_choice = 1.0 - w;
+        u_rest = (u_lobe - w) / (1.0 - w);
+    }
+    var s = leaf_sample(chosen, uv, wo, clamp(u_rest, 0.0, ONE_MINUS_EPSILON), u);
+    if !s.valid {
+        return s;
+    }
+    if s.delta {
+        s.pdf *= p_choice;
+    } else {
+        let e = bsdf_eval(m, uv, wo, s.wi);
+        if !is_positive_finite(e.w) {
+            return no_sample();
+        }
+        s.weight = e.xyz / e.w;
+        s.pdf = e.w;
+    }
+    if flip {
+        s.wi.z = -s.wi.z;
+    }
+    let ok = all(abs(s.wi) < vec3<f32>(3.4e38)) && all(abs(s.weight) < vec3<f32>(3.4e38)) && is_positive_finite(s.pdf);
+    if !ok {
+        return no_sample();
+    }
+    s.weight = max(s.weight, vec3<f32>(0.0));
+    return s;
+}
+
+fn leaf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> vec4<f32> {
     var wo = wo_in;
     var wi = wi_in;
     if wo.z < 0.0 && !is_inherently_two_sided(m) {
@@ -627,7 +710,7 @@ fn bsdf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> 
     return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
 }
 
-fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+fn leaf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     var wo = wo_in;
     var flip = false;
     if wo.z < 0.0 && !is_inherently_two_sided(m) {

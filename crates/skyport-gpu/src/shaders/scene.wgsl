@@ -40,7 +40,7 @@ struct Material {
     opacity: f32,
     // bit 0: two-sided.
     flags: u32,
-    // 0 diffuse, 1 conductor, 2 dielectric, 3 thin dielectric, 4 plastic.
+    // 0 diffuse, 1 conductor, 2 dielectric, 3 thin dielectric, 4 plastic, 5 blend.
     kind: u32,
     // Conductor: eta (rgb) and alpha_u; k (rgb) and alpha_v. Dielectric and plastic: eta in x.
     eta: vec4<f32>,
@@ -50,6 +50,8 @@ struct Material {
     texture2: vec4<f32>,
     // Plastic: internal reflectance, specular sampling weight, the word offset of its rough
     // coating's transmittance table in texture_data (f32 bits; 0xffffffff: smooth), nonlinear.
+    // Blend: the weight of the second material, its texture, the two materials' indices
+    // (u32 bits).
     plastic: vec4<f32>,
     // 0: smooth; 1 GGX, 2 Beckmann.
     distribution: u32,
