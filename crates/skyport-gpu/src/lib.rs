@@ -12,6 +12,8 @@
 //!   [`skyport::film::AccumulationImage`], so passes, merges and image output are the CPU's.
 //! - [`probe`]: the shaders' sampling routines exposed to tests.
 
+#![deny(missing_docs)]
+
 mod device;
 pub mod probe;
 mod render;
