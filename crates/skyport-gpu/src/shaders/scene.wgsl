@@ -64,9 +64,9 @@ struct TextureInfo {
     offset: u32,
     width: u32,
     height: u32,
-    // 0: 8-bit codes (one u32 per texel, RGBA), 1: floats (one vec4 per texel).
+    // 0: 8-bit codes (one word per texel, RGBA), 1: floats (four words per texel).
     kind: u32,
-    // First entry of the texture's decoding table (8-bit kinds).
+    // Word offset of the texture's decoding table in texture_data (8-bit kinds).
     table: u32,
     pad0: u32,
     pad1: u32,
@@ -90,7 +90,7 @@ struct Portal {
 // soup index with bit 31 set when the material has a mask, of the third: bit 0 has normals,
 // bit 1 has uvs.
 @group(0) @binding(2) var<storage, read> triangles: array<vec4<f32>>;
-// Per triangle, 3 vertex normals then 3 uvs (in xy of 3 more vec4 ... packed as 2 per vec4).
+// Per triangle 5 vec4: the 3 vertex normals (xyz), then the 3 uvs as (uv0, uv1), (uv2, -).
 @group(0) @binding(3) var<storage, read> attributes: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> materials: array<Material>;
 @group(0) @binding(5) var<storage, read> textures: array<TextureInfo>;
