@@ -222,7 +222,7 @@ pub fn render_checkpointed<'p>(
         let end = (done + n).max(state.acc.sample_counts().1);
         let bar = progress(end - done);
         let s = backend.render(plan.samples.start..plan.samples.start + end, &mut state.acc, plan.cancel, bar.as_ref())?;
-        add_stats(&mut stats, &s, passes == 0);
+        stats.add(&s, passes == 0);
         passes += end - done;
         done = state.acc.sample_counts().0;
         let per_pass = stats.time / passes.max(1);
@@ -247,16 +247,6 @@ pub fn render_checkpointed<'p>(
         checkpoints += 1;
     }
     Ok(Outcome { stats, interrupted: plan.cancel.load(Ordering::Relaxed) && done < total, checkpoints })
-}
-
-/// Adds `s` to `total` (`first`: `total` holds nothing yet, so its CPU time is `s`'s).
-fn add_stats(total: &mut RenderStats, s: &RenderStats, first: bool) {
-    total.time += s.time;
-    total.cpu_time = if first { s.cpu_time } else { total.cpu_time.zip(s.cpu_time).map(|(a, b)| a + b) };
-    total.samples += s.samples;
-    total.rays += s.rays;
-    total.shadow_rays += s.shadow_rays;
-    total.dropped_samples += s.dropped_samples;
 }
 
 #[cfg(test)]

@@ -47,6 +47,21 @@ mod enabled {
         Ok(GpuState { gpu, scene: uploaded })
     }
 
+    /// Samples `samples` of every pixel on `renderer`, into `acc`, with their stats as the
+    /// CPU's report them (CPU time: the process's meanwhile).
+    fn render_samples(renderer: &mut GpuRenderer<'_>, samples: Range<u32>, acc: &mut AccumulationImage) -> Result<RenderStats, skyport_gpu::GpuError> {
+        let cpu_start = skyport::cpu_time::process_cpu_time();
+        let s = renderer.render_samples(samples, acc)?;
+        Ok(RenderStats {
+            time: s.time,
+            cpu_time: skyport::cpu_time::cpu_time_since(cpu_start),
+            samples: s.samples,
+            rays: s.rays,
+            shadow_rays: s.shadow_rays,
+            dropped_samples: s.dropped_samples,
+        })
+    }
+
     struct GpuBackend<'a> {
         renderer: GpuRenderer<'a>,
         height: u64,
@@ -62,21 +77,13 @@ mod enabled {
             if start >= samples.end {
                 return Ok(RenderStats::default());
             }
-            let cpu_start = skyport::cpu_time::process_cpu_time();
-            let s = self.renderer.render_samples(start..samples.end, acc)?;
+            let s = render_samples(&mut self.renderer, start..samples.end, acc)?;
             progress.rows_done(self.height, self.height, s.rays + s.shadow_rays);
-            Ok(RenderStats {
-                time: s.time,
-                cpu_time: skyport::cpu_time::cpu_time_since(cpu_start),
-                samples: s.samples,
-                rays: s.rays,
-                shadow_rays: s.shadow_rays,
-                dropped_samples: s.dropped_samples,
-            })
+            Ok(s)
         }
     }
 
-    /// The GPU alone, for [`GpuPasses`] (which uploads each strategy's scene itself).
+    /// The GPU alone, as `bench`'s pass renderer (it uploads each strategy's scene itself).
     pub struct GpuDevice(Gpu);
 
     /// Opens the GPU, printing the adapter.
@@ -99,26 +106,12 @@ mod enabled {
             let fail = |e: skyport_gpu::GpuError| skyport::experiment::ExperimentError::Backend(e.to_string());
             let uploaded = GpuScene::new(&self.0, scene, &settings.integrator.dome_sampling).map_err(fail)?;
             let mut renderer = GpuRenderer::new(&self.0, &uploaded, settings).map_err(fail)?;
-            let cpu_start = skyport::cpu_time::process_cpu_time();
-            let mut total = RenderStats::default();
-            let mut done = 0u32;
             let height = u64::from(uploaded.size().1);
-            for pass in passes {
-                let samples = pass * settings.spp..(pass + 1) * settings.spp;
-                let s = renderer.render_samples(samples, acc).map_err(fail)?;
-                total.time += s.time;
-                total.samples += s.samples;
-                total.rays += s.rays;
-                total.shadow_rays += s.shadow_rays;
-                total.dropped_samples += s.dropped_samples;
-                done += 1;
-                progress.rows_done(height, height, total.rays + total.shadow_rays);
-                if total.time + total.time / done > budget {
-                    break;
-                }
-            }
-            total.cpu_time = skyport::cpu_time::cpu_time_since(cpu_start);
-            Ok((done, total))
+            skyport::render::passes_within(settings.spp, passes, budget, |samples| {
+                let s = render_samples(&mut renderer, samples, acc).map_err(fail)?;
+                progress.rows_done(height, height, s.rays + s.shadow_rays);
+                Ok(s)
+            })
         }
     }
 

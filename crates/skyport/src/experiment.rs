@@ -11,7 +11,7 @@ use crate::compare::{compare, CompareError, ErrorMetrics};
 use crate::film::{AccumulationImage, Image};
 use crate::integrator::guiding::{self, Guiding, GuidingError, GuidingOptions, Learn};
 use crate::integrator::{setup, DomeSamplingError, DomeStrategy, IntegratorOptions, PortalPick};
-use crate::render::{image_size, render, render_for, Progress, RenderError, RenderSettings, RenderStats};
+use crate::render::{image_size, render_for, Progress, RenderError, RenderSettings, RenderStats};
 use crate::sampler::SamplerKind;
 use crate::scene::Scene;
 
@@ -204,10 +204,7 @@ impl PassRenderer for CpuPasses {
 /// Renders `scene` with `strategy` and the given settings. The time includes the pilot
 /// pass of `auto`.
 pub fn render_strategy(scene: &Scene, strategy: DomeStrategy, run: &RunSettings, progress: &dyn Progress) -> Result<(Image, RenderStats), ExperimentError> {
-    let settings = render_settings(scene, strategy, run)?;
-    let (image, mut stats) = render(scene, &settings, progress)?;
-    add_setup(&settings, &mut stats);
-    Ok((image, stats))
+    render_strategy_on(&CpuPasses, scene, strategy, run, None, progress).map(|(image, stats, _)| (image, stats))
 }
 
 /// Renders `scene` with `strategy` on `renderer`: one pass of `run.spp` samples per pixel

@@ -108,6 +108,17 @@ impl RenderStats {
     pub fn rays_per_second(&self) -> f64 {
         (self.rays + self.shadow_rays) as f64 / self.time.as_secs_f64().max(1e-9)
     }
+
+    /// Adds the stats `s` of more samples (`first`: these hold nothing yet, so their CPU
+    /// time becomes `s`'s; afterwards it is known only while every part's is).
+    pub fn add(&mut self, s: &RenderStats, first: bool) {
+        self.time += s.time;
+        self.cpu_time = if first { s.cpu_time } else { self.cpu_time.zip(s.cpu_time).map(|(a, b)| a + b) };
+        self.samples += s.samples;
+        self.rays += s.rays;
+        self.shadow_rays += s.shadow_rays;
+        self.dropped_samples += s.dropped_samples;
+    }
 }
 
 /// Progress of a running render: rows finished out of the total.
@@ -201,20 +212,28 @@ pub fn render_for(
     acc: &mut AccumulationImage,
     progress: &dyn Progress,
 ) -> Result<(u32, RenderStats), RenderError> {
-    pass_samples(settings.spp, passes.clone())?;
     check_accumulation(scene, acc)?;
     let pool = thread_pool(settings.threads)?;
+    passes_within(settings.spp, passes, budget, |samples| Ok(sweep(&pool, scene, settings, Sweep { samples, fill: false, cancel: None }, acc, progress)))
+}
+
+/// The pass loop of [`render_for`], for any renderer of one pass's samples: `render_pass`
+/// gets the sample indices of pass `k` (`k * spp .. (k + 1) * spp`) for each pass from
+/// `passes.start` on, as long as the next is expected to end within `budget` (the mean pass
+/// time so far predicts it), at least one and at most up to `passes.end`. Returns the passes
+/// rendered and their stats; an error if the sample indices overflow.
+pub fn passes_within<E: From<RenderError>>(
+    spp: u32,
+    passes: Range<u32>,
+    budget: Duration,
+    mut render_pass: impl FnMut(Range<u32>) -> Result<RenderStats, E>,
+) -> Result<(u32, RenderStats), E> {
+    pass_samples(spp, passes.clone())?;
     let mut total = RenderStats::default();
     let mut done = 0u32;
     for pass in passes {
-        let samples = pass * settings.spp..(pass + 1) * settings.spp;
-        let stats = sweep(&pool, scene, settings, Sweep { samples, fill: false, cancel: None }, acc, progress);
-        total.time += stats.time;
-        total.cpu_time = if done == 0 { stats.cpu_time } else { total.cpu_time.zip(stats.cpu_time).map(|(a, b)| a + b) };
-        total.samples += stats.samples;
-        total.rays += stats.rays;
-        total.shadow_rays += stats.shadow_rays;
-        total.dropped_samples += stats.dropped_samples;
+        let stats = render_pass(pass * spp..(pass + 1) * spp)?;
+        total.add(&stats, done == 0);
         done += 1;
         let mean_pass = total.time / done;
         if total.time + mean_pass > budget {
