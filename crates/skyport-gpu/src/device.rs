@@ -1,5 +1,8 @@
 //! The adapter and device the backend runs on.
 
+use std::sync::OnceLock;
+
+use crate::shader::Program;
 use crate::GpuError;
 
 /// A wgpu device with its queue, on the first adapter wgpu finds (a discrete GPU before an
@@ -9,6 +12,8 @@ pub struct Gpu {
     pub(crate) queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     limits: wgpu::Limits,
+    /// The kernels, compiled once per device (seconds on a software adapter).
+    program: OnceLock<Program>,
 }
 
 impl Gpu {
@@ -44,7 +49,7 @@ impl Gpu {
             })
             .await
             .map_err(|e| GpuError::Device { adapter: info.name.clone(), reason: e.to_string() })?;
-        Ok(Self { device, queue, info, limits })
+        Ok(Self { device, queue, info, limits, program: OnceLock::new() })
     }
 
     /// The adapter's name, device type and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)
@@ -56,6 +61,15 @@ impl Gpu {
     /// Whether the adapter is a software rasteriser on the CPU (lavapipe, llvmpipe).
     pub fn is_software(&self) -> bool {
         self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// The compiled kernels, built on first use.
+    pub(crate) fn program(&self) -> Result<&Program, GpuError> {
+        if let Some(program) = self.program.get() {
+            return Ok(program);
+        }
+        let program = Program::new(self)?;
+        Ok(self.program.get_or_init(|| program))
     }
 
     pub(crate) fn max_binding(&self) -> u64 {

@@ -7,15 +7,19 @@ use skyport::sampler::SamplerKind;
 
 use crate::device::Gpu;
 use crate::render::{bind_group, read_buffer};
-use crate::shader::Program;
 use crate::upload::GpuScene;
 use crate::GpuError;
+
+/// Three words of `w` from `k` on, as f32 bits.
+fn vec3_at(w: &[u32; 4], k: usize) -> Vec3 {
+    Vec3::new(f32::from_bits(w[k]), f32::from_bits(w[k + 1]), f32::from_bits(w[k + 2]))
+}
 
 /// Runs probe kernel `kernel` over `invocations` with `input` (vec4s) and returns `output`
 /// vec4s of raw words.
 fn run(gpu: &Gpu, scene: &GpuScene, seed: [u32; 4], kernel: &str, invocations: u32, input: &[[f32; 4]], outputs: usize) -> Result<Vec<[u32; 4]>, GpuError> {
     use wgpu::util::DeviceExt;
-    let program = Program::new(gpu)?;
+    let program = gpu.program()?;
     let device = &gpu.device;
     let mut globals = scene.globals;
     globals.seed = seed;
@@ -45,7 +49,7 @@ fn run(gpu: &Gpu, scene: &GpuScene, seed: [u32; 4], kernel: &str, invocations: u
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let group = bind_group(gpu, &program, &uniform, scene, &[&paths, &shadows, &hits, &radiance, &counters, &probe_in, &probe_out]);
+    let group = bind_group(gpu, program, &uniform, scene, &[&paths, &shadows, &hits, &radiance, &counters, &probe_in, &probe_out]);
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(kernel) });
     {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel), timestamp_writes: None });
@@ -92,7 +96,7 @@ pub fn dome_samples(gpu: &Gpu, scene: &GpuScene, inputs: &[(Vec3, f32, Vec2)]) -
     Ok(out
         .chunks(2)
         .map(|c| DomeProbe {
-            direction: Vec3::new(f32::from_bits(c[0][0]), f32::from_bits(c[0][1]), f32::from_bits(c[0][2])),
+            direction: vec3_at(&c[0], 0),
             pdf: f32::from_bits(c[0][3]),
             pdf_evaluated: f32::from_bits(c[1][0]),
         })
@@ -128,7 +132,7 @@ pub fn bsdf_samples(gpu: &Gpu, scene: &GpuScene, material: u32, inputs: &[(Vec3,
     Ok(out
         .chunks(2)
         .map(|c| BsdfProbe {
-            wi: Vec3::new(f32::from_bits(c[0][0]), f32::from_bits(c[0][1]), f32::from_bits(c[0][2])),
+            wi: vec3_at(&c[0], 0),
             pdf: f32::from_bits(c[0][3]),
             pdf_evaluated: f32::from_bits(c[1][0]),
             delta: c[1][1] != 0,
@@ -152,6 +156,5 @@ pub struct HitProbe {
 pub fn hits(gpu: &Gpu, scene: &GpuScene, rays: &[(Vec3, Vec3)]) -> Result<Vec<HitProbe>, GpuError> {
     let input: Vec<[f32; 4]> = rays.iter().flat_map(|(o, d)| [[o.x, o.y, o.z, 0.0], [d.x, d.y, d.z, 0.0]]).collect();
     let out = run(gpu, scene, [0; 4], "probe_hit", rays.len() as u32, &input, 2 * rays.len())?;
-    let v = |w: &[u32; 4], k: usize| Vec3::new(f32::from_bits(w[k]), f32::from_bits(w[k + 1]), f32::from_bits(w[k + 2]));
-    Ok(out.chunks(2).map(|c| HitProbe { t: f32::from_bits(c[0][0]), ns: v(&c[0], 1), tangent: v(&c[1], 0) }).collect())
+    Ok(out.chunks(2).map(|c| HitProbe { t: f32::from_bits(c[0][0]), ns: vec3_at(&c[0], 1), tangent: vec3_at(&c[1], 0) }).collect())
 }

@@ -44,7 +44,7 @@ pub struct GpuRenderStats {
 pub struct GpuRenderer<'a> {
     gpu: &'a Gpu,
     scene: &'a GpuScene,
-    program: Program,
+    program: &'a Program,
     globals: Globals,
     max_depth: Option<u32>,
     uniform: wgpu::Buffer,
@@ -58,10 +58,10 @@ pub struct GpuRenderer<'a> {
     tile: u32,
 }
 
-fn storage(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> Result<wgpu::Buffer, GpuError> {
+fn storage(gpu: &Gpu, label: &'static str, size: u64, usage: wgpu::BufferUsages) -> Result<wgpu::Buffer, GpuError> {
     let limit = gpu.max_binding();
     if size > limit {
-        return Err(GpuError::TooLarge { what: "path states", bytes: size, limit });
+        return Err(GpuError::TooLarge { what: label, bytes: size, limit });
     }
     Ok(gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage, mapped_at_creation: false }))
 }
@@ -71,7 +71,7 @@ impl<'a> GpuRenderer<'a> {
     /// be the one the scene was uploaded with).
     pub fn new(gpu: &'a Gpu, scene: &'a GpuScene, settings: &RenderSettings) -> Result<Self, GpuError> {
         crate::upload::check_supported_settings(settings)?;
-        let program = Program::new(gpu)?;
+        let program = gpu.program()?;
         let mut globals = scene.globals;
         globals.seed = [settings.seed as u32, (settings.seed >> 32) as u32, 0, match settings.sampler {
             SamplerKind::Independent => 0,
@@ -112,7 +112,7 @@ impl<'a> GpuRenderer<'a> {
             mapped_at_creation: false,
         });
         let rest = [&paths, &shadows, &hits, &radiance, &counters, &probe_in, &probe_out];
-        let bind_group = bind_group(gpu, &program, &uniform, scene, &rest);
+        let bind_group = bind_group(gpu, program, &uniform, scene, &rest);
         Ok(Self { gpu, scene, program, globals, max_depth: integrator.max_depth, uniform, counters, radiance, readback, counter_readback, bind_group, pixels, tile })
     }
 
