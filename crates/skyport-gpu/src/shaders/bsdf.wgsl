@@ -618,6 +618,28 @@ fn model_sample(m: Material, uv: vec2<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<
     return BsdfSample(wi, weight, pdf, false, 1.0, true);
 }
 
+// What `eval_at` / `pdf_at` return of a value and pdf: non-finite values and negative
+// channels as 0, a pdf that is not positive and finite as 0.
+fn clean_eval(v: vec4<f32>) -> vec4<f32> {
+    let value = select(vec3<f32>(0.0), max(v.xyz, vec3<f32>(0.0)), all(abs(v.xyz) < vec3<f32>(3.4e38)));
+    return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
+}
+
+// What `sample_at` returns of a sample (its wi mirrored back where `flip`): none unless wi,
+// weight and pdf are finite and the pdf positive; negative weights as 0.
+fn clean_sample(s_in: BsdfSample, flip: bool) -> BsdfSample {
+    var s = s_in;
+    if flip {
+        s.wi.z = -s.wi.z;
+    }
+    let ok = all(abs(s.wi) < vec3<f32>(3.4e38)) && all(abs(s.weight) < vec3<f32>(3.4e38)) && is_positive_finite(s.pdf);
+    if !ok {
+        return no_sample();
+    }
+    s.weight = max(s.weight, vec3<f32>(0.0));
+    return s;
+}
+
 // --- The material with its two-sided logic (skyport's `Material::eval_at`, `pdf_at`,
 // `sample_at`): f * |cos| in rgb, the pdf in w. A blend (skyport's `Blend`) mixes two leaf
 // materials, each with its own two-sided logic, after its own.
@@ -643,9 +665,7 @@ fn bsdf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> 
     let w = blend_weight(m, uv);
     let a = leaf_eval(materials[bitcast<u32>(m.plastic.z)], uv, wo, wi);
     let b = leaf_eval(materials[bitcast<u32>(m.plastic.w)], uv, wo, wi);
-    let v = a * (1.0 - w) + b * w;
-    let value = select(vec3<f32>(0.0), max(v.xyz, vec3<f32>(0.0)), all(abs(v.xyz) < vec3<f32>(3.4e38)));
-    return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
+    return clean_eval(a * (1.0 - w) + b * w);
 }
 
 fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
@@ -684,15 +704,7 @@ fn bsdf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec
         s.weight = e.xyz / e.w;
         s.pdf = e.w;
     }
-    if flip {
-        s.wi.z = -s.wi.z;
-    }
-    let ok = all(abs(s.wi) < vec3<f32>(3.4e38)) && all(abs(s.weight) < vec3<f32>(3.4e38)) && is_positive_finite(s.pdf);
-    if !ok {
-        return no_sample();
-    }
-    s.weight = max(s.weight, vec3<f32>(0.0));
-    return s;
+    return clean_sample(s, flip);
 }
 
 fn leaf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> vec4<f32> {
@@ -705,9 +717,7 @@ fn leaf_eval(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, wi_in: vec3<f32>) -> 
         wo.z = -wo.z;
         wi.z = -wi.z;
     }
-    let v = model_eval(m, uv, wo, wi);
-    let value = select(vec3<f32>(0.0), max(v.xyz, vec3<f32>(0.0)), all(abs(v.xyz) < vec3<f32>(3.4e38)));
-    return vec4<f32>(value, select(0.0, v.w, is_positive_finite(v.w)));
+    return clean_eval(model_eval(m, uv, wo, wi));
 }
 
 fn leaf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
@@ -720,17 +730,9 @@ fn leaf_sample(m: Material, uv: vec2<f32>, wo_in: vec3<f32>, u_lobe: f32, u: vec
         wo.z = -wo.z;
         flip = true;
     }
-    var s = model_sample(m, uv, wo, u_lobe, u);
+    let s = model_sample(m, uv, wo, u_lobe, u);
     if !s.valid {
         return s;
     }
-    if flip {
-        s.wi.z = -s.wi.z;
-    }
-    let ok = all(abs(s.wi) < vec3<f32>(3.4e38)) && all(abs(s.weight) < vec3<f32>(3.4e38)) && is_positive_finite(s.pdf);
-    if !ok {
-        return no_sample();
-    }
-    s.weight = max(s.weight, vec3<f32>(0.0));
-    return s;
+    return clean_sample(s, flip);
 }

@@ -5,6 +5,11 @@
 @group(0) @binding(15) var<storage, read> probe_in: array<vec4<f32>>;
 @group(0) @binding(16) var<storage, read_write> probe_out: array<vec4<u32>>;
 
+// Whether invocation i has its two inputs and its two outputs.
+fn has_pair(i: u32) -> bool {
+    return 2u * i + 1u < arrayLength(&probe_in) && 2u * i + 1u < arrayLength(&probe_out);
+}
+
 // Per invocation i, the sampler of pixel (i % 61, i / 61), sample index i * 7 + 3 draws
 // next_1d, next_2d, next_u64, next_1d, next_2d: seven words in two outputs.
 @compute @workgroup_size(64)
@@ -28,7 +33,7 @@ fn probe_sampler(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn probe_dome(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if 2u * i + 1u >= arrayLength(&probe_in) || 2u * i + 1u >= arrayLength(&probe_out) {
+    if !has_pair(i) {
         return;
     }
     let a = probe_in[2u * i];
@@ -58,7 +63,7 @@ fn probe_dome_pdf(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn probe_bsdf(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if 2u * i + 1u >= arrayLength(&probe_in) || 2u * i + 1u >= arrayLength(&probe_out) {
+    if !has_pair(i) {
         return;
     }
     let a = probe_in[2u * i];
@@ -80,7 +85,7 @@ fn probe_bsdf(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn probe_hit(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if 2u * i + 1u >= arrayLength(&probe_in) || 2u * i + 1u >= arrayLength(&probe_out) {
+    if !has_pair(i) {
         return;
     }
     let o = probe_in[2u * i].xyz;
