@@ -196,7 +196,8 @@ fn reference_and_bench_read_every_scene_format() {
     let reference = dir.join("pbrt-ref.exr");
     ok(&skyport(&[&["reference", s(&pbrt), "--spp", "3", "--max-depth", "3", "--quiet", "-o", s(&reference)][..], &size].concat()));
     let plain = dir.join("pbrt-plain.exr");
-    ok(&skyport(&[&["render", s(&pbrt), "--spp", "3", "--max-depth", "3", "--seed", "1000003", "--quiet", "-o", s(&plain)][..], &size].concat()));
+    // A reference without portals samples the dome by itself; a render would look for openings.
+    ok(&skyport(&[&["render", s(&pbrt), "--spp", "3", "--max-depth", "3", "--seed", "1000003", "--dome-sampling", "dome", "--quiet", "-o", s(&plain)][..], &size].concat()));
     assert_eq!(pixels(&reference), pixels(&plain), "reference of a pbrt scene != its render");
     let out = dir.join("pbrt-bench");
     ok(&skyport(&[&["bench", s(&pbrt), "--max-depth", "3", "--reference", s(&reference), "--spp", "1", "--quiet", "-o", s(&out)][..], &size].concat()));

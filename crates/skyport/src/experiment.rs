@@ -111,6 +111,9 @@ pub struct RunSettings {
     /// [`GuidingOptions::rounds_for`] the render's samples per pixel,
     /// [`guiding::TIME_BUDGET_ROUNDS`] for a time budget).
     pub guiding_rounds: Option<u32>,
+    /// Whether `auto` looks for the openings of a scene without portals
+    /// ([`IntegratorOptions::find_portals`]).
+    pub find_portals: bool,
 }
 
 impl RunSettings {
@@ -129,6 +132,7 @@ impl RunSettings {
             training_rounds: self.training_rounds(),
             seed: self.seed,
             sampler: self.sampler,
+            find_portals: self.find_portals,
         }
     }
 }
@@ -145,13 +149,15 @@ pub fn render_settings(scene: &Scene, strategy: DomeStrategy, run: &RunSettings)
     Ok(RenderSettings { spp: run.spp, seed: run.seed, threads: run.threads, integrator, sampler: run.sampler })
 }
 
-/// Wall and CPU time a strategy spends before rendering (the learned dome's training and
-/// the pilot pass of `auto`, the guide's training), which its timings include.
+/// Wall and CPU time a strategy spends before rendering (the learned dome's training, the
+/// pilot pass of `auto` and its search for openings, the guide's training), which its
+/// timings include.
 pub fn setup_cost(settings: &RenderSettings) -> (Duration, Option<Duration>) {
     let sampling = &settings.integrator.dome_sampling;
     let tuning = sampling.tuning().map(|t| (t.time, t.cpu_time));
+    let search = sampling.portal_search().map(|s| (s.time, s.cpu_time));
     let training = [settings.integrator.guide.as_ref().map(|g| g.stats), sampling.learned_training()].into_iter().flatten().map(|s| (s.time, s.cpu_time));
-    tuning.into_iter().chain(training).fold((Duration::ZERO, Some(Duration::ZERO)), |(time, cpu), (t, c)| (time + t, cpu.zip(c).map(|(a, b)| a + b)))
+    tuning.into_iter().chain(search).chain(training).fold((Duration::ZERO, Some(Duration::ZERO)), |(time, cpu), (t, c)| (time + t, cpu.zip(c).map(|(a, b)| a + b)))
 }
 
 fn setup_time(settings: &RenderSettings) -> Duration {

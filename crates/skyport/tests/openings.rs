@@ -2,7 +2,8 @@
 //! of the room's size), the demo's skylight, Sponza's roof and the living room's windows
 //! with their reveals; it is deterministic whatever the thread count; rendering with the
 //! found portals converges to the dome image; an outdoor scene gets none; and the coverage
-//! of a scene's own portals is measured (the living room's leave about a third uncovered).
+//! of a scene's own portals is measured (the living room's leave about a third uncovered);
+//! `auto` finds the portals of a scene that has none and stays unbiased.
 
 mod common;
 
@@ -10,7 +11,9 @@ use glam::Vec3;
 use skyport::demo::demo_scene;
 use skyport::description::{PortalDesc, SceneDescription};
 use skyport::diagnostics::Diagnostic;
-use skyport::integrator::DomeStrategy;
+use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, TechniqueKind};
+use skyport::render::{render, NoProgress, RenderSettings};
+use skyport::sampler::SamplerKind;
 use skyport::openings::{find_portals, measure_coverage, EscapeOptions, FoundPortals, COVERAGE_PATHS};
 use skyport::scene::{BuildOptions, Scene};
 use portal_sampling::{Escape, Portal};
@@ -112,6 +115,44 @@ fn an_outdoor_scene_gets_no_portals() {
     assert!(result.placement.outdoors, "enclosed share {}", result.placement.enclosed_share);
     assert!(result.portals().is_empty());
     assert!(result.placement.enclosed_share < 0.5);
+}
+
+/// `auto` in a scene without portals looks for the openings itself: in box-room with its
+/// portals removed it finds the window and the skylight, its pilot gives portal sampling
+/// through them weight, and the image converges to the dome image (the found portals are
+/// only a sampling strategy); with `find_portals` off it finds none, and outdoors it finds
+/// none and samples without portals.
+#[test]
+fn auto_finds_the_portals_of_a_scene_without_any_and_stays_unbiased() {
+    let mut desc = box_room(48, 36);
+    desc.portals.clear();
+    let scene = build(desc);
+    assert!(scene.portals.is_empty());
+    let options = IntegratorOptions { threads: 2, ..IntegratorOptions::new(DomeStrategy::Auto) };
+    let integrator = setup(&scene, &options).expect("sets up");
+    let ds = &integrator.dome_sampling;
+    let search = ds.portal_search().expect("auto searched for openings");
+    assert_eq!((search.found, ds.portals().len()), (2, 2), "window and skylight: {search}");
+    assert!(search.uncovered < 0.005, "{search}");
+    let portal_weight = ds.weights().get(TechniqueKind::PortalSolidAngle);
+    assert!(portal_weight > 0.5, "the pilot should choose the found portals: {}", ds.weights());
+    let reference = common::render_with_strategy(&scene, DomeStrategy::DOME, 1024, 1);
+    let settings = RenderSettings { spp: 256, seed: 2, threads: 0, integrator, sampler: SamplerKind::Independent };
+    let image = render(&scene, &settings, &NoProgress).expect("renders").0;
+    common::assert_images_agree("auto over found portals", &image, &reference);
+
+    let off = setup(&scene, &IntegratorOptions { find_portals: false, ..options }).expect("sets up");
+    assert!(off.dome_sampling.portal_search().is_none() && off.dome_sampling.portals().is_empty());
+
+    let mut outdoors = demo_scene(64, 48);
+    outdoors.meshes.retain(|m| m.name == "floor" || m.name.ends_with("block"));
+    outdoors.portals.clear();
+    let outdoors = build(outdoors);
+    let integrator = setup(&outdoors, &options).expect("sets up");
+    let ds = &integrator.dome_sampling;
+    assert_eq!(ds.portal_search().map(|s| s.found), Some(0));
+    assert!(ds.portals().is_empty());
+    assert_eq!(ds.weights().get(TechniqueKind::PortalSolidAngle), 0.0);
 }
 
 /// The weighted share of `escapes` for which `hit` holds, and its standard error (of a

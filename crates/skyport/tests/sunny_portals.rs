@@ -163,14 +163,16 @@ fn every_strategy_converges_to_the_dome_image_under_a_sun() {
 
 /// `auto` trains the learned dome only where it pays: in box-room with its portals (which
 /// cover both openings exactly) its pilot rejects the learned dome at the probe and training
-/// stops there; without the portals the learned dome wins a share and trains in full; and a
+/// stops there; without the portals (and not looking for them) the learned dome wins a share
+/// and trains in full; and a
 /// render too short to train more than one round leaves it out.
 #[test]
 fn auto_trains_the_learned_dome_only_where_it_pays() {
     use skyport::integrator::setup::PROBE_ROUNDS;
     use skyport::integrator::TechniqueKind;
+    // Without the search for openings, which would give the portal-less room its portals back.
     let auto = |scene: &Scene, rounds: u32| {
-        let options = IntegratorOptions { training_rounds: rounds, threads: 2, ..IntegratorOptions::new(DomeStrategy::Auto) };
+        let options = IntegratorOptions { training_rounds: rounds, threads: 2, find_portals: false, ..IntegratorOptions::new(DomeStrategy::Auto) };
         setup(scene, &options).unwrap().dome_sampling
     };
     let with_portals = Scene::build(box_room(32, 24), &BuildOptions::default()).unwrap();

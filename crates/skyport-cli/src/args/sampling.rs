@@ -42,6 +42,10 @@ pub struct SamplingArgs {
     /// samples, 1 to 6).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10))]
     pub guiding_rounds: Option<u32>,
+    /// Whether `auto` looks for the openings of a scene that has no portals (as `skyport
+    /// portals` does, a fixed seed) and offers its pilot portals over them: on or off.
+    #[arg(long, value_name = "on|off", default_value = "on", action = clap::ArgAction::Set, value_parser = parse_on_off)]
+    pub find_portals: bool,
 }
 
 /// `--dome-sampling` of a command that renders with one strategy: one name, not a list, and
@@ -106,7 +110,7 @@ impl SamplingArgs {
     pub fn run_settings(&self, scene: &Scene, spp: u32, seed: u64, threads: usize) -> Result<RunSettings> {
         let (pick, sampler, guiding) = (self.portal_pick, self.samplers(scene)[0], self.guidings()[0]);
         let portal_weight = self.portal_weight(scene)?;
-        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, guiding_rounds: self.guiding_rounds })
+        Ok(RunSettings { spp, seed, threads, pick, portal_weight, sampler, guiding, guiding_rounds: self.guiding_rounds, find_portals: self.find_portals })
     }
 }
 
@@ -151,4 +155,13 @@ pub fn parse_guiding(s: &str) -> Result<Guiding, String> {
 pub fn parse_pick(s: &str) -> Result<PortalPick, String> {
     let names: Vec<&str> = PortalPick::ALL.iter().map(|p| p.name()).collect();
     PortalPick::from_name(s).ok_or_else(|| format!("unknown portal pick '{s}' (one of: {})", names.join(", ")))
+}
+
+/// Parses `on` or `off`.
+fn parse_on_off(text: &str) -> Result<bool, String> {
+    match text.trim().to_ascii_lowercase().as_str() {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => Err(format!("'{other}': expected on or off")),
+    }
 }

@@ -144,7 +144,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
     let title = format!("{}, {width}x{height}", args.scene.stem());
     let table = format!(
-        "# skyport bench: {title}\n\nReference `{}`; seed {}; seconds include set-up (the pilot pass of `auto`, the guide's training); time to unit variance = relMSE x seconds; ratios: the first technique's value over this one's at the same budget (higher is better).\n\n{}",
+        "# skyport bench: {title}\n\nReference `{}`; seed {}; seconds include set-up (the pilot pass of `auto` and its search for openings, the learned dome's and the guide's training); time to unit variance = relMSE x seconds; ratios: the first technique's value over this one's at the same budget (higher is better).\n\n{}",
         reference_path.display(),
         args.seed,
         bench_markdown(&runs)

@@ -68,7 +68,7 @@ pub fn run(args: ReferenceArgs) -> Result<()> {
         bail!("the reference {} must be an .exr file (it keeps the float values)", output.display());
     }
     let scene = args.scene.build()?;
-    let strategy = args.sampling.strategies(&scene, || vec![DomeStrategy::default_for(!scene.portals.is_empty())])?[0];
+    let strategy = args.sampling.strategies(&scene, || vec![DomeStrategy::without_search_default(!scene.portals.is_empty())])?[0];
     let mut run = args.sampling.run_settings(&scene, 1, args.seed, args.threads)?;
     // Passes render 1 spp at a time: the guide trains for the whole reference.
     run.guiding_rounds.get_or_insert(GuidingOptions::rounds_for(args.spp));

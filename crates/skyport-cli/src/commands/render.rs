@@ -21,7 +21,7 @@ use crate::{checkpoint, interrupt, measure, progress, timed};
 
 /// Options of `skyport render`.
 #[derive(Args)]
-#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, learned, mix or auto (default: auto when the scene has portals, else dome)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
+#[command(mut_arg("dome_sampling", |a| one_strategy(a, "How next-event estimation samples the dome: dome, portal-area, portal-solid-angle, portal-masked, learned, mix or auto (default: auto, which first looks for the openings of a scene without portals; with --backend gpu, dome in a scene without portals)")), mut_arg("sampler", one_value), mut_arg("guiding", one_value))]
 pub struct RenderArgs {
     /// The scene and what to change in it.
     #[command(flatten)]
@@ -133,7 +133,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let scene = args.scene.build()?;
     let load_time = t_load.elapsed();
     let spp = args.spp.unwrap_or(scene.settings.spp).max(1);
-    let strategy = args.sampling.dome_sampling.first().copied().unwrap_or(DomeStrategy::default_for(!scene.portals.is_empty()));
+    let default = match args.backend {
+        BackendKind::Cpu => DomeStrategy::RENDER_DEFAULT,
+        BackendKind::Gpu => DomeStrategy::without_search_default(!scene.portals.is_empty()),
+    };
+    let strategy = args.sampling.dome_sampling.first().copied().unwrap_or(default);
     if strategy.needs_portals() && scene.portals.is_empty() {
         eprintln!("warning: --dome-sampling {} needs portals, but the scene has none: using dome sampling", strategy.name());
     }
@@ -150,6 +154,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
             ds.table_count(),
             ds.weights()
         );
+    }
+    if let Some(search) = ds.portal_search() {
+        eprintln!("{search}");
     }
     if let Some(tuning) = ds.tuning() {
         eprintln!("{tuning}");
@@ -315,6 +322,10 @@ fn render_identity(args: &RenderArgs, run: &RunSettings, settings: &RenderSettin
     ]);
     sampler_identity(&mut pairs, settings.sampler);
     guiding_identity(&mut pairs, run, ds.learned_training().is_some());
+    // Passes over found portals never merge with passes of `--find-portals off`.
+    if let Some(search) = ds.portal_search() {
+        pairs.push(("found_portals".into(), search.found.to_string()));
+    }
     // GPU and CPU images agree statistically, not bit for bit: their passes do not merge.
     if args.backend == BackendKind::Gpu {
         pairs.push(("backend".into(), "gpu".into()));

@@ -13,11 +13,16 @@
 //! leaves the learned dome out.
 
 use std::sync::Arc;
+use std::time::Instant;
 
-use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, TechniqueKind};
+use portal_sampling::PortalSet;
+
+use super::dome_sampling::{DomeSampling, DomeSamplingError, DomeStrategy, PortalPick, PortalSearch, TechniqueKind};
 use super::guiding::{self, GuidingOptions, Learn};
 use super::mixture_tuning::MixtureTuning;
 use super::{mixture_tuning, PathIntegrator};
+use crate::cpu_time::{cpu_time_since, process_cpu_time};
+use crate::openings::{find_portals, EscapeOptions};
 use crate::sampler::SamplerKind;
 use crate::scene::Scene;
 
@@ -45,11 +50,15 @@ pub struct IntegratorOptions {
     pub seed: u64,
     /// The random numbers of the training paths.
     pub sampler: SamplerKind,
+    /// Whether [`DomeStrategy::Auto`] looks for the openings of a scene without portals
+    /// ([`crate::openings::find_portals`]) and offers its pilot portals over them.
+    pub find_portals: bool,
 }
 
 impl IntegratorOptions {
     /// `strategy` with the default portal pick and weight, on all cores, a learned dome
-    /// trained in [`guiding::TIME_BUDGET_ROUNDS`] rounds with seed 0 and the default sampler.
+    /// trained in [`guiding::TIME_BUDGET_ROUNDS`] rounds with seed 0 and the default sampler,
+    /// portals found where `auto` meets a scene without any.
     pub fn new(strategy: DomeStrategy) -> Self {
         IntegratorOptions {
             dome_sampling: strategy,
@@ -59,6 +68,7 @@ impl IntegratorOptions {
             training_rounds: guiding::TIME_BUDGET_ROUNDS,
             seed: 0,
             sampler: SamplerKind::default(),
+            find_portals: true,
         }
     }
 }
@@ -77,12 +87,41 @@ pub fn trains_learned_dome(scene: &Scene, options: &IntegratorOptions) -> bool {
 /// both on `options.threads` threads. Errors if a technique's tables cannot be built or the
 /// worker threads cannot be started.
 pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrator, DomeSamplingError> {
+    let searches = options.find_portals && options.dome_sampling == DomeStrategy::Auto && scene.portals.is_empty() && scene.lights.dome.is_some();
+    if !searches {
+        return setup_over(scene, options, scene.portals.clone());
+    }
+    let (portals, search) = search_portals(scene, options)?;
+    let mut integrator = setup_over(scene, options, portals)?;
+    integrator.dome_sampling = integrator.dome_sampling.with_portal_search(Some(search));
+    Ok(integrator)
+}
+
+/// Looks for the openings of `scene` (which has no portals) on `options.threads` threads,
+/// with the search's fixed seed: the same portals for every render of the scene and film, so
+/// that passes still merge.
+fn search_portals(scene: &Scene, options: &IntegratorOptions) -> Result<(PortalSet, PortalSearch), DomeSamplingError> {
+    let (start, cpu_start) = (Instant::now(), process_cpu_time());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
+    let found = pool.install(|| find_portals(scene, &EscapeOptions::default())).map_err(|e| DomeSamplingError::PortalSearch(e.to_string()))?;
+    let portals = found.portals();
+    let search = PortalSearch {
+        found: portals.len(),
+        uncovered: found.coverage.uncovered_share(),
+        rays: found.rays,
+        time: start.elapsed(),
+        cpu_time: cpu_time_since(cpu_start),
+    };
+    Ok((PortalSet::new(portals), search))
+}
+
+/// [`setup`] over `portals`.
+fn setup_over(scene: &Scene, options: &IntegratorOptions, portals: PortalSet) -> Result<PathIntegrator, DomeSamplingError> {
     let mut integrator = PathIntegrator::from_desc(&scene.settings.integrator);
     let Some(dome) = scene.lights.dome.as_ref() else {
         return Ok(integrator);
     };
-    integrator.dome_sampling =
-        DomeSampling::new(options.dome_sampling, scene.portals.clone(), dome, options.portal_pick, options.portal_weight)?;
+    integrator.dome_sampling = DomeSampling::new(options.dome_sampling, portals, dome, options.portal_pick, options.portal_weight)?;
     if !trains_learned_dome(scene, options) {
         integrator.dome_sampling = integrator.dome_sampling.without(TechniqueKind::Learned);
     }

@@ -45,6 +45,9 @@ pub enum DomeSamplingError {
     /// The learned dome's training could not run.
     #[error(transparent)]
     Training(#[from] GuidingError),
+    /// `auto`'s search for the openings of a scene without portals failed.
+    #[error("cannot look for the scene's openings: {0}")]
+    PortalSearch(String),
     /// A technique that samples portals was asked for in a scene without any.
     #[error("{0} sampling needs portals, and there are none")]
     NoPortals(&'static str),
@@ -132,9 +135,15 @@ impl DomeStrategy {
         Self::ALL.into_iter().find(|s| s.name() == name)
     }
 
-    /// The strategy used where none is asked for: the dome's own sampling without
-    /// portals, [`DomeStrategy::Auto`] with them (see the README's measurements).
-    pub fn default_for(has_portals: bool) -> DomeStrategy {
+    /// The strategy a render uses where none is asked for: [`DomeStrategy::Auto`], which
+    /// in a scene without portals looks for its openings first (see the README's
+    /// measurements).
+    pub const RENDER_DEFAULT: DomeStrategy = DomeStrategy::Auto;
+
+    /// The strategy where none is asked for and the scene's own portals are all there is
+    /// to sample (a reference, the most robust; the GPU backend, which has no learned dome):
+    /// the dome's own sampling without portals, [`DomeStrategy::Auto`] with them.
+    pub fn without_search_default(has_portals: bool) -> DomeStrategy {
         if has_portals {
             DomeStrategy::Auto
         } else {
@@ -273,6 +282,38 @@ pub struct DomeSampling {
     tuning: Option<MixtureTuning>,
     /// What training the learned technique cost.
     learned_training: Option<GuideStats>,
+    /// Where the portals came from when the scene had none and `auto` looked for them.
+    portal_search: Option<PortalSearch>,
+}
+
+/// The openings [`DomeStrategy::Auto`] found for a scene without portals
+/// ([`crate::openings::find_portals`]) and offered its pilot as portals.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortalSearch {
+    /// Portals found (none outdoors, where the escapes cross no plane of the geometry).
+    pub found: usize,
+    /// Share of the sky light reaching camera-visible points that crosses none of them.
+    pub uncovered: f64,
+    /// Rays the search traced.
+    pub rays: u64,
+    /// Wall-clock time of the search.
+    pub time: std::time::Duration,
+    /// CPU time of the process during the search (`None` where unknown).
+    pub cpu_time: Option<std::time::Duration>,
+}
+
+impl fmt::Display for PortalSearch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let plural = if self.found == 1 { "" } else { "s" };
+        write!(f, "auto: the scene has no portals; found {} opening{plural} in {:.2} s", self.found, self.time.as_secs_f64())?;
+        if let Some(cpu) = self.cpu_time {
+            write!(f, " ({:.2} CPU s, {} rays)", cpu.as_secs_f64(), self.rays)?;
+        }
+        if self.found > 0 {
+            write!(f, ", crossed by all but {:.1}% of the sky light reaching the camera, offered to the pilot as portals", 100.0 * self.uncovered)?;
+        }
+        Ok(())
+    }
 }
 
 /// A strategy's techniques as seen from one shading point.
@@ -313,7 +354,7 @@ impl DomeSampling {
         let resolution = if strategy == DomeStrategy::Auto { PILOT_TABLE_RESOLUTION } else { MASKED_TABLE_RESOLUTION };
         let context = TechniqueContext { portals: &portals, dome, pick, table_resolution: resolution, learned: None };
         let members = build_members(weights, &context, &mut |_| None)?;
-        Ok(Self { strategy, portals, pick, members, tuning: None, learned_training: None })
+        Ok(Self { strategy, portals, pick, members, tuning: None, learned_training: None, portal_search: None })
     }
 
     /// This strategy with its learned technique (if it has one) sampling `guide`.
@@ -408,6 +449,17 @@ impl DomeSampling {
     /// How [`DomeStrategy::Auto`] chose its weights, once it has.
     pub fn tuning(&self) -> Option<&MixtureTuning> {
         self.tuning.as_ref()
+    }
+
+    /// The portal search of `auto` in a scene without portals, where one ran.
+    pub fn portal_search(&self) -> Option<&PortalSearch> {
+        self.portal_search.as_ref()
+    }
+
+    /// This strategy, recording that its portals come from `search`.
+    pub fn with_portal_search(mut self, search: Option<PortalSearch>) -> Self {
+        self.portal_search = search;
+        self
     }
 
     /// Number of tables the techniques tabulated (portal-masked sampling's rectified maps,
