@@ -47,6 +47,7 @@ SCENES = {
         mitsuba="scene.xml",
         skyport=[
             ("dome", "scene.xml", ["--dome-sampling", "dome"]),
+            ("default (auto)", "scene.xml", []),
             ("default (auto), portals", "scene-with-portals.xml", []),
         ],
         size=(640, 360),
@@ -172,6 +173,11 @@ def skyport_render(skyport, scene, out, size, spp, seed, threads, extra, log):
         notes += (", " if notes else "") + grab(r"(\d+) non-finite samples dropped", text, "").group(0)
     return dict(cpu=float(m.group(2)), wall=float(m.group(1)), setup_cpu=float(setup.group(1)) if setup else None,
                 reported=strategy, notes=notes)
+
+
+def cpu_with_setup(result):
+    """CPU seconds of the render plus skyport's dome-sampling setup (pilot, search, training)."""
+    return result["cpu"] + (result["setup_cpu"] or 0.0)
 
 
 def compare(skyport, image, ref, log):
@@ -300,9 +306,9 @@ def main():
                              wall_s=result["wall"], setup_cpu_s=result["setup_cpu"],
                              samples_per_cpu_s=pixels * spp / result["cpu"], relmse=result["relmse"],
                              mse=result["mse"], mean_ratio=result["mean_ratio"], nonfinite=result["nonfinite"],
-                             ttuv=result["relmse"] * result["cpu"], ref_spp=ref_spp, notes=result["notes"],
+                             ttuv=result["relmse"] * cpu_with_setup(result), ref_spp=ref_spp, notes=result["notes"],
                              relmse_skyref=result.get("relmse_skyref"),
-                             ttuv_skyref=result["relmse_skyref"] * result["cpu"] if sky_ref else None))
+                             ttuv_skyref=result["relmse_skyref"] * cpu_with_setup(result) if sky_ref else None))
 
         img = run_dir / "images" / f"{name}-mitsuba.exr"
         add("Mitsuba 3", "path (NEE + MIS)", cfg["mitsuba"],
@@ -349,7 +355,7 @@ def main():
         "",
         "CPU s: the render only (loading, BVH building, Mitsuba's JIT warm-up and skyport's dome-sampling setup "
         "excluded; the setup is its own column). samples/CPU-s = width x height x spp / CPU s. "
-        "TTUV (time to unit variance) = relMSE x CPU s, lower is better. Ratios are this row over "
+        "TTUV (time to unit variance) = relMSE x (CPU s + setup CPU s), lower is better. Ratios are this row over "
         "the scene's Mitsuba row: samples/CPU-s higher = faster, TTUV lower = less noise per CPU second.",
         "",
         "| scene | file | renderer | strategy (reported) | size | spp | CPU s | setup CPU s | samples/CPU-s | "
