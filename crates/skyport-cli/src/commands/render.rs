@@ -170,11 +170,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let film = &scene.settings.film;
     eprintln!(
-        "scene {}: {} triangles, {} spheres, {} portals, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",
+        "scene {}: {} triangles, {} spheres, {} portals{}, {}x{} px, {spp} spp, dome sampling {}, {} (built in {:.2} s, loaded in {:.2} s)",
         scene.settings.source.display(),
         scene.triangles.len(),
         scene.spheres.len(),
         scene.portals.len(),
+        ds.portal_search().map_or(String::new(), |s| format!(" ({} found)", s.found)),
         film.width,
         film.height,
         settings.integrator.dome_sampling.strategy().name(),
