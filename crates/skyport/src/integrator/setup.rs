@@ -102,8 +102,7 @@ pub fn setup(scene: &Scene, options: &IntegratorOptions) -> Result<PathIntegrato
 /// that passes still merge.
 fn search_portals(scene: &Scene, options: &IntegratorOptions) -> Result<(PortalSet, PortalSearch), DomeSamplingError> {
     let (start, cpu_start) = (Instant::now(), process_cpu_time());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
-    let found = pool.install(|| find_portals(scene, &EscapeOptions::default())).map_err(|e| DomeSamplingError::PortalSearch(e.to_string()))?;
+    let found = worker_pool(options.threads)?.install(|| find_portals(scene, &EscapeOptions::default()))?;
     let portals = found.portals();
     let search = PortalSearch {
         found: portals.len(),
@@ -113,6 +112,11 @@ fn search_portals(scene: &Scene, options: &IntegratorOptions) -> Result<(PortalS
         cpu_time: cpu_time_since(cpu_start),
     };
     Ok((PortalSet::new(portals), search))
+}
+
+/// The worker threads of the search, the pilot pass and the probe (0 = all cores).
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, DomeSamplingError> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))
 }
 
 /// [`setup`] over `portals`.
@@ -127,8 +131,7 @@ fn setup_over(scene: &Scene, options: &IntegratorOptions, portals: PortalSet) ->
     }
     let auto = options.dome_sampling == DomeStrategy::Auto && integrator.dome_sampling.weights().members().count() > 1;
     let tune = |integrator: &PathIntegrator| -> Result<_, DomeSamplingError> {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().map_err(|e| DomeSamplingError::Threads(e.to_string()))?;
-        Ok(pool.install(|| mixture_tuning::tune(scene, integrator)))
+        Ok(worker_pool(options.threads)?.install(|| mixture_tuning::tune(scene, integrator)))
     };
     if !integrator.dome_sampling.has_learned() {
         if auto {

@@ -47,7 +47,7 @@ pub enum DomeSamplingError {
     Training(#[from] GuidingError),
     /// `auto`'s search for the openings of a scene without portals failed.
     #[error("cannot look for the scene's openings: {0}")]
-    PortalSearch(String),
+    PortalSearch(#[from] crate::openings::OpeningsError),
     /// A technique that samples portals was asked for in a scene without any.
     #[error("{0} sampling needs portals, and there are none")]
     NoPortals(&'static str),
