@@ -38,7 +38,7 @@ pub use distribution::{Distribution1D, Distribution2D, DistributionError};
 pub use frame::Frame;
 pub use masked_env::{MaskedEnvError, MaskedEnvPortal, MaskedEnvSet, MaskedEnvViews};
 pub use mis::{balance_heuristic, power_heuristic};
-pub use portal::{Portal, PortalError, PortalSample, PortalStrategy};
+pub use portal::{Portal, PortalError, PortalSample, PortalStrategy, Viewpoint};
 pub use placement::{place_portals, Coverage, Escape, PlacedPortal, Placement, PlacementOptions};
 pub use portal_set::{PortalSelection, PortalSet, PortalViews};
 pub use rectified::RectifiedEnvMap;

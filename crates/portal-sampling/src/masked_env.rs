@@ -5,7 +5,7 @@
 use crate::distribution::DistributionError;
 use crate::float::unit_interval;
 use crate::per_portal::PerPortal;
-use crate::portal::{Portal, PortalSample};
+use crate::portal::{Portal, PortalSample, Viewpoint};
 use crate::rectified::{jacobian, rectify, unrectify, RectifiedEnvMap};
 use crate::summed_area::Window;
 use glam::{Vec2, Vec3};
@@ -245,10 +245,18 @@ impl MaskedEnvSet {
         self.table_count
     }
 
-    /// The portals as seen from `p`: computed once, then sampled and evaluated as often as
-    /// needed (a renderer asks for the pdf of the same point's directions several times).
-    pub fn at(&self, p: Vec3) -> MaskedEnvViews<'_> {
-        let views = PerPortal::collect(self.portals.len(), |index| self.portals[index].view(p));
+    /// The portals as seen from `from` (a point, or a [`Viewpoint`] whose horizon leaves
+    /// out the portals wholly behind it): computed once, then sampled and evaluated as often
+    /// as needed (a renderer asks for the pdf of the same point's directions several times).
+    pub fn at(&self, from: impl Into<Viewpoint>) -> MaskedEnvViews<'_> {
+        let from = from.into();
+        let views = PerPortal::collect(self.portals.len(), |index| {
+            let portal = &self.portals[index];
+            if from.hides(portal.portal()) {
+                return None;
+            }
+            portal.view(from.p)
+        });
         let total = views.as_slice().iter().flatten().map(|v| v.energy).sum();
         MaskedEnvViews {
             set: self,

@@ -88,6 +88,43 @@ impl PortalSample {
     }
 }
 
+/// Where portals are seen from: a point and, at a surface that only reflects, the normal
+/// of its tangent plane (the horizon), turned to the side the light arrives on. No light
+/// reaches such a surface from behind its horizon, so a portal wholly behind it is left
+/// out, as pbrt-v4's light sampling context lets a light cull what lies below a surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Viewpoint {
+    /// The point.
+    pub p: Vec3,
+    /// The horizon's normal, where directions behind it carry no light to the point.
+    pub horizon: Option<Vec3>,
+}
+
+impl Viewpoint {
+    /// A point in space (or on a surface that transmits): every direction counts.
+    pub fn point(p: Vec3) -> Self {
+        Self { p, horizon: None }
+    }
+
+    /// A point on a surface that only reflects, with normal `n` turned to the side the
+    /// light arrives on.
+    pub fn on_reflector(p: Vec3, n: Vec3) -> Self {
+        Self { p, horizon: Some(n) }
+    }
+
+    /// Whether `portal` is wholly behind the horizon ([`Portal::is_behind`]).
+    #[inline]
+    pub(crate) fn hides(&self, portal: &Portal) -> bool {
+        self.horizon.is_some_and(|n| portal.is_behind(self.p, n))
+    }
+}
+
+impl From<Vec3> for Viewpoint {
+    fn from(p: Vec3) -> Self {
+        Self::point(p)
+    }
+}
+
 /// A rectangle `corner + s·edge_u + t·edge_v`, `(s, t) ∈ [0, 1]^2`, whose unit normal
 /// `normalize(edge_u × edge_v)` points into the room. Only points on the normal's side
 /// see light through it.
@@ -253,6 +290,15 @@ impl Portal {
     /// Whether light can reach `p` through the portal: `p` lies strictly on the inner side.
     pub fn faces(&self, p: Vec3) -> bool {
         self.facing_height(p).is_some()
+    }
+
+    /// Whether the whole rectangle lies strictly behind the plane through `p` with normal
+    /// `n` (every corner below it), so that no direction from `p` above that plane crosses
+    /// it. The highest corner is the lowest plus the edges that climb: three dot products.
+    #[inline]
+    pub fn is_behind(&self, p: Vec3, n: Vec3) -> bool {
+        let highest = (self.corner - p).dot(n) + self.edge_u.dot(n).max(0.0) + self.edge_v.dot(n).max(0.0);
+        highest < 0.0
     }
 
     /// Intersects the ray `origin + t·direction` leaving the room (`direction · n < 0`) with

@@ -2,7 +2,7 @@
 
 use crate::float::unit_interval;
 use crate::per_portal::PerPortal;
-use crate::portal::{Portal, PortalSample, PortalStrategy, PortalView};
+use crate::portal::{Portal, PortalSample, PortalStrategy, PortalView, Viewpoint};
 use glam::{Vec2, Vec3};
 
 /// How [`PortalSet`] picks the portal to sample at a shading point. Portals that do not
@@ -48,17 +48,18 @@ impl PortalSet {
         self.portals.is_empty()
     }
 
-    /// The portals as seen from `p` with what `strategy` and `selection` need: computed
-    /// once, then sampled and evaluated as often as needed (a renderer asks for the pdf of
-    /// the same point's directions several times).
-    pub fn at(&self, p: Vec3, strategy: PortalStrategy, selection: PortalSelection) -> PortalViews<'_> {
+    /// The portals as seen from `from` (a point, or a [`Viewpoint`] whose horizon leaves
+    /// out the portals wholly behind it) with what `strategy` and `selection` need:
+    /// computed once, then sampled and evaluated as often as needed (a renderer asks for
+    /// the pdf of the same point's directions several times).
+    pub fn at(&self, from: impl Into<Viewpoint>, strategy: PortalStrategy, selection: PortalSelection) -> PortalViews<'_> {
         let mut views = PortalViews {
             set: self,
             strategy,
             views: PerPortal::collect(0, |_| None),
             total: 0.0,
         };
-        self.refill(&mut views, p, strategy, selection);
+        self.refill(&mut views, from, strategy, selection);
         views
     }
 
@@ -68,7 +69,8 @@ impl PortalSet {
     ///
     /// # Panics
     /// When `views` belongs to another set.
-    pub fn refill<'a>(&'a self, views: &mut PortalViews<'a>, p: Vec3, strategy: PortalStrategy, selection: PortalSelection) {
+    pub fn refill<'a>(&'a self, views: &mut PortalViews<'a>, from: impl Into<Viewpoint>, strategy: PortalStrategy, selection: PortalSelection) {
+        let from = from.into();
         assert!(std::ptr::eq(views.set, self), "PortalSet::refill: the views belong to another set");
         let usable = match selection {
             PortalSelection::SolidAngleWeighted(weights) => weights.len() == self.portals.len(),
@@ -77,7 +79,11 @@ impl PortalSet {
         let with_solid_angle =
             strategy == PortalStrategy::SolidAngle || selection != PortalSelection::Uniform;
         views.views.refill(if usable { self.portals.len() } else { 0 }, |index| {
-            let view = self.portals[index].view(p, with_solid_angle)?;
+            let portal = &self.portals[index];
+            if from.hides(portal) {
+                return None;
+            }
+            let view = portal.view(from.p, with_solid_angle)?;
             let weight = selection_weight(selection, index, &view);
             (weight > 0.0).then_some((view, weight))
         });
@@ -86,33 +92,35 @@ impl PortalSet {
         views.total = if total > 0.0 && total.is_finite() { total } else { 0.0 };
     }
 
-    /// Probability of selecting portal `index` at `p` (the strategy does not matter).
-    pub fn selection_probability(&self, p: Vec3, selection: PortalSelection, index: usize) -> f32 {
-        self.at(p, PortalStrategy::Area, selection).selection_probability(index)
+    /// Probability of selecting portal `index` seen from `from` (the strategy does not
+    /// matter).
+    pub fn selection_probability(&self, from: impl Into<Viewpoint>, selection: PortalSelection, index: usize) -> f32 {
+        self.at(from, PortalStrategy::Area, selection).selection_probability(index)
     }
 
     /// Picks a portal with `u_select` and samples it with `u` ([`PortalViews::sample`]).
     pub fn sample(
         &self,
-        p: Vec3,
+        from: impl Into<Viewpoint>,
         strategy: PortalStrategy,
         selection: PortalSelection,
         u_select: f32,
         u: Vec2,
     ) -> Option<PortalSample> {
-        self.at(p, strategy, selection).sample(u_select, u)
+        self.at(from, strategy, selection).sample(u_select, u)
     }
 
     /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
-    /// `direction` from `p`; 0 if it passes through no portal facing `p`.
+    /// `direction` from `from`; 0 if it passes through no portal facing it (and, with a
+    /// horizon, rising above it).
     pub fn pdf(
         &self,
-        p: Vec3,
+        from: impl Into<Viewpoint>,
         direction: Vec3,
         strategy: PortalStrategy,
         selection: PortalSelection,
     ) -> f32 {
-        self.at(p, strategy, selection).pdf(direction)
+        self.at(from, strategy, selection).pdf(direction)
     }
 }
 

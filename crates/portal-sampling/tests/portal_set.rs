@@ -6,7 +6,7 @@ use common::*;
 use glam::{Vec2, Vec3};
 use portal_sampling::chi2::{check_pdf_consistency, ChiSquareTest};
 use portal_sampling::warp::{sample_uniform_sphere, uniform_sphere_pdf};
-use portal_sampling::{Portal, PortalSelection, PortalSet, PortalStrategy};
+use portal_sampling::{Portal, PortalSelection, PortalSet, PortalStrategy, Viewpoint};
 
 const SAMPLES: usize = 200_000;
 const STRATEGIES: [PortalStrategy; 2] = [PortalStrategy::Area, PortalStrategy::SolidAngle];
@@ -26,20 +26,27 @@ fn scene() -> PortalSet {
 }
 
 fn check_selection(name: &str, selection: PortalSelection) {
+    check_selection_from(name, selection, Viewpoint::point(SHADING_POINT), &[0, 1, 3]);
+}
+
+/// Samples, pdf and selection from `from`, where the portals `seen` can be selected (C faces
+/// away; the others may be behind the viewpoint's horizon).
+fn check_selection_from(name: &str, selection: PortalSelection, from: Viewpoint, seen: &[usize]) {
     let set = scene();
-    let p = SHADING_POINT;
+    let p = from.p;
     let [a, b, c, d] = [0, 1, 2, 3].map(|i| set.portals()[i]);
     assert!(a.faces(p) && b.faces(p) && !c.faces(p) && d.faces(p));
+    let seen_portals: Vec<Portal> = seen.iter().map(|&i| set.portals()[i]).collect();
 
     for strategy in STRATEGIES {
         let label = format!("{name} {strategy:?}");
-        let pdf = |dir: Vec3| f64::from(set.pdf(p, dir, strategy, selection));
+        let pdf = |dir: Vec3| f64::from(set.pdf(from, dir, strategy, selection));
         let test = ChiSquareTest::sphere(48, 96);
         let result = test.run(
             SAMPLES,
             1,
             |u, u1| {
-                set.sample(p, strategy, selection, u1, u)
+                set.sample(from, strategy, selection, u1, u)
                     .map(|s| s.direction)
             },
             pdf,
@@ -53,7 +60,7 @@ fn check_selection(name: &str, selection: PortalSelection) {
             2,
             1e-3,
             |u, u1| {
-                set.sample(p, strategy, selection, u1, u)
+                set.sample(from, strategy, selection, u1, u)
                     .map(|s| (s.direction, s.pdf))
             },
             |&dir| pdf(dir),
@@ -77,10 +84,10 @@ fn check_selection(name: &str, selection: PortalSelection) {
             "{label}: MC ∫pdf = {mean} ± {sigma}"
         );
 
-        // Zero density off the portals and through the back-facing one only.
+        // Zero density off the portals seen and through the back-facing one only.
         for u in uniform_points(20_000, 4) {
             let dir = sample_uniform_sphere(u);
-            let through = [a, b, d]
+            let through = seen_portals
                 .iter()
                 .any(|portal| portal.intersect(p, dir).is_some());
             assert_eq!(pdf(dir) > 0.0, through, "{label}: {dir}");
@@ -92,13 +99,15 @@ fn check_selection(name: &str, selection: PortalSelection) {
         assert_eq!(pdf(towards_c), 0.0);
     }
     // Checked last, so that the end-to-end checks above are the ones that catch mistakes.
-    assert_eq!(
-        set.selection_probability(p, selection, 2),
-        0.0,
-        "back-facing portal selected"
-    );
+    for i in (0..4).filter(|i| !seen.contains(i)) {
+        assert_eq!(
+            set.selection_probability(from, selection, i),
+            0.0,
+            "portal {i}, back-facing or behind the horizon, selected"
+        );
+    }
     let total: f32 = (0..4)
-        .map(|i| set.selection_probability(p, selection, i))
+        .map(|i| set.selection_probability(from, selection, i))
         .sum();
     assert!(
         (total - 1.0).abs() < 1e-6,
@@ -122,6 +131,32 @@ fn uniform_selection() {
 #[test]
 fn solid_angle_selection() {
     check_selection("solid angle", PortalSelection::SolidAngle);
+}
+
+/// On a surface that only reflects, facing -y: the side window D lies wholly behind its
+/// horizon and is never selected; A and B rise above it (partly), so they stay, with the
+/// directions through them below the horizon too (only whole portals are left out).
+#[test]
+fn portals_behind_the_horizon_are_left_out() {
+    let from = Viewpoint::on_reflector(SHADING_POINT, -Vec3::Y);
+    let set = scene();
+    let [a, b, _, d] = [0, 1, 2, 3].map(|i| set.portals()[i]);
+    assert!(d.is_behind(from.p, -Vec3::Y) && !a.is_behind(from.p, -Vec3::Y) && !b.is_behind(from.p, -Vec3::Y));
+    // A horizon facing +y hides none of them: each reaches above y = 0.1.
+    assert!(!a.is_behind(from.p, Vec3::Y) && !d.is_behind(from.p, Vec3::Y));
+    for (name, selection) in [("uniform", PortalSelection::Uniform), ("solid angle", PortalSelection::SolidAngle), ("weighted", PortalSelection::SolidAngleWeighted(&WEIGHTS))] {
+        check_selection_from(&format!("{name}, horizon -y"), selection, from, &[0, 1]);
+    }
+    // Uniform over the two left, and solid angle over them alone.
+    for i in [0, 1] {
+        assert!((set.selection_probability(from, PortalSelection::Uniform, i) - 0.5).abs() < 1e-6);
+    }
+    let (sa, sb) = (a.solid_angle(from.p), b.solid_angle(from.p));
+    assert!((set.selection_probability(from, PortalSelection::SolidAngle, 0) - sa / (sa + sb)).abs() < 1e-6);
+    // A horizon that every portal is behind leaves nothing to sample.
+    let under = Viewpoint::on_reflector(Vec3::new(0.2, 0.1, 3.0), Vec3::Z);
+    assert!(set.sample(under, PortalStrategy::SolidAngle, PortalSelection::SolidAngle, 0.5, Vec2::splat(0.5)).is_none());
+    assert!(set.at(under, PortalStrategy::Area, PortalSelection::Uniform).is_empty());
 }
 
 #[test]

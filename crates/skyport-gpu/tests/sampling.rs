@@ -11,6 +11,7 @@ use portal_sampling::chi2::{sidak_significance, ChiSquareTest};
 use portal_sampling::Pcg32;
 use skyport::description::{DomeDesc, PortalDesc};
 use skyport::diagnostics::Diagnostic;
+use skyport::integrator::dome_sampling::ShadingContext;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::scene::{BuildOptions, Scene};
 use skyport::Rgb;
@@ -68,7 +69,9 @@ fn gpu_dome_and_portal_samples_follow_the_cpus_pdf() {
                     })
                     .collect();
                 let samples = probe::dome_samples(&gpu, &uploaded, &inputs).unwrap();
-                let cpu_pdf = |d: Vec3| sampling.pdf(dome, p, n, d) as f64;
+                // The GPU samples every portal facing a point (it has no horizon).
+                let at = ShadingContext { p, n, reflects_only: false };
+                let cpu_pdf = |d: Vec3| sampling.pdf(dome, &at, d) as f64;
                 let mut next = samples.iter();
                 let result = ChiSquareTest::sphere(32, 64).run(
                     SAMPLES,

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3};
 use portal_sampling::chi2::{check_pdf_consistency, sidak_significance, ChiSquareTest};
-use skyport::integrator::dome_sampling::DomeSampling;
+use skyport::integrator::dome_sampling::{DomeSampling, ShadingContext};
 use common::box_room::box_room;
 use skyport::integrator::{setup, DomeStrategy, IntegratorOptions, PortalPick};
 use skyport::lights::dome::EnvMap;
@@ -73,17 +73,20 @@ fn every_mixture_samples_its_own_pdf() {
     assert!(members.iter().all(|&(_, w)| (w - 0.25).abs() < 1e-6), "{members:?}");
     let cases = [("four techniques", untuned), ("learned", learned), ("portal-masked", sampling(&scene, DomeStrategy::PORTAL_MASKED))];
     let tests = cases.len() * POINTS.len();
-    // The floor's orientation: the points lie in the floor's learned leaves or above them.
+    // The floor's orientation: the points lie in the floor's learned leaves or above them;
+    // every other point on a surface that only reflects (its horizon leaves no portal out:
+    // portal-sampling's tests check the portals it does).
     let n = Vec3::Y;
     for (name, s) in &cases {
         for (k, &p) in POINTS.iter().enumerate() {
             let seed = 17 + k as u64;
-            let pdf = |d: Vec3| f64::from(s.pdf(dome, p, n, d));
-            let consistency = check_pdf_consistency(20_000, seed, 1e-2, |u, u1| s.sample(dome, p, n, u1, u).map(|x| (x.direction, x.pdf)), |d| pdf(*d));
+            let at = ShadingContext { p, n, reflects_only: k % 2 == 0 };
+            let pdf = |d: Vec3| f64::from(s.pdf(dome, &at, d));
+            let consistency = check_pdf_consistency(20_000, seed, 1e-2, |u, u1| s.sample(dome, &at, u1, u).map(|x| (x.direction, x.pdf)), |d| pdf(*d));
             assert!(consistency.passes(), "{name} at {p}: {consistency:?}");
             // Bins split at most twice: the portals' rims make the density discontinuous, and
             // deeper quadrature costs seconds per case for no change in the verdict.
-            let result = ChiSquareTest::sphere(32, 64).with_max_depth(2).run(100_000, seed, |u, u1| s.sample(dome, p, n, u1, u).map(|x| x.direction), pdf);
+            let result = ChiSquareTest::sphere(32, 64).with_max_depth(2).run(100_000, seed, |u, u1| s.sample(dome, &at, u1, u).map(|x| x.direction), pdf);
             assert!(result.passes(sidak_significance(SIGNIFICANCE, tests)), "{name} at {p}: {result}");
             // The chi-square bins' quadrature is coarse at the portals' rims (5e-3); a finer
             // one, good to 1e-4, at one point (each technique alone is integrated to 1e-4 in
@@ -108,10 +111,10 @@ fn unavailable_techniques_hand_their_probability_to_the_others() {
     let outside = POINTS[3];
     // Outside the room portal-masked sampling is the dome's own sampling, pdf for pdf.
     for d in [Vec3::Y, Vec3::new(1.0, 0.6, 0.2).normalize(), -Vec3::Z] {
-        assert_eq!(masked.pdf(dome, outside, Vec3::Y, d), dome.pdf(d));
+        assert_eq!(masked.pdf(dome, &ShadingContext { p: outside, n: Vec3::Y, reflects_only: false }, d), dome.pdf(d));
     }
     // Inside, the pdf of a direction through no portal is 0 for portal-masked sampling alone.
-    assert_eq!(masked.pdf(dome, POINTS[1], Vec3::Y, -Vec3::Y), 0.0);
+    assert_eq!(masked.pdf(dome, &ShadingContext { p: POINTS[1], n: Vec3::Y, reflects_only: false }, -Vec3::Y), 0.0);
 }
 
 /// The pilot's choice is the same for any thread count and any render seed.

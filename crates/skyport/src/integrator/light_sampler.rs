@@ -8,7 +8,7 @@
 
 use glam::{Vec2, Vec3};
 
-use super::dome_sampling::PointMixture;
+use super::dome_sampling::{PointMixture, ShadingContext};
 use super::DomeSampling;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
@@ -16,25 +16,25 @@ use crate::lights::{Dome, LightRef, LightSample, SampleRadiance};
 use crate::scene::Scene;
 use crate::Rgb;
 
-/// The dome strategy's solid-angle pdf of direction `d` at `p` (normal `n`, turned to the
-/// side the path arrives from), from the point's techniques `mixture` if kept.
+/// The dome strategy's solid-angle pdf of direction `d` at shading point `at`, from the
+/// point's techniques `mixture` if kept.
 #[inline]
-fn strategy_pdf(dome_sampling: &DomeSampling, dome: &Dome, p: Vec3, n: Vec3, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+fn strategy_pdf(dome_sampling: &DomeSampling, dome: &Dome, at: &ShadingContext, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
     match mixture {
         Some(point) => dome_sampling.pdf_at(dome, point, d),
-        None => dome_sampling.pdf(dome, p, n, d),
+        None => dome_sampling.pdf(dome, at, d),
     }
 }
 
-/// Picks a light with `u_select` and samples it from `si` (whose normal, turned to the side
-/// the path arrives from, is `n`; the dome with `dome_sampling`, whose techniques at `si` are
-/// `mixture` if already computed). The pdf includes the light's selection probability.
+/// Picks a light with `u_select` and samples it from `si` (the dome with `dome_sampling` as
+/// seen from `at`, the shading context of `si`, whose techniques there are `mixture` if
+/// already computed). The pdf includes the light's selection probability.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_light(
     scene: &Scene,
     dome_sampling: &DomeSampling,
     si: &SurfaceInteraction,
-    n: Vec3,
+    at: &ShadingContext,
     mixture: Option<&PointMixture>,
     u_select: f32,
     u_extra: f32,
@@ -47,7 +47,7 @@ pub(crate) fn sample_light(
             let dome = lights.dome.as_ref()?;
             let s = match mixture {
                 Some(point) => dome_sampling.sample_at(dome, point, u_extra, u)?,
-                None => dome_sampling.sample(dome, si.p, n, u_extra, u)?,
+                None => dome_sampling.sample(dome, at, u_extra, u)?,
             };
             // A zero radiance known now saves the shadow ray; one in a map is read only once
             // the shadow ray is free (SampleRadiance).
@@ -66,12 +66,11 @@ pub(crate) fn sample_light(
     }
 }
 
-/// Solid-angle pdf with which next-event estimation at `p` (normal `n`, turned to the side
-/// the path arrived from; dome techniques `mixture` if kept) would have picked the escaping
-/// direction `d`.
-pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, p: Vec3, n: Vec3, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+/// Solid-angle pdf with which next-event estimation at shading point `at` (dome techniques
+/// `mixture` if kept) would have picked the escaping direction `d`.
+pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, at: &ShadingContext, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
     let Some(dome) = &scene.lights.dome else { return 0.0 };
-    scene.lights.selection_probability() * strategy_pdf(dome_sampling, dome, p, n, mixture, d)
+    scene.lights.selection_probability() * strategy_pdf(dome_sampling, dome, at, mixture, d)
 }
 
 /// Solid-angle pdf with which next-event estimation at `p` would have picked the point

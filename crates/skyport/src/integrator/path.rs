@@ -11,7 +11,7 @@ use glam::Vec3;
 use portal_sampling::frame::Frame;
 use portal_sampling::mis::power_heuristic;
 
-use super::dome_sampling::PointMixture;
+use super::dome_sampling::{PointMixture, ShadingContext};
 use super::guiding::quadtree::DirectionalQuadtree;
 use super::guiding::{orientation, Guide, PathRecorder, GUIDE_FRACTION};
 use super::light_sampler::{emitter_pdf, escaped_pdf, sample_light};
@@ -52,9 +52,9 @@ pub struct PathIntegrator {
 
 /// The previous path vertex, for the MIS weight of an emitter hit by a BSDF-sampled ray.
 struct PrevVertex {
-    p: Vec3,
-    /// Its geometric normal, turned to the side the path arrived from.
-    n: Vec3,
+    /// The point, its normal turned to the side the path arrived from, and its material's
+    /// side of light, as the dome techniques saw them.
+    at: ShadingContext,
     bsdf_pdf: f32,
     delta: bool,
     /// Which of the path's two mixture slots holds the dome techniques there, kept from
@@ -177,8 +177,8 @@ impl PathIntegrator {
                 if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            recorder.dome_seen(pv.p, orientation(pv.n), ray.d, radiance, pv.bsdf_pdf);
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, pv.p, pv.n, pv.mixture.map(|i| &mixtures[i]), ray.d))
+                            recorder.dome_seen(pv.at.p, orientation(pv.at.n), ray.d, radiance, pv.bsdf_pdf);
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, &pv.at, pv.mixture.map(|i| &mixtures[i]), ray.d))
                         }
                         _ => 1.0,
                     };
@@ -194,7 +194,7 @@ impl PathIntegrator {
                 if le != Rgb::ZERO {
                     let weight = match &prev {
                         Some(pv) if !pv.delta => {
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, emitter_pdf(scene, &si, pv.p, ray.d))
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, emitter_pdf(scene, &si, pv.at.p, ray.d))
                         }
                         _ => 1.0,
                     };
@@ -218,6 +218,7 @@ impl PathIntegrator {
             // only, and not only by delta lobes).
             let guidable = material.has_smooth_component() && !material.has_transmission();
             let n = if si.ng.dot(wo_world) < 0.0 { -si.ng } else { si.ng };
+            let at = ShadingContext { p: si.p, n, reflects_only: !material.has_transmission() };
             let class = orientation(n);
             let guide: Option<&DirectionalQuadtree> = self.guide.as_deref().filter(|_| guidable).and_then(|g| g.at(si.p, class));
 
@@ -225,12 +226,12 @@ impl PathIntegrator {
             let mut kept = None;
             if material.has_smooth_component() {
                 if scene.lights.dome.is_some() {
-                    self.dome_sampling.update(&mut mixtures[slot], si.p, n);
+                    self.dome_sampling.update(&mut mixtures[slot], &at);
                     kept = Some(slot);
                 }
                 let mixture = kept.map(|i| &mixtures[i]);
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture });
-                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, n, mixture, u_light, u_light_extra, u_light2) {
+                if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, &at, mixture, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
                     // The BSDF first: a shadow ray is only traced where it can contribute.
                     let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
@@ -291,7 +292,7 @@ impl PathIntegrator {
             }
             beta *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, n, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
+            prev = Some(PrevVertex { at, bsdf_pdf: bs.pdf, delta: bs.delta, mixture: kept });
             slot ^= 1;
             ray = Ray::new(offset_ray_origin(si.p, si.ng, wi_world), wi_world);
             depth += 1;

@@ -3,7 +3,7 @@
 
 use glam::{Vec2, Vec3};
 
-use super::technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind};
+use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
 use crate::lights::Dome;
 
@@ -21,7 +21,7 @@ impl DomeTechnique for DomeOwn {
         Ok(DomeOwn)
     }
 
-    fn view(&self, _p: Vec3, _n: Vec3) -> Option<()> {
+    fn view(&self, _at: &ShadingContext) -> Option<()> {
         Some(())
     }
 

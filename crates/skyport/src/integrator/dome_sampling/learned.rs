@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use super::technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind};
+use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
 use crate::integrator::guiding::quadtree::DirectionalQuadtree;
 use crate::integrator::guiding::{orientation, Guide};
@@ -60,8 +60,8 @@ impl DomeTechnique for LearnedDome {
         Ok(Self::new(context.learned.cloned()))
     }
 
-    fn view(&self, p: Vec3, n: Vec3) -> Option<&DirectionalQuadtree> {
-        self.guide.as_deref()?.at(p, orientation(n))
+    fn view(&self, at: &ShadingContext) -> Option<&DirectionalQuadtree> {
+        self.guide.as_deref()?.at(at.p, orientation(at.n))
     }
 
     fn sample(&self, view: &&DirectionalQuadtree, _dome: &Dome, _u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {

@@ -26,7 +26,7 @@ use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::{DomeSample, SampleRadiance};
 use crate::lights::Dome;
 pub use portal::{portal_radiance_weights, PortalPick};
-pub use technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
+pub use technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
 use technique::{Technique, TechniqueView};
 
 /// Why a dome sampling strategy cannot be set up.
@@ -473,20 +473,20 @@ impl DomeSampling {
         self.members.iter().map(|(t, _)| t.kind())
     }
 
-    /// The techniques at `p` with normal `n` (turned to the side the path arrives from):
-    /// which can sample there, and their probabilities.
-    pub(crate) fn at(&self, p: Vec3, n: Vec3) -> PointMixture<'_> {
+    /// The techniques at shading point `at`: which can sample there, and their
+    /// probabilities.
+    pub(crate) fn at(&self, at: &ShadingContext) -> PointMixture<'_> {
         let mut point = PointMixture::empty();
-        self.update(&mut point, p, n);
+        self.update(&mut point, at);
         point
     }
 
     /// [`at`](Self::at), written into `point` (in place: a mixture is large).
-    pub(crate) fn update<'a>(&'a self, point: &mut PointMixture<'a>, p: Vec3, n: Vec3) {
+    pub(crate) fn update<'a>(&'a self, point: &mut PointMixture<'a>, at: &ShadingContext) {
         let PointMixture { probabilities, views, dome_only } = point;
         *probabilities = [0.0; MAX_MIXTURE];
         for (i, (technique, weight)) in self.members.iter().enumerate() {
-            technique.update_view(&mut views[i], p, n);
+            technique.update_view(&mut views[i], at);
             if views[i].is_some() {
                 probabilities[i] = *weight;
             }
@@ -532,10 +532,9 @@ impl DomeSampling {
             .sum()
     }
 
-    /// Samples a direction towards the dome from shading point `p` with normal `n` (turned
-    /// to the side the path arrives from).
-    pub fn sample(&self, dome: &Dome, p: Vec3, n: Vec3, u_select: f32, u: Vec2) -> Option<DomeSample> {
-        self.sample_at(dome, &self.at(p, n), u_select, u)
+    /// Samples a direction towards the dome from shading point `at`.
+    pub fn sample(&self, dome: &Dome, at: &ShadingContext, u_select: f32, u: Vec2) -> Option<DomeSample> {
+        self.sample_at(dome, &self.at(at), u_select, u)
     }
 
     /// Starts loading what the dome's own sampling with `u` reads first into the cache (a
@@ -587,9 +586,9 @@ impl DomeSampling {
         Some(DomeSample { direction, pdf, radiance: SampleRadiance::Towards(direction) })
     }
 
-    /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at `p` with normal `n`.
-    pub fn pdf(&self, dome: &Dome, p: Vec3, n: Vec3, d: Vec3) -> f32 {
-        self.pdf_at(dome, &self.at(p, n), d)
+    /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at shading point `at`.
+    pub fn pdf(&self, dome: &Dome, at: &ShadingContext, d: Vec3) -> f32 {
+        self.pdf_at(dome, &self.at(at), d)
     }
 
     /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).

@@ -9,7 +9,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 use portal_sampling::{PortalSelection, PortalSet, PortalStrategy, PortalViews};
 
-use super::technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind};
+use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
 use crate::lights::dome::EnvMap;
 use crate::lights::Dome;
@@ -96,12 +96,12 @@ impl DomeTechnique for PortalTechnique {
         Ok(Self { portals: context.portals.clone(), strategy, pick: context.pick, radiance_weights })
     }
 
-    fn view<'a>(&'a self, p: Vec3, _n: Vec3) -> Option<PortalViews<'a>> {
-        Some(self.portals.at(p, self.strategy, self.selection())).filter(|views| !views.is_empty())
+    fn view<'a>(&'a self, at: &ShadingContext) -> Option<PortalViews<'a>> {
+        Some(self.portals.at(at.viewpoint(), self.strategy, self.selection())).filter(|views| !views.is_empty())
     }
 
-    fn refill_view<'a>(&'a self, view: &mut PortalViews<'a>, p: Vec3, _n: Vec3) -> bool {
-        self.portals.refill(view, p, self.strategy, self.selection());
+    fn refill_view<'a>(&'a self, view: &mut PortalViews<'a>, at: &ShadingContext) -> bool {
+        self.portals.refill(view, at.viewpoint(), self.strategy, self.selection());
         !view.is_empty()
     }
 

@@ -6,7 +6,7 @@
 use glam::{Vec2, Vec3};
 use portal_sampling::{MaskedEnvSet, MaskedEnvViews};
 
-use super::technique::{DomeTechnique, TechniqueContext, TechniqueCost, TechniqueKind};
+use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
 use crate::lights::Dome;
 use crate::spectrum::luminance;
@@ -30,8 +30,8 @@ impl DomeTechnique for PortalMasked {
         Ok(Self { set })
     }
 
-    fn view<'a>(&'a self, p: Vec3, _n: Vec3) -> Option<MaskedEnvViews<'a>> {
-        (!self.set.is_empty()).then(|| self.set.at(p)).filter(|views| !views.is_empty())
+    fn view<'a>(&'a self, at: &ShadingContext) -> Option<MaskedEnvViews<'a>> {
+        (!self.set.is_empty()).then(|| self.set.at(at.viewpoint())).filter(|views| !views.is_empty())
     }
 
     fn sample(&self, view: &MaskedEnvViews<'_>, _dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)> {

@@ -13,11 +13,36 @@
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
-use portal_sampling::PortalSet;
+use portal_sampling::{PortalSet, Viewpoint};
 
 use super::{DomeSamplingError, PortalPick};
 use crate::integrator::guiding::Guide;
 use crate::lights::Dome;
+
+/// A shading point as the dome techniques see it (pbrt-v4's `LightSampleContext`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingContext {
+    /// The point.
+    pub p: Vec3,
+    /// Its geometric normal, turned to the side the path arrives from.
+    pub n: Vec3,
+    /// Whether the material there only reflects: then no light reaches the path from
+    /// behind the tangent plane, and portal techniques leave out the portals wholly behind
+    /// it (sampling them would only draw directions of zero contribution).
+    pub reflects_only: bool,
+}
+
+impl ShadingContext {
+    /// Where portals are seen from at this point.
+    #[inline]
+    pub fn viewpoint(&self) -> Viewpoint {
+        if self.reflects_only {
+            Viewpoint::on_reflector(self.p, self.n)
+        } else {
+            Viewpoint::point(self.p)
+        }
+    }
+}
 
 /// What a technique may use when it is built.
 #[derive(Clone, Copy)]
@@ -60,17 +85,17 @@ pub trait DomeTechnique: Sized {
     /// Builds the technique as `kind` for a scene. Errors if a table cannot be built.
     fn build(kind: TechniqueKind, context: &TechniqueContext<'_>) -> Result<Self, DomeSamplingError>;
 
-    /// The technique at shading point `p` whose normal, turned to the side the path
-    /// arrives from, is `n`, or `None` where it cannot sample there (no portal faces the
-    /// point, no energy shows through them, nothing was learned there).
-    fn view<'a>(&'a self, p: Vec3, n: Vec3) -> Option<Self::View<'a>>;
+    /// The technique at shading point `at`, or `None` where it cannot sample there (no
+    /// portal faces the point or rises above its horizon, no energy shows through them,
+    /// nothing was learned there).
+    fn view<'a>(&'a self, at: &ShadingContext) -> Option<Self::View<'a>>;
 
     /// [`view`](Self::view) written over `view` (this technique's view of an earlier point),
     /// false where the technique cannot sample at `p` (then `view` is left unspecified).
     /// Techniques whose views are large refill them in place instead of building and moving
     /// a new one per shading point.
-    fn refill_view<'a>(&'a self, view: &mut Self::View<'a>, p: Vec3, n: Vec3) -> bool {
-        match self.view(p, n) {
+    fn refill_view<'a>(&'a self, view: &mut Self::View<'a>, at: &ShadingContext) -> bool {
+        match self.view(at) {
             Some(v) => {
                 *view = v;
                 true
@@ -156,21 +181,21 @@ macro_rules! dome_techniques {
                 match self { $( Technique::$kind(t) => t.table_count(), )* }
             }
 
-            pub(crate) fn view(&self, p: Vec3, n: Vec3) -> Option<TechniqueView<'_>> {
-                match self { $( Technique::$kind(t) => t.view(p, n).map(TechniqueView::$kind), )* }
+            pub(crate) fn view(&self, at: &ShadingContext) -> Option<TechniqueView<'_>> {
+                match self { $( Technique::$kind(t) => t.view(at).map(TechniqueView::$kind), )* }
             }
 
             /// [`Technique::view`] written into `slot`, in place where it already holds this
             /// technique's view (see [`DomeTechnique::refill_view`]).
-            pub(crate) fn update_view<'a>(&'a self, slot: &mut Option<TechniqueView<'a>>, p: Vec3, n: Vec3) {
+            pub(crate) fn update_view<'a>(&'a self, slot: &mut Option<TechniqueView<'a>>, at: &ShadingContext) {
                 let refilled = match (self, slot.as_mut()) {
-                    $( (Technique::$kind(t), Some(TechniqueView::$kind(v))) => Some(t.refill_view(v, p, n)), )*
+                    $( (Technique::$kind(t), Some(TechniqueView::$kind(v))) => Some(t.refill_view(v, at)), )*
                     _ => None,
                 };
                 match refilled {
                     Some(true) => {}
                     Some(false) => *slot = None,
-                    None => *slot = self.view(p, n),
+                    None => *slot = self.view(at),
                 }
             }
 
