@@ -56,6 +56,19 @@ impl LocalRectangle {
     /// Unlike "sum of angles − 2π" this keeps full relative precision for tiny or distant
     /// rectangles; coordinates are rescaled so that nothing under- or overflows.
     pub(crate) fn solid_angle(&self) -> f32 {
+        let (triple, d1, d2) = self.half_angle_terms();
+        // The two half angles are the arguments of d1 + i·triple and d2 + i·triple, so their
+        // sum is the argument of the product: one atan2 for both (this runs for every portal
+        // at every shading point). The sum lies in [0, π] (Ω ≤ 2π from one side of the
+        // plane), so a negative principal value is the sum past π, wrapped: a negative
+        // imaginary part needs d1 + d2 < 0, an angle over π/2, so no small sum ever wraps.
+        let half = (triple * (d1 + d2)).atan2(d1 * d2 - triple * triple);
+        2.0 * if half < 0.0 { half + TAU } else { half }
+    }
+
+    /// `(|a·(b×c)|, d1, d2)`: the numerator and the two triangles' denominators of
+    /// [`solid_angle`](Self::solid_angle), whose half angles are `atan2(triple, d)`.
+    fn half_angle_terms(&self) -> (f32, f32, f32) {
         let scale = 1.0
             / self
                 .x0
@@ -80,7 +93,7 @@ impl LocalRectangle {
         let triple = z0.abs() * (self.length_x * scale) * (self.length_y * scale);
         let d1 = r00 * r10 * r11 + v00.dot(v10) * r11 + v00.dot(v11) * r10 + v10.dot(v11) * r00;
         let d2 = r00 * r11 * r01 + v00.dot(v11) * r01 + v00.dot(v01) * r11 + v11.dot(v01) * r00;
-        2.0 * (triple.atan2(d1) + triple.atan2(d2))
+        (triple, d1, d2)
     }
 
     /// Interior angle `γ_corner` (0..4) at the corners `(x1,y0)`, `(x1,y1)`, `(x0,y1)`,
@@ -244,5 +257,35 @@ mod tests {
         }
         println!("worst relative disagreement {worst:e}");
         assert!(worst < 1e-3);
+    }
+
+    /// One atan2 of the product gives the two half angles' sum as their two atan2s do, from
+    /// rectangles 1e-6 of their distance across to a viewpoint almost in the plane of a large
+    /// one (solid angle near 2π, where the principal value wraps). That form's accuracy is
+    /// tested against Monte Carlo (tests/portal.rs) and the angle sum (above).
+    #[test]
+    fn solid_angle_of_one_atan2_agrees_with_two() {
+        let mut rng = Pcg32::new(5, 9);
+        let (mut worst, mut largest) = (0.0f64, 0.0f32);
+        for k in 0..400_000 {
+            let size = Vec2::new(10f32.powf(4.0 * rng.next_f32() - 2.0), 10f32.powf(4.0 * rng.next_f32() - 2.0));
+            let portal = Portal::new(Vec3::ZERO, Vec3::X * size.x, Vec3::Y * size.y).unwrap();
+            let spread = 10f32.powf(8.0 * rng.next_f32() - 4.0);
+            let height = if k % 4 == 0 { 10f32.powf(-4.0 * rng.next_f32() - 3.0) } else { 10f32.powf(8.0 * rng.next_f32() - 4.0) };
+            let p = Vec3::new(size.x * rng.next_f32() + spread * (rng.next_f32() - 0.5), size.y * rng.next_f32() + spread * (rng.next_f32() - 0.5), height);
+            let Some(local) = LocalRectangle::new(p, &portal) else { continue };
+            let ours = f64::from(local.solid_angle());
+            let (triple, d1, d2) = local.half_angle_terms();
+            let two = f64::from(2.0 * (triple.atan2(d1) + triple.atan2(d2)));
+            if !(two > 0.0) {
+                assert!(!(ours > 1e-30), "{ours} where two atan2s give {two}: {local:?}");
+                continue;
+            }
+            largest = largest.max(ours as f32);
+            worst = worst.max((ours - two).abs() / two);
+        }
+        println!("worst relative difference from two atan2s {worst:e}, largest solid angle {largest}");
+        assert!(worst < 1e-5, "one atan2 against two: {worst:e}");
+        assert!(largest > 0.99 * TAU, "largest solid angle {largest}");
     }
 }
