@@ -265,20 +265,21 @@ impl MaskedEnvSet {
         }
     }
 
-    /// Probability of selecting portal `index` at `p`: its share of the visible energy.
-    pub fn selection_probability(&self, p: Vec3, index: usize) -> f32 {
-        self.at(p).selection_probability(index)
+    /// Probability of selecting portal `index` seen from `from`: its share of the visible
+    /// energy.
+    pub fn selection_probability(&self, from: impl Into<Viewpoint>, index: usize) -> f32 {
+        self.at(from).selection_probability(index)
     }
 
     /// Picks a portal with `u_select` and samples it with `u` ([`MaskedEnvViews::sample`]).
-    pub fn sample(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<PortalSample> {
-        self.at(p).sample(u_select, u)
+    pub fn sample(&self, from: impl Into<Viewpoint>, u_select: f32, u: Vec2) -> Option<PortalSample> {
+        self.at(from).sample(u_select, u)
     }
 
     /// Combined solid-angle density with which [`sample`](Self::sample) produces the unit
-    /// `direction` from `p`; 0 if it passes through no portal that shows energy at `p`.
-    pub fn pdf(&self, p: Vec3, direction: Vec3) -> f32 {
-        self.at(p).pdf(direction)
+    /// `direction` from `from`; 0 if it passes through no portal that shows energy there.
+    pub fn pdf(&self, from: impl Into<Viewpoint>, direction: Vec3) -> f32 {
+        self.at(from).pdf(direction)
     }
 }
 

@@ -13,7 +13,7 @@ use portal_sampling::rectified::{jacobian, rectify, unrectify, SUPERSAMPLES};
 use portal_sampling::warp::sample_uniform_sphere;
 use portal_sampling::{
     Frame, MaskedEnvError, MaskedEnvPortal, MaskedEnvSet, Pcg32, Portal, RectifiedEnvMap,
-    SummedAreaTable, Window, WindowedDistribution,
+    SummedAreaTable, Viewpoint, Window, WindowedDistribution,
 };
 use std::f64::consts::{PI, TAU};
 use std::hint::black_box;
@@ -726,6 +726,36 @@ fn masked_set_of_three_portals() {
         assert!((set.selection_probability(p, i) - expected).abs() < 1e-6);
     }
     assert_eq!(set.selection_probability(p, 3), 0.0);
+}
+
+/// On a surface that only reflects, facing -x: B (x ≥ 0.2) lies wholly behind the horizon
+/// and is left out, A (x from -1 to 1) rises above it and takes all the selection; the
+/// samples follow A's own density alone.
+#[test]
+fn masked_set_leaves_out_portals_behind_the_horizon() {
+    let set = MaskedEnvSet::new(three_portals(), RESOLUTION, luminance).unwrap();
+    let [a, b, _] = [0, 1, 2].map(|i| *set.portals()[i].portal());
+    let p = Vec3::new(0.0, 1.5, 0.5);
+    let from = Viewpoint::on_reflector(p, -Vec3::X);
+    assert!(b.is_behind(p, -Vec3::X) && !a.is_behind(p, -Vec3::X));
+    let name = "set, horizon -x";
+    let pdf = |d: Vec3| f64::from(set.pdf(from, d));
+    let sample = |u: Vec2, u1: f32| set.sample(from, u1, u).map(|s| s.direction);
+    let wa = set.portals()[0].window(p).unwrap();
+    let result = TexelChart::new(set.portals()[0].map(), &[wa]).run(SAMPLES, 5, sample, pdf);
+    assert_chi2(name, &result);
+    assert_integral(name, result.pdf_integral, 1.0);
+    let report = check_pdf_consistency(SAMPLES, 6, 0.0, |u, u1| set.sample(from, u1, u).map(|s| (s.direction, s.pdf)), |&d| pdf(d));
+    assert_consistent(name, &report);
+    for u in uniform_points(50_000, 7) {
+        let d = sample_uniform_sphere(u);
+        assert_eq!(pdf(d) > 0.0, a.intersect(p, d).is_some(), "{d}");
+        if a.intersect(p, d).is_some() {
+            assert_eq!(set.pdf(from, d), set.portals()[0].pdf(p, d), "A's own density, {d}");
+        }
+    }
+    assert_eq!(set.selection_probability(from, 1), 0.0);
+    assert_eq!(set.selection_probability(from, 0), 1.0);
 }
 
 // ---------------------------------------------------------------------------------------
