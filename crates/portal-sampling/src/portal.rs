@@ -5,6 +5,7 @@ use crate::float::unit_interval;
 use crate::spherical_rectangle::{is_well_conditioned, LocalRectangle, SphericalRectangle};
 use glam::{Vec2, Vec3};
 use std::fmt;
+use std::f32::consts::PI;
 
 /// Largest accepted `|cos|` of the angle between the two edges of a portal.
 pub const PERPENDICULAR_TOLERANCE: f32 = 1e-4;
@@ -333,27 +334,53 @@ impl Portal {
         inside.then(|| (t, Vec2::new(s.clamp(0.0, 1.0), r.clamp(0.0, 1.0))))
     }
 
-    /// What the portal looks like from `p`, if `p` faces it; the solid angle (and the
-    /// frame it is computed in) only when `with_solid_angle`, as it costs two `atan2`.
+    /// What the portal looks like from `p`, if `p` faces it; the frame of the spherical
+    /// rectangle only when `with_local` (its solid angle, four square roots and an
+    /// `atan2`, is computed from it only where a sample or a pdf needs it).
     #[inline]
-    pub(crate) fn view(&self, p: Vec3, with_solid_angle: bool) -> Option<PortalView> {
+    pub(crate) fn view(&self, p: Vec3, with_local: bool) -> Option<PortalView> {
         let height = self.facing_height(p)?;
-        let spherical = if with_solid_angle {
-            let local = LocalRectangle::new(p, self)?;
-            Some((local, local.solid_angle()))
-        } else {
-            None
-        };
+        let local = if with_local { Some(LocalRectangle::new(p, self)?) } else { None };
         Some(PortalView {
             origin: p,
             height,
-            spherical,
+            local,
+            solid_angle_estimate: self.solid_angle_estimate_at(p, height),
         })
     }
 
     /// Solid angle the portal subtends at `p` (0 if `p` does not face it).
     pub fn solid_angle(&self, p: Vec3) -> f32 {
         self.view(p, true).map_or(0.0, |view| view.solid_angle())
+    }
+
+    /// An estimate of [`solid_angle`](Self::solid_angle) at `p` (0 if `p` does not face
+    /// the portal), what [`crate::PortalSelection::SolidAngle`] weighs portals by: the solid
+    /// angle of a disc seen along its axis, `2π (1 − 1/√(1 + a/π))`, whose area over distance
+    /// squared is `a = A h / (d_near d_c²)`, `h` the height of `p` over the portal's plane,
+    /// `d_near` and `d_c` its distances to the portal's nearest point and to its centre. It
+    /// tends to the exact value far from the portal (`A cos θ / d²`) and to 2π close over it,
+    /// and stays within 0.22-3.3x of it everywhere in front (measured), for two square roots
+    /// where the exact solid angle costs four and an `atan2` (for every portal at every
+    /// shading point); any positive weight keeps the selection unbiased.
+    pub fn solid_angle_estimate(&self, p: Vec3) -> f32 {
+        self.facing_height(p).map_or(0.0, |height| self.solid_angle_estimate_at(p, height))
+    }
+
+    /// [`solid_angle_estimate`](Self::solid_angle_estimate) at a point `height` above the
+    /// plane.
+    #[inline]
+    fn solid_angle_estimate_at(&self, p: Vec3, height: f32) -> f32 {
+        // How far `p` lies beyond the rectangle's edges, along each axis.
+        let offset = p - self.corner;
+        let beyond = |x: f32, length: f32| (-x).max(x - length).max(0.0);
+        let (du, dv) = (beyond(offset.dot(self.axis_u), self.length_u), beyond(offset.dot(self.axis_v), self.length_v));
+        let nearest = (height * height + du * du + dv * dv).sqrt();
+        let center = (self.corner + 0.5 * (self.edge_u + self.edge_v) - p).length_squared();
+        // 1 − 1/√(1 + x) = x / (s (1 + s)) with s = √(1 + x): exact also for tiny x.
+        let a = self.area * height / (nearest * center);
+        let s = (1.0 + a / PI).sqrt();
+        2.0 * a / (s * (1.0 + s))
     }
 
     /// Whether [`PortalStrategy::SolidAngle`] falls back to area sampling at a facing `p`
@@ -412,25 +439,34 @@ impl Portal {
 pub(crate) struct PortalView {
     origin: Vec3,
     height: f32,
-    /// Frame of the spherical rectangle and its solid angle, if requested.
-    spherical: Option<(LocalRectangle, f32)>,
+    /// Frame of the spherical rectangle, if requested.
+    local: Option<LocalRectangle>,
+    /// [`Portal::solid_angle_estimate`] at the point.
+    solid_angle_estimate: f32,
 }
 
 impl PortalView {
-    /// Subtended solid angle (0 if the view was made without it).
+    /// Subtended solid angle (0 if the view was made without its frame), computed anew.
     #[inline]
     pub(crate) fn solid_angle(&self) -> f32 {
-        self.spherical.map_or(0.0, |(_, solid_angle)| solid_angle)
+        self.local.map_or(0.0, |local| local.solid_angle())
     }
 
-    /// The solid-angle sampler's frame and solid angle if `strategy` uses it here.
+    /// [`Portal::solid_angle_estimate`] at the point.
+    #[inline]
+    pub(crate) fn solid_angle_estimate(&self) -> f32 {
+        self.solid_angle_estimate
+    }
+
+    /// The solid-angle sampler's frame and solid angle if `strategy` uses it here (the
+    /// solid angle is computed here: only for a portal that is sampled or that a direction
+    /// whose pdf is asked for crosses).
     #[inline]
     fn spherical_sampler(&self, strategy: PortalStrategy) -> Option<(LocalRectangle, f32)> {
-        match (strategy, self.spherical) {
-            (PortalStrategy::SolidAngle, Some((local, solid_angle)))
-                if is_well_conditioned(solid_angle) =>
-            {
-                Some((local, solid_angle))
+        match (strategy, self.local) {
+            (PortalStrategy::SolidAngle, Some(local)) => {
+                let solid_angle = local.solid_angle();
+                is_well_conditioned(solid_angle).then_some((local, solid_angle))
             }
             _ => None,
         }

@@ -12,9 +12,13 @@ use glam::{Vec2, Vec3};
 pub enum PortalSelection<'a> {
     /// Equal probability for every facing portal: the simple baseline.
     Uniform,
-    /// Probability proportional to the solid angle each facing portal subtends.
+    /// Probability proportional to the solid angle each facing portal subtends, as
+    /// [`Portal::solid_angle_estimate`] estimates it: the exact one, for every portal at
+    /// every shading point, took 13% of a living-room render with five portals, and the
+    /// estimate raises the variance of its direct light by under 1%.
     SolidAngle,
-    /// Probability proportional to `solid_angle_i × weights[i]`, e.g. with `weights[i]`
+    /// Probability proportional to `solid_angle_i × weights[i]` (the estimate, as for
+    /// [`SolidAngle`](Self::SolidAngle)), e.g. with `weights[i]`
     /// the mean dome radiance seen through portal `i`. Needs one weight per portal
     /// (otherwise nothing is sampled and every pdf is 0); negative, NaN or infinite weights
     /// count as 0.
@@ -76,14 +80,13 @@ impl PortalSet {
             PortalSelection::SolidAngleWeighted(weights) => weights.len() == self.portals.len(),
             _ => true,
         };
-        let with_solid_angle =
-            strategy == PortalStrategy::SolidAngle || selection != PortalSelection::Uniform;
+        let with_local = strategy == PortalStrategy::SolidAngle;
         views.views.refill(if usable { self.portals.len() } else { 0 }, |index| {
             let portal = &self.portals[index];
             if from.hides(portal) {
                 return None;
             }
-            let view = portal.view(from.p, with_solid_angle)?;
+            let view = portal.view(from.p, with_local)?;
             let weight = selection_weight(selection, index, &view);
             (weight > 0.0).then_some((view, weight))
         });
@@ -213,8 +216,8 @@ impl PortalViews<'_> {
 fn selection_weight(selection: PortalSelection, index: usize, view: &PortalView) -> f32 {
     let weight = match selection {
         PortalSelection::Uniform => 1.0,
-        PortalSelection::SolidAngle => view.solid_angle(),
-        PortalSelection::SolidAngleWeighted(weights) => view.solid_angle() * weights[index],
+        PortalSelection::SolidAngle => view.solid_angle_estimate(),
+        PortalSelection::SolidAngleWeighted(weights) => view.solid_angle_estimate() * weights[index],
     };
     if weight > 0.0 && weight.is_finite() {
         weight

@@ -335,3 +335,37 @@ fn hits_exactly(portal: &Portal, p: Vec3, d: Vec3) -> bool {
     );
     t > 0.0 && (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&r)
 }
+
+/// The estimate by which portals are selected: 0 exactly where the point does not face the
+/// portal, positive wherever it does (tiny, distant and grazing views included), at most 2π,
+/// within 3% of the exact solid angle for a portal 100 times its size away, and within a
+/// small factor of it anywhere in front of a window (so the selection stays close to the
+/// exact solid angle's).
+#[test]
+fn solid_angle_estimate_is_positive_where_seen_and_close_to_the_exact_one() {
+    let portal = Portal::new(Vec3::new(-1.0, -0.5, 0.0), Vec3::X * 2.0, Vec3::Y * 1.0).unwrap();
+    let mut rng = portal_sampling::Pcg32::new(21, 4);
+    let (mut low, mut high) = (f32::INFINITY, 0.0f32);
+    for _ in 0..200_000 {
+        let u = rng.next_vec2();
+        let distance = 10f32.powf(6.0 * rng.next_f32() - 3.0);
+        let d = sample_uniform_sphere(u);
+        let p = portal.center() + distance * d;
+        let (estimate, exact) = (portal.solid_angle_estimate(p), portal.solid_angle(p));
+        if !portal.faces(p) {
+            assert_eq!(estimate, 0.0, "{p}");
+            continue;
+        }
+        assert!(estimate > 0.0 && estimate <= TAU as f32, "{p}: {estimate}");
+        if exact > 0.0 {
+            let ratio = estimate / exact;
+            if distance >= 100.0 * 2.24 {
+                assert!((ratio - 1.0).abs() < 3e-2, "far at {p}: {estimate} against {exact}");
+            }
+            low = low.min(ratio);
+            high = high.max(ratio);
+        }
+    }
+    println!("estimate / exact solid angle within [{low}, {high}]");
+    assert!(low > 0.2 && high < 4.0, "estimate / exact solid angle within [{low}, {high}]");
+}

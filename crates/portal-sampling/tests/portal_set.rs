@@ -151,7 +151,7 @@ fn portals_behind_the_horizon_are_left_out() {
     for i in [0, 1] {
         assert!((set.selection_probability(from, PortalSelection::Uniform, i) - 0.5).abs() < 1e-6);
     }
-    let (sa, sb) = (a.solid_angle(from.p), b.solid_angle(from.p));
+    let (sa, sb) = (a.solid_angle_estimate(from.p), b.solid_angle_estimate(from.p));
     assert!((set.selection_probability(from, PortalSelection::SolidAngle, 0) - sa / (sa + sb)).abs() < 1e-6);
     // A horizon that every portal is behind leaves nothing to sample.
     let under = Viewpoint::on_reflector(Vec3::new(0.2, 0.1, 3.0), Vec3::Z);
@@ -166,7 +166,7 @@ fn weighted_selection() {
     let p = SHADING_POINT;
     let weighted: Vec<f32> = [0, 1, 3]
         .iter()
-        .map(|&i| set.portals()[i].solid_angle(p) * WEIGHTS[i])
+        .map(|&i| set.portals()[i].solid_angle_estimate(p) * WEIGHTS[i])
         .collect();
     let total: f32 = weighted.iter().sum();
     for (k, &i) in [0, 1, 3].iter().enumerate() {

@@ -201,11 +201,27 @@ fn local_solid_angle(v: PortalView, lengths: vec2<f32>) -> f32 {
     let r10 = length(v10);
     let r11 = length(v11);
     let r01 = length(v01);
-    // Van Oosterom & Strackee (1983), eq. 8, for the two triangles of the rectangle.
+    // Van Oosterom & Strackee (1983), eq. 8, for the two triangles of the rectangle; their
+    // half angles summed as the argument of the product (d1 + i t)(d2 + i t).
     let triple = abs(z0) * (lengths.x * scale) * (lengths.y * scale);
     let d1 = r00 * r10 * r11 + dot(v00, v10) * r11 + dot(v00, v11) * r10 + dot(v10, v11) * r00;
     let d2 = r00 * r11 * r01 + dot(v00, v11) * r01 + dot(v00, v01) * r11 + dot(v11, v01) * r00;
-    return 2.0 * (atan2(triple, d1) + atan2(triple, d2));
+    let half = atan2(triple * (d1 + d2), d1 * d2 - triple * triple);
+    return 2.0 * select(half, half + 2.0 * PI, half < 0.0);
+}
+
+// Portal::solid_angle_estimate at a point `height` above the portal: the selection weight.
+fn solid_angle_estimate(portal: Portal, p: vec3<f32>, height: f32) -> f32 {
+    let offset = p - portal.corner.xyz;
+    let su = dot(offset, portal.axis_u.xyz);
+    let sv = dot(offset, portal.axis_v.xyz);
+    let du = max(max(-su, su - portal.axis_u.w), 0.0);
+    let dv = max(max(-sv, sv - portal.axis_v.w), 0.0);
+    let nearest = sqrt(height * height + du * du + dv * dv);
+    let c = portal.corner.xyz + 0.5 * (portal.axis_u.xyz * portal.axis_u.w + portal.axis_v.xyz * portal.axis_v.w) - p;
+    let a = portal.axis_u.w * portal.axis_v.w * height / (nearest * dot(c, c));
+    let s = sqrt(1.0 + a / PI);
+    return 2.0 * a / (s * (1.0 + s));
 }
 
 // Portal `i` seen from `p` for a technique (`solid_angle`: whether the view needs it).
@@ -235,16 +251,16 @@ fn portal_view(i: u32, p: vec3<f32>, with_solid_angle: bool) -> PortalView {
     }
     var weight = 1.0;
     if globals.dome.z == 1u {
-        weight = view.solid_angle;
+        weight = solid_angle_estimate(portal, p, height);
     } else if globals.dome.z == 2u {
-        weight = view.solid_angle * portal.normal.w;
+        weight = solid_angle_estimate(portal, p, height) * portal.normal.w;
     }
     view.weight = select(0.0, weight, weight > 0.0 && weight < 3e38);
     return view;
 }
 
 fn portal_views_need_solid_angle(technique: u32) -> bool {
-    return technique == TECHNIQUE_PORTAL_SOLID_ANGLE || globals.dome.z != 0u;
+    return technique == TECHNIQUE_PORTAL_SOLID_ANGLE;
 }
 
 fn uses_spherical(technique: u32, view: PortalView) -> bool {
