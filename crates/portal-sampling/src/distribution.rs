@@ -400,6 +400,16 @@ impl Distribution2D {
         }
     }
 
+    /// Starts loading what [`pdf`](Self::pdf) at `uv` reads into the cache (a hint, as
+    /// [`prefetch`](Self::prefetch): no effect on any result).
+    #[inline]
+    pub fn prefetch_pdf(&self, uv: Vec2) {
+        if (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y) {
+            let row = &self.rows[cell_of(uv.y, self.height())];
+            prefetch(row.entries.as_ptr().wrapping_add(cell_of(uv.x, self.width())));
+        }
+    }
+
     /// Density at `uv` (0 outside `[0, 1]^2`).
     pub fn pdf(&self, uv: Vec2) -> f32 {
         if !(0.0..=1.0).contains(&uv.x) || !(0.0..=1.0).contains(&uv.y) {

@@ -12,17 +12,17 @@ use super::dome_sampling::{PointMixture, ShadingContext};
 use super::DomeSampling;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::lights::{Dome, LightRef, LightSample, SampleRadiance};
+use crate::lights::{Dome, DomeDirection, LightRef, LightSample, SampleRadiance};
 use crate::scene::Scene;
 use crate::Rgb;
 
 /// The dome strategy's solid-angle pdf of direction `d` at shading point `at`, from the
 /// point's techniques `mixture` if kept.
 #[inline]
-fn strategy_pdf(dome_sampling: &DomeSampling, dome: &Dome, at: &ShadingContext, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+fn strategy_pdf(dome_sampling: &DomeSampling, dome: &Dome, at: &ShadingContext, mixture: Option<&PointMixture>, d: &DomeDirection) -> f32 {
     match mixture {
-        Some(point) => dome_sampling.pdf_at(dome, point, d),
-        None => dome_sampling.pdf(dome, at, d),
+        Some(point) => dome_sampling.pdf_towards_at(dome, point, d),
+        None => dome_sampling.pdf(dome, at, d.d),
     }
 }
 
@@ -67,8 +67,8 @@ pub(crate) fn sample_light(
 }
 
 /// Solid-angle pdf with which next-event estimation at shading point `at` (dome techniques
-/// `mixture` if kept) would have picked the escaping direction `d`.
-pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, at: &ShadingContext, mixture: Option<&PointMixture>, d: Vec3) -> f32 {
+/// `mixture` if kept) would have picked the escaping direction `d` (converted for the dome).
+pub(crate) fn escaped_pdf(scene: &Scene, dome_sampling: &DomeSampling, at: &ShadingContext, mixture: Option<&PointMixture>, d: &DomeDirection) -> f32 {
     let Some(dome) = &scene.lights.dome else { return 0.0 };
     scene.lights.selection_probability() * strategy_pdf(dome_sampling, dome, at, mixture, d)
 }

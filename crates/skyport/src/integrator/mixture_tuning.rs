@@ -180,11 +180,12 @@ impl VertexObserver for Pilot<'_> {
             if !same_side_consistent(v.si, v.wo_world, d, v.wo, wi) {
                 continue;
             }
-            let y = luminance(v.beta * v.material.eval_at(&v.sp, v.wo, wi) * dome.radiance(d));
+            let toward = dome.towards(d);
+            let y = luminance(v.beta * v.material.eval_at(&v.sp, v.wo, wi) * dome.radiance_towards(&toward));
             if !(y > 0.0 && y.is_finite()) || scene.occluded(&Ray::new(offset_ray_origin(p, v.si.ng, d), d), f32::INFINITY, mask_seed) {
                 continue;
             }
-            let pdfs = slot.map(|s| s.map_or(0.0, |i| self.sampling.member_pdf(dome, point, i, d)));
+            let pdfs = slot.map(|s| s.map_or(0.0, |i| self.sampling.member_pdf(dome, point, i, &toward)));
             let bsdf_pdf = v.material.pdf_at(&v.sp, v.wo, wi);
             let balance = pdfs.iter().map(|&q| f64::from(q)).sum::<f64>() + f64::from(bsdf_pdf);
             if balance > 0.0 {

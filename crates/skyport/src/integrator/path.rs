@@ -174,13 +174,21 @@ impl PathIntegrator {
                 self.dome_sampling.prefetch(dome, u_light2);
             }
             let Some(si) = scene.intersect(&ray, f32::INFINITY, sampler.next_u64()) else {
-                if let (Some(radiance), true) = (scene.lights.escaped(ray.d), show_emitters) {
-                    let weight = match &prev {
-                        Some(pv) if !pv.delta => {
+                if let (Some(dome), true) = (scene.lights.dome.as_ref(), show_emitters) {
+                    // Radiance and pdf read the same map coordinates, converted once; the
+                    // pdf's table is loaded while the radiance's texels are.
+                    let toward = dome.towards(ray.d);
+                    let mis = prev.as_ref().filter(|pv| !pv.delta);
+                    if mis.is_some() {
+                        dome.prefetch_towards(&toward);
+                    }
+                    let radiance = dome.radiance_towards(&toward);
+                    let weight = match mis {
+                        Some(pv) => {
                             recorder.dome_seen(pv.at.p, orientation(pv.at.n), ray.d, radiance, pv.bsdf_pdf);
-                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, &pv.at, pv.mixture.map(|i| &mixtures[i]), ray.d))
+                            power_heuristic(1.0, pv.bsdf_pdf, 1.0, escaped_pdf(scene, &self.dome_sampling, &pv.at, pv.mixture.map(|i| &mixtures[i]), &toward))
                         }
-                        _ => 1.0,
+                        None => 1.0,
                     };
                     let c = beta * radiance * weight;
                     recorder.contribution(c);

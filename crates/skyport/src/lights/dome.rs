@@ -38,6 +38,17 @@ pub enum SampleRadiance {
     Towards(Vec3),
 }
 
+/// A direction towards the dome with the map coordinates its radiance and pdf look up (for
+/// an environment map), converted once: an escaped ray and a portal sample need both, and
+/// each conversion costs an `atan2` and an `acos` ([`Dome::towards`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DomeDirection {
+    /// Unit direction, world space.
+    pub d: Vec3,
+    /// Its coordinates in the environment map (none for a constant dome).
+    uv: Option<Vec2>,
+}
+
 /// An environment light at infinity.
 pub enum Dome {
     /// The same radiance from every direction.
@@ -113,9 +124,53 @@ impl Dome {
 
     /// Solid-angle pdf of [`Dome::sample`] producing `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
+        self.pdf_towards(&self.towards(d))
+    }
+
+    /// Unit world direction `d` with what this dome looks up for it.
+    #[inline]
+    pub fn towards(&self, d: Vec3) -> DomeDirection {
         match self {
-            Dome::Constant { .. } => warp::uniform_sphere_pdf(),
-            Dome::EnvMap(m) => m.pdf(d),
+            Dome::Constant { .. } => DomeDirection { d, uv: None },
+            Dome::EnvMap(m) => DomeDirection { d, uv: Some(EnvMap::direction_to_uv(m.to_local * d)) },
+        }
+    }
+
+    /// Starts loading what [`pdf_towards`](Self::pdf_towards) and
+    /// [`radiance_towards`](Self::radiance_towards) read for `d` into the cache (a hint: no
+    /// effect on any result), so that their misses overlap each other and the caller's work.
+    #[inline]
+    pub fn prefetch_towards(&self, d: &DomeDirection) {
+        if let (Dome::EnvMap(m), Some(uv)) = (self, d.uv) {
+            m.distribution.prefetch_pdf(uv);
+            // The bitmap's own prefetch counts v from the bottom row.
+            m.image.prefetch(Vec2::new(uv.x, 1.0 - uv.y));
+        }
+    }
+
+    /// [`pdf`](Self::pdf) of a converted direction.
+    #[inline]
+    pub fn pdf_towards(&self, d: &DomeDirection) -> f32 {
+        match (self, d.uv) {
+            (Dome::EnvMap(m), Some(uv)) => m.pdf_at(uv),
+            (Dome::EnvMap(m), None) => m.pdf(d.d),
+            (Dome::Constant { .. }, _) => warp::uniform_sphere_pdf(),
+        }
+    }
+
+    /// [`radiance`](Self::radiance) of a converted direction.
+    #[inline]
+    pub fn radiance_towards(&self, d: &DomeDirection) -> Rgb {
+        self.resolve(self.sample_radiance(d))
+    }
+
+    /// The radiance of `d`, to be read with [`resolve`](Self::resolve) once it is needed.
+    #[inline]
+    pub fn sample_radiance(&self, d: &DomeDirection) -> SampleRadiance {
+        match (self, d.uv) {
+            (Dome::Constant { radiance }, _) => SampleRadiance::Known(*radiance),
+            (Dome::EnvMap(_), Some(uv)) => SampleRadiance::EnvMapAt(uv),
+            (Dome::EnvMap(_), None) => SampleRadiance::Towards(d.d),
         }
     }
 }
@@ -264,7 +319,12 @@ impl EnvMap {
 
     /// Solid-angle pdf of [`EnvMap::sample`] producing world direction `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
-        let uv = Self::direction_to_uv(self.to_local * d);
+        self.pdf_at(Self::direction_to_uv(self.to_local * d))
+    }
+
+    /// [`pdf`](Self::pdf) of the direction with map coordinates `uv`.
+    #[inline]
+    pub fn pdf_at(&self, uv: Vec2) -> f32 {
         let sin_theta = (uv.y * PI).sin();
         if sin_theta <= 0.0 {
             return 0.0;

@@ -9,7 +9,7 @@ pub mod dome;
 use glam::Vec3;
 
 pub use area::AreaLight;
-pub use dome::{Dome, SampleRadiance};
+pub use dome::{Dome, DomeDirection, SampleRadiance};
 
 use crate::geometry::Ray;
 use crate::Rgb;

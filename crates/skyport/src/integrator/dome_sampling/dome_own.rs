@@ -5,7 +5,7 @@ use glam::{Vec2, Vec3};
 
 use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 
 /// The baseline of the cost model: it costs nothing extra.
 pub const COST: TechniqueCost = TechniqueCost { per_portal: 0.0, per_vertex: 0.0, per_sample: 0.0 };
@@ -29,7 +29,7 @@ impl DomeTechnique for DomeOwn {
         dome.sample(u).map(|s| (s.direction, s.pdf))
     }
 
-    fn pdf(&self, _view: &(), dome: &Dome, d: Vec3) -> f32 {
-        dome.pdf(d)
+    fn pdf(&self, _view: &(), dome: &Dome, d: &DomeDirection) -> f32 {
+        dome.pdf_towards(d)
     }
 }

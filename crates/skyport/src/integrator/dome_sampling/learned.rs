@@ -16,7 +16,7 @@ use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, Techniqu
 use super::DomeSamplingError;
 use crate::integrator::guiding::quadtree::DirectionalQuadtree;
 use crate::integrator::guiding::{orientation, Guide};
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 
 /// Not fitted as the portal techniques' are: the learned-dome bench
 /// (docs/bench/learned-dome) measured 1.1-1.55x the dome's cost per sample at a learned
@@ -68,7 +68,7 @@ impl DomeTechnique for LearnedDome {
         view.sample(u)
     }
 
-    fn pdf(&self, view: &&DirectionalQuadtree, _dome: &Dome, d: Vec3) -> f32 {
-        view.pdf(d)
+    fn pdf(&self, view: &&DirectionalQuadtree, _dome: &Dome, d: &DomeDirection) -> f32 {
+        view.pdf(d.d)
     }
 }

@@ -24,7 +24,7 @@ use portal_sampling::{MaskedEnvError, PortalSet};
 use super::guiding::{Guide, GuideStats, GuidingError};
 use super::mixture_tuning::MixtureTuning;
 use crate::lights::dome::{DomeSample, SampleRadiance};
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 pub use portal::{portal_radiance_weights, PortalPick};
 pub use technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind, TECHNIQUE_COUNT};
 use technique::{Technique, TechniqueView};
@@ -511,13 +511,13 @@ impl DomeSampling {
     }
 
     /// The pdf of member `i` alone producing `d` at `point` (0 where it cannot sample).
-    pub(crate) fn member_pdf(&self, dome: &Dome, point: &PointMixture, i: usize, d: Vec3) -> f32 {
+    pub(crate) fn member_pdf(&self, dome: &Dome, point: &PointMixture, i: usize, d: &DomeDirection) -> f32 {
         point.views[i].as_ref().map_or(0.0, |view| self.members[i].0.pdf(view, dome, d))
     }
 
     /// The mixture's pdf of `d` at `point`, with member `skip` (if any) contributing
     /// `skip_pdf` instead of being evaluated.
-    fn mixture_pdf(&self, dome: &Dome, point: &PointMixture, d: Vec3, skip: Option<(usize, f32)>) -> f32 {
+    fn mixture_pdf(&self, dome: &Dome, point: &PointMixture, d: &DomeDirection, skip: Option<(usize, f32)>) -> f32 {
         (0..self.members.len())
             .map(|i| {
                 let w = point.probabilities[i];
@@ -582,8 +582,16 @@ impl DomeSampling {
         let w = point.probabilities[chosen];
         let u_rest = ((u_select - start) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
         let (direction, pdf) = self.sample_member(dome, point, chosen, u_rest, u)?;
-        let pdf = if w == 1.0 { pdf } else { self.mixture_pdf(dome, point, direction, Some((chosen, pdf))) };
-        Some(DomeSample { direction, pdf, radiance: SampleRadiance::Towards(direction) })
+        if w == 1.0 {
+            // Converted only if the shadow ray is free.
+            return Some(DomeSample { direction, pdf, radiance: SampleRadiance::Towards(direction) });
+        }
+        // The other members' pdfs need the direction's map coordinates (the dome's), and so
+        // will its radiance: converted once, and both look-ups started before either.
+        let toward = dome.towards(direction);
+        dome.prefetch_towards(&toward);
+        let pdf = self.mixture_pdf(dome, point, &toward, Some((chosen, pdf)));
+        Some(DomeSample { direction, pdf, radiance: dome.sample_radiance(&toward) })
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at shading point `at`.
@@ -593,8 +601,13 @@ impl DomeSampling {
 
     /// [`pdf`](Self::pdf) with the techniques at `p` already computed ([`at`](Self::at)).
     pub(crate) fn pdf_at(&self, dome: &Dome, point: &PointMixture, d: Vec3) -> f32 {
+        self.pdf_towards_at(dome, point, &dome.towards(d))
+    }
+
+    /// [`pdf_at`](Self::pdf_at) of a direction converted for the dome.
+    pub(crate) fn pdf_towards_at(&self, dome: &Dome, point: &PointMixture, d: &DomeDirection) -> f32 {
         if point.dome_only {
-            return dome.pdf(d);
+            return dome.pdf_towards(d);
         }
         self.mixture_pdf(dome, point, d, None)
     }

@@ -12,7 +12,7 @@ use portal_sampling::{PortalSelection, PortalSet, PortalStrategy, PortalViews};
 use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
 use crate::lights::dome::EnvMap;
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 use crate::spectrum::luminance;
 
 /// Least-squares fit to 4-spp 320x180 renders on one thread (least CPU s of three; dome /
@@ -109,8 +109,8 @@ impl DomeTechnique for PortalTechnique {
         view.sample(u_select, u).map(|s| (s.direction, s.pdf))
     }
 
-    fn pdf(&self, view: &PortalViews<'_>, _dome: &Dome, d: Vec3) -> f32 {
-        view.pdf(d)
+    fn pdf(&self, view: &PortalViews<'_>, _dome: &Dome, d: &DomeDirection) -> f32 {
+        view.pdf(d.d)
     }
 }
 

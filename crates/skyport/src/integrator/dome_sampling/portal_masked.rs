@@ -8,7 +8,7 @@ use portal_sampling::{MaskedEnvSet, MaskedEnvViews};
 
 use super::technique::{DomeTechnique, ShadingContext, TechniqueContext, TechniqueCost, TechniqueKind};
 use super::DomeSamplingError;
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 use crate::spectrum::luminance;
 
 /// Fitted with the portal techniques' cost (see [`super::portal::SOLID_ANGLE_COST`]).
@@ -38,8 +38,8 @@ impl DomeTechnique for PortalMasked {
         view.sample(u_select, u).map(|s| (s.direction, s.pdf))
     }
 
-    fn pdf(&self, view: &MaskedEnvViews<'_>, _dome: &Dome, d: Vec3) -> f32 {
-        view.pdf(d)
+    fn pdf(&self, view: &MaskedEnvViews<'_>, _dome: &Dome, d: &DomeDirection) -> f32 {
+        view.pdf(d.d)
     }
 
     fn table_count(&self) -> usize {

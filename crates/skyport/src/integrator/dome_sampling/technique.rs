@@ -17,7 +17,7 @@ use portal_sampling::{PortalSet, Viewpoint};
 
 use super::{DomeSamplingError, PortalPick};
 use crate::integrator::guiding::Guide;
-use crate::lights::Dome;
+use crate::lights::{Dome, DomeDirection};
 
 /// A shading point as the dome techniques see it (pbrt-v4's `LightSampleContext`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,8 +108,9 @@ pub trait DomeTechnique: Sized {
     /// parts (portals), `u` warps within one.
     fn sample(&self, view: &Self::View<'_>, dome: &Dome, u_select: f32, u: Vec2) -> Option<(Vec3, f32)>;
 
-    /// This technique's solid-angle pdf of producing unit direction `d` at the view's point.
-    fn pdf(&self, view: &Self::View<'_>, dome: &Dome, d: Vec3) -> f32;
+    /// This technique's solid-angle pdf of producing unit direction `d` (converted for the
+    /// dome once, whatever the number of techniques) at the view's point.
+    fn pdf(&self, view: &Self::View<'_>, dome: &Dome, d: &DomeDirection) -> f32;
 
     /// Number of tables the technique tabulated (for messages; 0 for analytic techniques).
     fn table_count(&self) -> usize {
@@ -206,7 +207,7 @@ macro_rules! dome_techniques {
                 }
             }
 
-            pub(crate) fn pdf(&self, view: &TechniqueView<'_>, dome: &Dome, d: Vec3) -> f32 {
+            pub(crate) fn pdf(&self, view: &TechniqueView<'_>, dome: &Dome, d: &DomeDirection) -> f32 {
                 match (self, view) {
                     $( (Technique::$kind(t), TechniqueView::$kind(v)) => t.pdf(v, dome, d), )*
                     _ => 0.0,
