@@ -246,15 +246,17 @@ impl PathIntegrator {
                     if f != Rgb::ZERO {
                         counters.shadow_rays += 1;
                         if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
-                            let radiance = scene.lights.resolve(ls.radiance);
-                            if ls.t_max == f32::INFINITY {
-                                recorder.dome_seen(si.p, class, ls.wi, radiance, ls.pdf);
+                            if let Some(pdf) = ls.pdf(scene, &self.dome_sampling, mixture) {
+                                let radiance = scene.lights.resolve(ls.radiance);
+                                if ls.t_max == f32::INFINITY {
+                                    recorder.dome_seen(si.p, class, ls.wi, radiance, pdf);
+                                }
+                                let bsdf_pdf = material.pdf_at(&sp, wo, wi);
+                                let weight = power_heuristic(1.0, pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
+                                let c = beta * f * radiance * (weight / pdf);
+                                recorder.contribution(c);
+                                l += c;
                             }
-                            let bsdf_pdf = material.pdf_at(&sp, wo, wi);
-                            let weight = power_heuristic(1.0, ls.pdf, 1.0, guided_pdf(guide, bsdf_pdf, ls.wi));
-                            let c = beta * f * radiance * (weight / ls.pdf);
-                            recorder.contribution(c);
-                            l += c;
                         }
                     }
                 }

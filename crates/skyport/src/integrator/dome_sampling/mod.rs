@@ -326,6 +326,44 @@ pub(crate) struct PointMixture<'a> {
     dome_only: bool,
 }
 
+/// A direction sampled by [`DomeSampling::sample_deferred_at`], its pdf yet to complete.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DeferredDomeSample {
+    /// Unit direction towards the dome, world space.
+    pub(crate) direction: Vec3,
+    /// Radiance arriving from it.
+    pub(crate) radiance: SampleRadiance,
+    /// Its pdf, for [`DomeSampling::deferred_pdf`].
+    pub(crate) pdf: DeferredPdf,
+}
+
+/// The pdf of a [`DeferredDomeSample`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum DeferredPdf {
+    /// Known already (one technique, or the dome's own sampling alone).
+    Known(f32),
+    /// The mixture's: member `chosen` drew the direction with its own pdf `chosen_pdf`; the
+    /// others' densities of `toward` are still to be added.
+    Mixture {
+        /// The member that sampled.
+        chosen: usize,
+        /// Its own pdf of the direction.
+        chosen_pdf: f32,
+        /// The direction, converted for the dome.
+        toward: DomeDirection,
+    },
+}
+
+impl DeferredPdf {
+    /// Whether the completed pdf will be positive (the sampling member's is, and the
+    /// mixture only adds to it).
+    pub(crate) fn is_positive(&self) -> bool {
+        match *self {
+            DeferredPdf::Known(pdf) | DeferredPdf::Mixture { chosen_pdf: pdf, .. } => pdf > 0.0,
+        }
+    }
+}
+
 impl PointMixture<'_> {
     /// A mixture with no technique (the dome's own sampling alone), to be filled by
     /// [`DomeSampling::update`].
@@ -562,8 +600,17 @@ impl DomeSampling {
 
     /// [`sample`](Self::sample) with the techniques at `p` already computed ([`at`](Self::at)).
     pub(crate) fn sample_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DomeSample> {
+        let s = self.sample_deferred_at(dome, point, u_select, u)?;
+        Some(DomeSample { direction: s.direction, pdf: self.deferred_pdf(dome, point, &s.pdf), radiance: s.radiance })
+    }
+
+    /// [`sample_at`](Self::sample_at) with the pdf left for [`deferred_pdf`](Self::deferred_pdf)
+    /// to complete: next-event estimation needs it only where the sample's shadow ray is
+    /// free, and the other techniques' densities read tables (the dome's) that load while
+    /// the shadow ray is traced.
+    pub(crate) fn sample_deferred_at(&self, dome: &Dome, point: &PointMixture, u_select: f32, u: Vec2) -> Option<DeferredDomeSample> {
         if point.dome_only {
-            return dome.sample(u);
+            return dome.sample(u).map(|s| DeferredDomeSample { direction: s.direction, radiance: s.radiance, pdf: DeferredPdf::Known(s.pdf) });
         }
         // Pick a member by inverting the cumulative probabilities; the rest of `u_select`
         // picks the portal within the technique.
@@ -584,14 +631,22 @@ impl DomeSampling {
         let (direction, pdf) = self.sample_member(dome, point, chosen, u_rest, u)?;
         if w == 1.0 {
             // Converted only if the shadow ray is free.
-            return Some(DomeSample { direction, pdf, radiance: SampleRadiance::Towards(direction) });
+            return Some(DeferredDomeSample { direction, radiance: SampleRadiance::Towards(direction), pdf: DeferredPdf::Known(pdf) });
         }
         // The other members' pdfs need the direction's map coordinates (the dome's), and so
-        // will its radiance: converted once, and both look-ups started before either.
+        // will its radiance: converted once, and both look-ups started now.
         let toward = dome.towards(direction);
         dome.prefetch_towards(&toward);
-        let pdf = self.mixture_pdf(dome, point, &toward, Some((chosen, pdf)));
-        Some(DomeSample { direction, pdf, radiance: dome.sample_radiance(&toward) })
+        Some(DeferredDomeSample { direction, radiance: dome.sample_radiance(&toward), pdf: DeferredPdf::Mixture { chosen, chosen_pdf: pdf, toward } })
+    }
+
+    /// The mixture's pdf of a [`sample_deferred_at`](Self::sample_deferred_at) at `point`
+    /// (the same point).
+    pub(crate) fn deferred_pdf(&self, dome: &Dome, point: &PointMixture, pdf: &DeferredPdf) -> f32 {
+        match *pdf {
+            DeferredPdf::Known(pdf) => pdf,
+            DeferredPdf::Mixture { chosen, chosen_pdf, toward } => self.mixture_pdf(dome, point, &toward, Some((chosen, chosen_pdf))),
+        }
     }
 
     /// Solid-angle pdf of [`DomeSampling::sample`] producing `d` at shading point `at`.
