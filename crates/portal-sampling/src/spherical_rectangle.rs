@@ -115,6 +115,26 @@ impl LocalRectangle {
             _ => (z * r(x0, y0)).atan2(-x0 * y0),
         }
     }
+
+    /// What sampling needs besides the solid angle: `(b0, b1, k)`, the z-components of the
+    /// unit normals of the planes through the edges at `y0` and `y1`, and `k = 2π − γ2 − γ3`.
+    /// The two interior angles are the arguments of `x0·y1 + i·|z0|·r(x0, y1)` and
+    /// `−x0·y0 + i·|z0|·r(x0, y0)` ([`interior_angle`](Self::interior_angle)), so their sum
+    /// is the argument of the product, one `atan2` for both (as in `solid_angle`: the sum
+    /// lies in (0, 2π), and a negative imaginary part needs an angle over π/2). The
+    /// coordinates are rescaled first, so that the product neither over- nor underflows.
+    #[inline]
+    fn sampling_terms(&self) -> (f32, f32, f32) {
+        let scale = 1.0 / self.x0.abs().max(self.y0.abs()).max(self.y1.abs()).max(self.z0.abs());
+        let (x0, y0, y1, z0) = (self.x0 * scale, self.y0 * scale, self.y1 * scale, self.z0 * scale);
+        let (yz0, yz1) = ((y0 * y0 + z0 * z0).sqrt(), (y1 * y1 + z0 * z0).sqrt());
+        let z = z0.abs();
+        let (a2, b2) = (x0 * y1, z * (x0 * x0 + yz1 * yz1).sqrt());
+        let (a3, b3) = (-x0 * y0, z * (x0 * x0 + yz0 * yz0).sqrt());
+        let sum = (a2 * b3 + a3 * b2).atan2(a2 * a3 - b2 * b3);
+        let sum = if sum < 0.0 { sum + TAU } else { sum };
+        (-y0 / yz0, y1 / yz1, TAU - sum)
+    }
 }
 
 /// A rectangle as seen from a viewpoint, ready for uniform sampling of the solid angle it
@@ -156,15 +176,15 @@ impl SphericalRectangle {
         if !(solid_angle > 0.0 && solid_angle.is_finite()) {
             return None;
         }
-        let (g2, g3) = (local.interior_angle(2), local.interior_angle(3));
+        let (b0, b1, k) = local.sampling_terms();
         Some(Self {
             corner: rectangle.corner,
             axis_x: rectangle.axis_u,
             axis_y: rectangle.axis_v,
             local,
-            b0: -local.y0 / local.y0.hypot(local.z0),
-            b1: local.y1 / local.y1.hypot(local.z0),
-            k: TAU - g2 - g3,
+            b0,
+            b1,
+            k,
             solid_angle,
         })
     }
@@ -287,5 +307,34 @@ mod tests {
         println!("worst relative difference from two atan2s {worst:e}, largest solid angle {largest}");
         assert!(worst < 1e-5, "one atan2 against two: {worst:e}");
         assert!(largest > 0.99 * TAU, "largest solid angle {largest}");
+    }
+
+    /// The sampling terms from one atan2 and rescaled coordinates equal those of the two
+    /// interior angles and `hypot` (k to 1e-5 absolute of its 2π range, the b's to 1e-6),
+    /// over the same views, and stay finite at coordinates of 1e-15 and 1e15.
+    #[test]
+    fn sampling_terms_of_one_atan2_agree_with_two() {
+        let mut rng = Pcg32::new(8, 1);
+        let (mut worst_k, mut worst_b) = (0.0f32, 0.0f32);
+        for k in 0..400_000 {
+            let size = Vec2::new(10f32.powf(4.0 * rng.next_f32() - 2.0), 10f32.powf(4.0 * rng.next_f32() - 2.0));
+            let portal = Portal::new(Vec3::ZERO, Vec3::X * size.x, Vec3::Y * size.y).unwrap();
+            let spread = 10f32.powf(8.0 * rng.next_f32() - 4.0);
+            let height = if k % 4 == 0 { 10f32.powf(-4.0 * rng.next_f32() - 3.0) } else { 10f32.powf(8.0 * rng.next_f32() - 4.0) };
+            let p = Vec3::new(size.x * rng.next_f32() + spread * (rng.next_f32() - 0.5), size.y * rng.next_f32() + spread * (rng.next_f32() - 0.5), height);
+            let Some(local) = LocalRectangle::new(p, &portal) else { continue };
+            let (b0, b1, kk) = local.sampling_terms();
+            let two = TAU - local.interior_angle(2) - local.interior_angle(3);
+            worst_k = worst_k.max((kk - two).abs());
+            worst_b = worst_b.max((b0 + local.y0 / local.y0.hypot(local.z0)).abs()).max((b1 - local.y1 / local.y1.hypot(local.z0)).abs());
+        }
+        println!("worst difference in k {worst_k:e}, in b {worst_b:e}");
+        assert!(worst_k < 1e-5 && worst_b < 1e-6, "k {worst_k:e}, b {worst_b:e}");
+        for scale in [1e-15f32, 1e15] {
+            let portal = Portal::new(Vec3::ZERO, Vec3::X * scale, Vec3::Y * 2.0 * scale).unwrap();
+            let local = LocalRectangle::new(Vec3::new(0.3, -0.4, 0.7) * scale, &portal).unwrap();
+            let (b0, b1, k) = local.sampling_terms();
+            assert!(b0.is_finite() && b1.is_finite() && k.is_finite() && k > 0.0, "at scale {scale}: {b0} {b1} {k}");
+        }
     }
 }
