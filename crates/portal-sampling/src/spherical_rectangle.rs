@@ -279,6 +279,17 @@ mod tests {
         assert!(worst < 1e-3);
     }
 
+    /// A rectangle of 1e-2 to 1e2 a side seen from 1e-4 to 1e4 away, every fourth time from
+    /// 1e-7 to 1e-3 above its plane (views near 2π and edge-on ones).
+    fn random_view(rng: &mut Pcg32, k: usize) -> Option<LocalRectangle> {
+        let size = Vec2::new(10f32.powf(4.0 * rng.next_f32() - 2.0), 10f32.powf(4.0 * rng.next_f32() - 2.0));
+        let portal = Portal::new(Vec3::ZERO, Vec3::X * size.x, Vec3::Y * size.y).unwrap();
+        let spread = 10f32.powf(8.0 * rng.next_f32() - 4.0);
+        let height = if k % 4 == 0 { 10f32.powf(-4.0 * rng.next_f32() - 3.0) } else { 10f32.powf(8.0 * rng.next_f32() - 4.0) };
+        let p = Vec3::new(size.x * rng.next_f32() + spread * (rng.next_f32() - 0.5), size.y * rng.next_f32() + spread * (rng.next_f32() - 0.5), height);
+        LocalRectangle::new(p, &portal)
+    }
+
     /// One atan2 of the product gives the two half angles' sum as their two atan2s do, from
     /// rectangles 1e-6 of their distance across to a viewpoint almost in the plane of a large
     /// one (solid angle near 2π, where the principal value wraps). That form's accuracy is
@@ -288,12 +299,7 @@ mod tests {
         let mut rng = Pcg32::new(5, 9);
         let (mut worst, mut largest) = (0.0f64, 0.0f32);
         for k in 0..400_000 {
-            let size = Vec2::new(10f32.powf(4.0 * rng.next_f32() - 2.0), 10f32.powf(4.0 * rng.next_f32() - 2.0));
-            let portal = Portal::new(Vec3::ZERO, Vec3::X * size.x, Vec3::Y * size.y).unwrap();
-            let spread = 10f32.powf(8.0 * rng.next_f32() - 4.0);
-            let height = if k % 4 == 0 { 10f32.powf(-4.0 * rng.next_f32() - 3.0) } else { 10f32.powf(8.0 * rng.next_f32() - 4.0) };
-            let p = Vec3::new(size.x * rng.next_f32() + spread * (rng.next_f32() - 0.5), size.y * rng.next_f32() + spread * (rng.next_f32() - 0.5), height);
-            let Some(local) = LocalRectangle::new(p, &portal) else { continue };
+            let Some(local) = random_view(&mut rng, k) else { continue };
             let ours = f64::from(local.solid_angle());
             let (triple, d1, d2) = local.half_angle_terms();
             let two = f64::from(2.0 * (triple.atan2(d1) + triple.atan2(d2)));
@@ -317,12 +323,7 @@ mod tests {
         let mut rng = Pcg32::new(8, 1);
         let (mut worst_k, mut worst_b) = (0.0f32, 0.0f32);
         for k in 0..400_000 {
-            let size = Vec2::new(10f32.powf(4.0 * rng.next_f32() - 2.0), 10f32.powf(4.0 * rng.next_f32() - 2.0));
-            let portal = Portal::new(Vec3::ZERO, Vec3::X * size.x, Vec3::Y * size.y).unwrap();
-            let spread = 10f32.powf(8.0 * rng.next_f32() - 4.0);
-            let height = if k % 4 == 0 { 10f32.powf(-4.0 * rng.next_f32() - 3.0) } else { 10f32.powf(8.0 * rng.next_f32() - 4.0) };
-            let p = Vec3::new(size.x * rng.next_f32() + spread * (rng.next_f32() - 0.5), size.y * rng.next_f32() + spread * (rng.next_f32() - 0.5), height);
-            let Some(local) = LocalRectangle::new(p, &portal) else { continue };
+            let Some(local) = random_view(&mut rng, k) else { continue };
             let (b0, b1, kk) = local.sampling_terms();
             let two = TAU - local.interior_angle(2) - local.interior_angle(3);
             worst_k = worst_k.max((kk - two).abs());
