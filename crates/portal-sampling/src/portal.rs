@@ -345,7 +345,6 @@ impl Portal {
             origin: p,
             height,
             local,
-            solid_angle_estimate: self.solid_angle_estimate_at(p, height),
         })
     }
 
@@ -441,8 +440,6 @@ pub(crate) struct PortalView {
     height: f32,
     /// Frame of the spherical rectangle, if requested.
     local: Option<LocalRectangle>,
-    /// [`Portal::solid_angle_estimate`] at the point.
-    solid_angle_estimate: f32,
 }
 
 impl PortalView {
@@ -452,10 +449,11 @@ impl PortalView {
         self.local.map_or(0.0, |local| local.solid_angle())
     }
 
-    /// [`Portal::solid_angle_estimate`] at the point.
+    /// [`Portal::solid_angle_estimate`] of `portal` (the one viewed) at the point, from
+    /// the height the view already holds; computed only where a selection weighs by it.
     #[inline]
-    pub(crate) fn solid_angle_estimate(&self) -> f32 {
-        self.solid_angle_estimate
+    pub(crate) fn solid_angle_estimate(&self, portal: &Portal) -> f32 {
+        portal.solid_angle_estimate_at(self.origin, self.height)
     }
 
     /// The solid-angle sampler's frame and solid angle if `strategy` uses it here (the

@@ -87,7 +87,7 @@ impl PortalSet {
                 return None;
             }
             let view = portal.view(from.p, with_local)?;
-            let weight = selection_weight(selection, index, &view);
+            let weight = selection_weight(selection, index, portal, &view);
             (weight > 0.0).then_some((view, weight))
         });
         let total: f32 = views.views.as_slice().iter().flatten().map(|(_, w)| w).sum();
@@ -213,11 +213,11 @@ impl PortalViews<'_> {
 /// Unnormalised selection weight of portal `index` given its view (0 for zero, negative,
 /// NaN or infinite weights).
 #[inline]
-fn selection_weight(selection: PortalSelection, index: usize, view: &PortalView) -> f32 {
+fn selection_weight(selection: PortalSelection, index: usize, portal: &Portal, view: &PortalView) -> f32 {
     let weight = match selection {
         PortalSelection::Uniform => 1.0,
-        PortalSelection::SolidAngle => view.solid_angle_estimate(),
-        PortalSelection::SolidAngleWeighted(weights) => view.solid_angle_estimate() * weights[index],
+        PortalSelection::SolidAngle => view.solid_angle_estimate(portal),
+        PortalSelection::SolidAngleWeighted(weights) => view.solid_angle_estimate(portal) * weights[index],
     };
     if weight > 0.0 && weight.is_finite() {
         weight

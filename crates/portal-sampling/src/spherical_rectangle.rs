@@ -57,13 +57,9 @@ impl LocalRectangle {
     /// rectangles; coordinates are rescaled so that nothing under- or overflows.
     pub(crate) fn solid_angle(&self) -> f32 {
         let (triple, d1, d2) = self.half_angle_terms();
-        // The two half angles are the arguments of d1 + i·triple and d2 + i·triple, so their
-        // sum is the argument of the product: one atan2 for both (this runs for every portal
-        // at every shading point). The sum lies in [0, π] (Ω ≤ 2π from one side of the
-        // plane), so a negative principal value is the sum past π, wrapped: a negative
-        // imaginary part needs d1 + d2 < 0, an angle over π/2, so no small sum ever wraps.
-        let half = (triple * (d1 + d2)).atan2(d1 * d2 - triple * triple);
-        2.0 * if half < 0.0 { half + TAU } else { half }
+        // The two half angles are the arguments of d1 + i·triple and d2 + i·triple (this
+        // runs for every portal at every shading point); their sum is at most π.
+        2.0 * argument_sum((d1, triple), (d2, triple))
     }
 
     /// `(|a·(b×c)|, d1, d2)`: the numerator and the two triangles' denominators of
@@ -100,8 +96,9 @@ impl LocalRectangle {
     /// `(x0,y0)`: the angle between the planes through the viewpoint and consecutive edges,
     /// whose normals are `(0, z0, -y0)`, `(-z0, 0, x1)`, `(0, -z0, y1)`, `(z0, 0, -x0)`
     /// (sec. 4). Evaluated as `atan2(|n_a × n_b|, -n_a · n_b)` so angles near 0 and π stay
-    /// accurate. One at a time: sampling needs only `γ2` and `γ3` (each an `atan2`).
-    #[inline]
+    /// accurate. The reference the tests hold sampling to: sampling itself takes `γ2 + γ3`
+    /// from [`sampling_terms`](Self::sampling_terms), in one `atan2`.
+    #[cfg(test)]
     fn interior_angle(&self, corner: usize) -> f32 {
         let Self {
             x0, x1, y0, y1, z0, ..
@@ -119,9 +116,7 @@ impl LocalRectangle {
     /// What sampling needs besides the solid angle: `(b0, b1, k)`, the z-components of the
     /// unit normals of the planes through the edges at `y0` and `y1`, and `k = 2π − γ2 − γ3`.
     /// The two interior angles are the arguments of `x0·y1 + i·|z0|·r(x0, y1)` and
-    /// `−x0·y0 + i·|z0|·r(x0, y0)` ([`interior_angle`](Self::interior_angle)), so their sum
-    /// is the argument of the product, one `atan2` for both (as in `solid_angle`: the sum
-    /// lies in (0, 2π), and a negative imaginary part needs an angle over π/2). The
+    /// `−x0·y0 + i·|z0|·r(x0, y0)` (see `interior_angle`), summed by [`argument_sum`]. The
     /// coordinates are rescaled first, so that the product neither over- nor underflows.
     #[inline]
     fn sampling_terms(&self) -> (f32, f32, f32) {
@@ -131,9 +126,22 @@ impl LocalRectangle {
         let z = z0.abs();
         let (a2, b2) = (x0 * y1, z * (x0 * x0 + yz1 * yz1).sqrt());
         let (a3, b3) = (-x0 * y0, z * (x0 * x0 + yz0 * yz0).sqrt());
-        let sum = (a2 * b3 + a3 * b2).atan2(a2 * a3 - b2 * b3);
-        let sum = if sum < 0.0 { sum + TAU } else { sum };
-        (-y0 / yz0, y1 / yz1, TAU - sum)
+        (-y0 / yz0, y1 / yz1, TAU - argument_sum((a2, b2), (a3, b3)))
+    }
+}
+
+/// The sum of the arguments of the complex numbers `a.0 + i·a.1` and `b.0 + i·b.1`, both
+/// with a non-negative imaginary part (arguments in [0, π]) and summing to less than 2π: the
+/// argument of their product, one `atan2` for both. A negative principal value is then a sum
+/// past π and is wrapped; the product's imaginary part can only be negative where a real
+/// part is, an argument over π/2, so no small sum is ever wrapped.
+#[inline]
+fn argument_sum(a: (f32, f32), b: (f32, f32)) -> f32 {
+    let sum = (a.0 * b.1 + a.1 * b.0).atan2(a.0 * b.0 - a.1 * b.1);
+    if sum < 0.0 {
+        sum + TAU
+    } else {
+        sum
     }
 }
 
