@@ -87,21 +87,68 @@ impl WatertightRay {
             return None;
         }
         // Reject t within its rounding error of zero: a ray leaving a surface must not hit
-        // that surface again (pbrt-v4, section 6.8.6, the conservative bound on t).
-        let max_zt = az.abs().max(bz.abs()).max(cz.abs());
-        let max_xt = ax.abs().max(bx.abs()).max(cx.abs());
-        let max_yt = ay.abs().max(by.abs()).max(cy.abs());
-        let delta_z = gamma(3) * max_zt;
-        let delta_x = gamma(5) * (max_xt + max_zt);
-        let delta_y = gamma(5) * (max_yt + max_zt);
-        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-        let max_e = u.abs().max(v.abs()).max(w.abs());
-        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-        if t <= delta_t {
+        // that surface again.
+        if t <= t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det) {
             return None;
         }
         Some(TriangleIntersection { t, b1: v * inv_det, b2: w * inv_det })
     }
+}
+
+/// What [`t_error_bound`] computes with: `f32`, or four lanes of it with the same operations
+/// (so the vectorised test of a block of triangles rounds as the scalar one does).
+pub trait Lanes: Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> {
+    /// `x` in every lane.
+    fn splat(x: f32) -> Self;
+    /// Absolute value, per lane.
+    fn abs(self) -> Self;
+    /// Larger of the two, per lane.
+    fn max(self, other: Self) -> Self;
+}
+
+impl Lanes for f32 {
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f32::max(self, other)
+    }
+}
+
+impl Lanes for glam::Vec4 {
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        glam::Vec4::splat(x)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        glam::Vec4::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        glam::Vec4::max(self, other)
+    }
+}
+
+/// Conservative bound on the rounding error of the test's `t` (pbrt-v4, section 6.8.6), from
+/// the sheared vertex coordinates `x`, `y`, `z` (`z` already scaled by `sz`), the edge
+/// functions `e` and `1 / det`: a hit at `t` at or below it may be the surface the ray leaves.
+#[inline(always)]
+pub fn t_error_bound<T: Lanes>(x: [T; 3], y: [T; 3], z: [T; 3], e: [T; 3], inv_det: T) -> T {
+    let max3 = |a: [T; 3]| a[0].abs().max(a[1].abs()).max(a[2].abs());
+    let (max_xt, max_yt, max_zt) = (max3(x), max3(y), max3(z));
+    let delta_z = T::splat(gamma(3)) * max_zt;
+    let delta_x = T::splat(gamma(5)) * (max_xt + max_zt);
+    let delta_y = T::splat(gamma(5)) * (max_yt + max_zt);
+    let delta_e = T::splat(2.0) * (T::splat(gamma(2)) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = max3(e);
+    T::splat(3.0) * (T::splat(gamma(3)) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }
 
 /// Bound on the relative rounding error of `n` floating-point operations (Higham 2002;

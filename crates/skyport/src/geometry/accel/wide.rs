@@ -21,7 +21,7 @@ use obvhs::BvhBuildParams;
 use portal_sampling::cache::prefetch;
 
 use super::{Accel, AccelError, HitFilter, TriangleHit};
-use crate::geometry::triangle::WatertightRay;
+use crate::geometry::triangle::{t_error_bound, WatertightRay};
 use crate::geometry::Ray;
 
 /// Deepest tree (levels of nodes below the root) the fixed traversal stack holds.
@@ -198,10 +198,12 @@ impl BlockRay {
         Self { o: [o.x, o.y, o.z].map(Vec4::splat), k: [kx, ky, kz], sx: Vec4::splat(sx), sy: Vec4::splat(sy), sz: Vec4::splat(sz) }
     }
 
-    /// Lanes of `b` the scalar test may accept below `t_max`: the same operations as
-    /// [`WatertightRay::intersect`] up to its distance, four lanes at once.
+    /// The watertight test of [`WatertightRay::intersect`] on the four lanes of `b` below
+    /// `t_max`, with the same float operations in the same order: the lanes it accepts, with
+    /// their distances and barycentrics, and the lanes with an edge function exactly zero,
+    /// which the scalar test decides (it redoes those in double precision).
     #[inline(always)]
-    fn candidates(&self, b: &TriangleBlock, t_max: f32) -> u32 {
+    fn test(&self, b: &TriangleBlock, t_max: f32) -> BlockHits {
         let [kx, ky, kz] = self.k;
         let rel = |v: usize, axis: usize| b.p[v][axis] - self.o[axis];
         let (a_x, a_y, a_z) = (rel(0, kx), rel(0, ky), rel(0, kz));
@@ -217,15 +219,38 @@ impl BlockRay {
         let v = ax * cy - ay * cx;
         let w = bx * ay - by * ax;
         let zero = Vec4::ZERO;
-        // Exactly zero edge functions are redone in double precision by the scalar test.
         let any_zero = u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero);
         let inside = (u.cmpge(zero) & v.cmpge(zero) & w.cmpge(zero)) | (u.cmple(zero) & v.cmple(zero) & w.cmple(zero));
         let det = u + v + w;
-        let t_scaled = u * (self.sz * a_z) + v * (self.sz * b_z) + w * (self.sz * c_z);
-        let t = t_scaled * (Vec4::ONE / det);
+        let (az, bz, cz) = (self.sz * a_z, self.sz * b_z, self.sz * c_z);
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
         let in_range: BVec4A = t.cmpgt(zero) & t.cmplt(Vec4::splat(t_max)) & det.cmpne(zero);
-        (any_zero | (inside & in_range)).bitmask()
+        let exact = (inside & in_range).bitmask() & !any_zero.bitmask();
+        let mut hits = BlockHits { accepted: 0, zero: any_zero.bitmask(), t: [0.0; 4], b1: [0.0; 4], b2: [0.0; 4] };
+        if exact != 0 {
+            // Rarely reached (most blocks a ray enters it misses): the error bound on t.
+            let bound = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
+            // As the scalar test: rejected where t <= bound (a NaN bound rejects nothing).
+            hits.accepted = exact & !t.cmple(bound).bitmask();
+            hits.t = t.to_array();
+            hits.b1 = (v * inv_det).to_array();
+            hits.b2 = (w * inv_det).to_array();
+        }
+        hits
     }
+}
+
+/// What [`BlockRay::test`] found in a block.
+struct BlockHits {
+    /// Lanes hit, decided in single precision.
+    accepted: u32,
+    /// Lanes with an edge function exactly zero, left to the scalar test.
+    zero: u32,
+    t: [f32; 4],
+    b1: [f32; 4],
+    b2: [f32; 4],
 }
 
 impl WideBvh {
@@ -315,14 +340,24 @@ impl WideBvh {
         let mut t_max = t_max;
         for block in first..first + count {
             let b = &self.blocks[block];
-            let mut lanes = bray.candidates(b, t_max);
+            let found = bray.test(b, t_max);
+            let mut lanes = found.accepted | found.zero;
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                let [p0, p1, p2] = b.p.map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]));
-                let Some(h) = wray.intersect(p0, p1, p2, 0.0, t_max) else { continue };
+                let (t, b1, b2) = if found.zero & (1 << lane) != 0 {
+                    let [p0, p1, p2] = b.p.map(|v| Vec3::new(v[0][lane], v[1][lane], v[2][lane]));
+                    let Some(h) = wray.intersect(p0, p1, p2, 0.0, t_max) else { continue };
+                    (h.t, h.b1, h.b2)
+                } else if found.t[lane] < t_max {
+                    // Accepted below the block's t_max; a nearer hit in an earlier lane may
+                    // have lowered it since.
+                    (found.t[lane], found.b1[lane], found.b2[lane])
+                } else {
+                    continue;
+                };
                 let id = b.ids[lane];
-                let hit = TriangleHit { prim: id & !MASKED_BIT, t: h.t, b1: h.b1, b2: h.b2 };
+                let hit = TriangleHit { prim: id & !MASKED_BIT, t, b1, b2 };
                 if id & MASKED_BIT != 0 && !filter(&hit) {
                     continue;
                 }
