@@ -375,18 +375,18 @@ impl GpuScene {
         for &soup_index in &bvh.primitive_indices {
             let j = soup_index as usize;
             let p = soup.positions[j];
-            let m = soup.materials[j];
+            let m = soup.material(j);
             let masked = scene.materials[m as usize].opacity.is_some();
             let id = soup_index | if masked { MASKED } else { 0 };
-            let flags = u32::from(soup.normals[j].is_some()) | (u32::from(soup.uvs[j].is_some()) << 1);
+            let flags = u32::from(soup.normals(j).is_some()) | (u32::from(soup.uvs(j).is_some()) << 1);
             triangles.push([p[0].x, p[0].y, p[0].z, f32::from_bits(m)]);
             triangles.push([p[1].x, p[1].y, p[1].z, f32::from_bits(id)]);
             triangles.push([p[2].x, p[2].y, p[2].z, f32::from_bits(flags)]);
-            let n = soup.normals[j].unwrap_or([glam::Vec3::ZERO; 3]);
+            let n = soup.normals(j).unwrap_or([glam::Vec3::ZERO; 3]);
             for v in n {
                 attributes.push([v.x, v.y, v.z, 0.0]);
             }
-            let uv = soup.uvs[j].unwrap_or([glam::Vec2::ZERO; 3]);
+            let uv = soup.uvs(j).unwrap_or([glam::Vec2::ZERO; 3]);
             attributes.push([uv[0].x, uv[0].y, uv[1].x, uv[1].y]);
             attributes.push([uv[2].x, uv[2].y, 0.0, 0.0]);
         }

@@ -252,7 +252,7 @@ fn main() {
         let desc = mitsuba::load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()));
         let scene = Scene::build(desc, &BuildOptions::default()).unwrap_or_else(|e| panic!("building the scene: {e}"));
         let tris = &scene.triangles.positions;
-        let masked: Vec<bool> = scene.triangles.materials.iter().map(|&m| scene.materials[m as usize].opacity.is_some()).collect();
+        let masked: Vec<bool> = scene.triangles.materials().map(|m| scene.materials[m as usize].opacity.is_some()).collect();
         let load_s = t0.elapsed().as_secs_f64();
         let t0 = Instant::now();
         let rays = make_rays(&scene);

@@ -130,7 +130,7 @@ impl Scene {
         if dome.is_none() && areas.is_empty() {
             warnings.push(Diagnostic::new(&source, None, "the scene has no emitters: the image will be black"));
         }
-        let masked: Vec<bool> = triangles.materials.iter().map(|&m| materials[m as usize].opacity.is_some()).collect();
+        let masked: Vec<bool> = triangles.materials().map(|m| materials[m as usize].opacity.is_some()).collect();
         let accel = accel::try_build(options.accel, &triangles.positions, &masked).map_err(|e| SceneError::new(&source, None, e.to_string()))?;
         let mut valid_portals = Vec::new();
         for desc in &portals {
@@ -284,7 +284,7 @@ impl Scene {
     pub fn mask_accepts(&self, h: &TriangleHit, mask_seed: u64) -> bool {
         let i = h.prim as usize;
         let uv = self.triangles.uv(i, h.b1, h.b2);
-        let opacity = self.materials[self.triangles.materials[i] as usize].opacity(uv);
+        let opacity = self.materials[self.triangles.material(i) as usize].opacity(uv);
         opacity >= 1.0 || mask_coin(&[mask_seed, h.prim as u64]) < opacity
     }
 
@@ -294,8 +294,9 @@ impl Scene {
         let b0 = 1.0 - h.b1 - h.b2;
         let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
         let face_normal = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let attributes = self.triangles.hit_attributes(i, h.b1, h.b2);
         let mut ng = face_normal;
-        let ns = match self.triangles.normals[i] {
+        let ns = match attributes.normals {
             Some([n0, n1, n2]) => {
                 let n = (n0 * b0 + n1 * h.b1 + n2 * h.b2).normalize_or_zero();
                 if n == Vec3::ZERO {
@@ -310,18 +311,17 @@ impl Scene {
             }
             None => ng,
         };
-        let uv = self.triangles.uv(i, h.b1, h.b2);
-        let (dp_du, dp_dv) = self.triangles.partials_with_normal(i, face_normal);
+        let (dp_du, dp_dv) = crate::geometry::mesh::partials([p0, p1, p2], attributes.uvs, face_normal);
         SurfaceInteraction {
             t: h.t,
             p,
             ng,
             ns,
-            uv,
+            uv: attributes.uv,
             dp_du,
             dp_dv,
-            material: self.triangles.materials[i],
-            emitter: self.triangles.emitters[i],
+            material: attributes.material,
+            emitter: attributes.emitter,
         }
     }
 

@@ -18,14 +18,43 @@ pub const NO_EMITTER: u32 = u32::MAX;
 pub struct TriangleSoup {
     /// Vertex positions of each triangle.
     pub positions: Vec<[Vec3; 3]>,
-    /// Shading normals of each triangle's vertices (`None` where the mesh has none).
-    pub normals: Vec<Option<[Vec3; 3]>>,
-    /// Texture coordinates of each triangle's vertices (`None` where the mesh has none).
-    pub uvs: Vec<Option<[Vec2; 3]>>,
-    /// Material of each triangle.
-    pub materials: Vec<MaterialId>,
-    /// Area light of each triangle, or [`NO_EMITTER`].
-    pub emitters: Vec<u32>,
+    /// What shading a hit on each triangle reads (normals, texture coordinates, material),
+    /// one cache line a triangle: a hit waits for one miss, not one per attribute array.
+    shading: Vec<TriangleShading>,
+    /// Area light of each triangle, or [`NO_EMITTER`] (read only where the triangle's
+    /// shading record says it has one).
+    emitters: Vec<u32>,
+}
+
+/// One triangle's shading attributes, in one 64-byte line.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct TriangleShading {
+    /// Vertex normals (zero where the mesh has none).
+    normals: [Vec3; 3],
+    /// Vertex texture coordinates (zero where the mesh has none).
+    uvs: [Vec2; 3],
+    /// The material id in the low bits, [`HAS_NORMALS`], [`HAS_UVS`] and [`HAS_EMITTER`]
+    /// in the top three.
+    tag: u32,
+}
+
+const HAS_NORMALS: u32 = 1 << 31;
+const HAS_UVS: u32 = 1 << 30;
+const HAS_EMITTER: u32 = 1 << 29;
+/// Material ids below this fit beside the flags of [`TriangleShading::tag`].
+const MATERIAL_LIMIT: u32 = 1 << 29;
+
+impl TriangleShading {
+    #[inline(always)]
+    fn normals(&self) -> Option<[Vec3; 3]> {
+        (self.tag & HAS_NORMALS != 0).then_some(self.normals)
+    }
+
+    #[inline(always)]
+    fn uvs(&self) -> Option<[Vec2; 3]> {
+        (self.tag & HAS_UVS != 0).then_some(self.uvs)
+    }
 }
 
 /// Largest vertex coordinate magnitude a triangle may have (1e8: 100 000 km in metres, 1000 km
@@ -99,21 +128,74 @@ impl TriangleSoup {
                 n.iter().all(|v| v.is_finite() && v.length_squared() > 0.0).then_some(n)
             });
             let uv = mesh.uvs.as_ref().and_then(|uv| Some([*uv.get(a)?, *uv.get(b)?, *uv.get(c)?]));
+            // Ids come from the scene's material list, which never holds 2^29 entries.
+            assert!(mesh.material < MATERIAL_LIMIT, "material id {} beyond {MATERIAL_LIMIT}", mesh.material);
+            let tag = mesh.material
+                | if n.is_some() { HAS_NORMALS } else { 0 }
+                | if uv.is_some() { HAS_UVS } else { 0 }
+                | if emitter != NO_EMITTER { HAS_EMITTER } else { 0 };
             self.positions.push(p);
-            self.normals.push(n);
-            self.uvs.push(uv);
-            self.materials.push(mesh.material);
+            self.shading.push(TriangleShading { normals: n.unwrap_or([Vec3::ZERO; 3]), uvs: uv.unwrap_or([Vec2::ZERO; 3]), tag });
             self.emitters.push(emitter);
         }
         skipped
+    }
+
+    /// Shading normals of triangle `i`'s vertices (`None` where its mesh has none).
+    #[inline]
+    pub fn normals(&self, i: usize) -> Option<[Vec3; 3]> {
+        self.shading[i].normals()
+    }
+
+    /// Texture coordinates of triangle `i`'s vertices (`None` where its mesh has none).
+    #[inline]
+    pub fn uvs(&self, i: usize) -> Option<[Vec2; 3]> {
+        self.shading[i].uvs()
+    }
+
+    /// Material of triangle `i`.
+    #[inline]
+    pub fn material(&self, i: usize) -> MaterialId {
+        self.shading[i].tag & (MATERIAL_LIMIT - 1)
+    }
+
+    /// Materials of all triangles, in order.
+    pub fn materials(&self) -> impl ExactSizeIterator<Item = MaterialId> + '_ {
+        (0..self.len()).map(|i| self.material(i))
+    }
+
+    /// Area light of triangle `i`, or [`NO_EMITTER`].
+    #[inline]
+    pub fn emitter(&self, i: usize) -> u32 {
+        if self.shading[i].tag & HAS_EMITTER != 0 {
+            self.emitters[i]
+        } else {
+            NO_EMITTER
+        }
     }
 
     /// Texture coordinates at barycentric weights `(b1, b2)` of triangle `i`'s vertices 1
     /// and 2. Without UVs the vertices get (0, 0), (1, 0), (1, 1) (pbrt-v4's default).
     #[inline]
     pub fn uv(&self, i: usize, b1: f32, b2: f32) -> Vec2 {
-        let [uv0, uv1, uv2] = self.uvs[i].unwrap_or(DEFAULT_UVS);
+        let [uv0, uv1, uv2] = self.uvs(i).unwrap_or(DEFAULT_UVS);
         uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2
+    }
+
+    /// What a hit at barycentric weights `(b1, b2)` on triangle `i` reads for shading, from
+    /// its one shading record: the vertex normals, the texture coordinates there, the
+    /// material and the area light.
+    #[inline]
+    pub fn hit_attributes(&self, i: usize, b1: f32, b2: f32) -> HitAttributes {
+        let sh = &self.shading[i];
+        let [uv0, uv1, uv2] = sh.uvs().unwrap_or(DEFAULT_UVS);
+        HitAttributes {
+            normals: sh.normals(),
+            uvs: sh.uvs(),
+            uv: uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2,
+            material: sh.tag & (MATERIAL_LIMIT - 1),
+            emitter: if sh.tag & HAS_EMITTER != 0 { self.emitters[i] } else { NO_EMITTER },
+        }
     }
 
     /// The position's partial derivatives `(dp_du, dp_dv)` on triangle `i` (constant over
@@ -131,22 +213,7 @@ impl TriangleSoup {
     /// which the hit has already computed.
     #[inline]
     pub fn partials_with_normal(&self, i: usize, face_normal: Vec3) -> (Vec3, Vec3) {
-        let [p0, p1, p2] = self.positions[i];
-        let (dp0, dp1) = (p1 - p0, p2 - p0);
-        if let Some([uv0, uv1, uv2]) = self.uvs[i] {
-            let (duv0, duv1) = (uv1 - uv0, uv2 - uv0);
-            let det = duv0.x * duv1.y - duv0.y * duv1.x;
-            if det != 0.0 {
-                let inv = 1.0 / det;
-                let dp_du = (dp0 * duv1.y - dp1 * duv0.y) * inv;
-                let dp_dv = (dp1 * duv0.x - dp0 * duv1.x) * inv;
-                if dp_du.is_finite() && dp_dv.is_finite() {
-                    return (dp_du, dp_dv);
-                }
-            }
-        }
-        let f = Frame::from_normal(face_normal);
-        (f.s, f.t)
+        partials(self.positions[i], self.uvs(i), face_normal)
     }
 
     /// Surface area of triangle `i`.
@@ -154,6 +221,42 @@ impl TriangleSoup {
         let [a, b, c] = self.positions[i];
         0.5 * (b - a).cross(c - a).length()
     }
+}
+
+/// [`TriangleSoup::hit_attributes`].
+#[derive(Clone, Copy, Debug)]
+pub struct HitAttributes {
+    /// Vertex normals, if the mesh has them.
+    pub normals: Option<[Vec3; 3]>,
+    /// Vertex texture coordinates, if the mesh has them.
+    pub uvs: Option<[Vec2; 3]>,
+    /// Texture coordinates at the hit ([`TriangleSoup::uv`]).
+    pub uv: Vec2,
+    /// The triangle's material.
+    pub material: MaterialId,
+    /// The triangle's area light, or [`NO_EMITTER`].
+    pub emitter: u32,
+}
+
+/// [`TriangleSoup::partials_with_normal`] of a triangle with vertices `p` and texture
+/// coordinates `uvs`.
+#[inline]
+pub fn partials([p0, p1, p2]: [Vec3; 3], uvs: Option<[Vec2; 3]>, face_normal: Vec3) -> (Vec3, Vec3) {
+    let (dp0, dp1) = (p1 - p0, p2 - p0);
+    if let Some([uv0, uv1, uv2]) = uvs {
+        let (duv0, duv1) = (uv1 - uv0, uv2 - uv0);
+        let det = duv0.x * duv1.y - duv0.y * duv1.x;
+        if det != 0.0 {
+            let inv = 1.0 / det;
+            let dp_du = (dp0 * duv1.y - dp1 * duv0.y) * inv;
+            let dp_dv = (dp1 * duv0.x - dp0 * duv1.x) * inv;
+            if dp_du.is_finite() && dp_dv.is_finite() {
+                return (dp_du, dp_dv);
+            }
+        }
+    }
+    let f = Frame::from_normal(face_normal);
+    (f.s, f.t)
 }
 
 #[cfg(test)]

@@ -131,7 +131,7 @@ impl AreaLight {
                 let b = warp::sample_uniform_triangle(u);
                 let p = p0 * b.x + p1 * b.y + p2 * b.z;
                 let mut n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
-                if let Some([n0, n1, n2]) = soup.normals[range.start + i] {
+                if let Some([n0, n1, n2]) = soup.normals(range.start + i) {
                     // The front side follows the vertex normals, as for hits.
                     if (n0 + n1 + n2).dot(n) < 0.0 {
                         n = -n;
