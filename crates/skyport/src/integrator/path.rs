@@ -241,11 +241,22 @@ impl PathIntegrator {
                 observer.observe(scene, &NeeVertex { si: &si, frame, wo_world, wo, material, sp, beta, mixture });
                 if let Some(ls) = sample_light(scene, &self.dome_sampling, &si, &at, mixture, u_light, u_light_extra, u_light2) {
                     let wi = frame.to_local(ls.wi);
-                    // The BSDF first: a shadow ray is only traced where it can contribute.
-                    let f = if same_side_consistent(&si, wo_world, ls.wi, wo, wi) { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO };
-                    if f != Rgb::ZERO {
+                    let consistent = same_side_consistent(&si, wo_world, ls.wi, wo, wi);
+                    // A shadow ray is only traced where the BSDF can be nonzero. Where that
+                    // is decided by the side alone (a reflecting, unperturbed material is
+                    // zero below its surface), the ray goes first and the BSDF is read after
+                    // it, by when the texels prefetched at the hit have arrived; otherwise
+                    // the BSDF is evaluated first.
+                    let reflects_unperturbed = material.shading.is_none() && !material.has_transmission();
+                    let early = (!(consistent && reflects_unperturbed)).then(|| if consistent { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO });
+                    let may_contribute = match early {
+                        Some(f) => f != Rgb::ZERO,
+                        None => wo.z * wi.z > 0.0,
+                    };
+                    if may_contribute {
                         counters.shadow_rays += 1;
-                        if !scene.occluded(&ls.shadow, ls.t_max, mask_seed) {
+                        let f = if scene.occluded(&ls.shadow, ls.t_max, mask_seed) { Rgb::ZERO } else { early.unwrap_or_else(|| material.eval_at(&sp, wo, wi)) };
+                        if f != Rgb::ZERO {
                             if let Some(pdf) = ls.pdf(scene, &self.dome_sampling, mixture) {
                                 let radiance = scene.lights.resolve(ls.radiance);
                                 if ls.t_max == f32::INFINITY {
