@@ -1370,3 +1370,46 @@ fn fresnel_known_values() {
     let g = gold.sample(Vec2::ZERO, Vec3::Z, 0.5, Vec2::ZERO).unwrap().weight;
     assert!(g.x > g.y && g.y > g.z);
 }
+
+/// What next-event estimation relies on when it traces the shadow ray before evaluating the
+/// BSDF (`PathIntegrator::li`): a material without transmission and without a perturbed
+/// normal is zero wherever `wo` and `wi` lie on different sides of its surface, one-sided or
+/// two-sided, seen from the front or from behind.
+#[test]
+fn reflecting_materials_are_zero_across_their_surface() {
+    let mut all = smooth_materials();
+    all.extend(blends());
+    all.extend(principled_transmissive());
+    all.extend(principled_thin_materials());
+    all.push(("roughdielectric".into(), rough_dielectric(MicrofacetKind::Ggx, 0.3, 0.3, 1.5)));
+    let mut one_sided = diffuse(0.8);
+    one_sided.two_sided = false;
+    all.push(("one-sided diffuse".into(), one_sided));
+    let mut rng = seeded(71);
+    let (mut reflecting, mut transmitting) = (0, 0);
+    for (name, m) in &all {
+        if m.shading.is_some() {
+            continue;
+        }
+        if m.has_transmission() {
+            // The counterpart: these do scatter across (else the test could not fail).
+            let crossing = (0..2000).any(|_| {
+                let wo = portal_sampling::warp::sample_uniform_sphere(rng.next_vec2());
+                let wi = portal_sampling::warp::sample_uniform_sphere(rng.next_vec2());
+                wo.z * wi.z < 0.0 && m.eval(Vec2::new(0.3, 0.7), wo, wi) != Rgb::ZERO
+            });
+            assert!(crossing, "{name}: has_transmission() but nothing crosses its surface");
+            transmitting += 1;
+            continue;
+        }
+        reflecting += 1;
+        for _ in 0..2000 {
+            let wo = portal_sampling::warp::sample_uniform_sphere(rng.next_vec2());
+            let wi = portal_sampling::warp::sample_uniform_sphere(rng.next_vec2());
+            if wo.z * wi.z <= 0.0 {
+                assert_eq!(m.eval(Vec2::new(0.3, 0.7), wo, wi), Rgb::ZERO, "{name}: wo {wo}, wi {wi}");
+            }
+        }
+    }
+    assert!(reflecting >= 10 && transmitting >= 3, "{reflecting} reflecting, {transmitting} transmitting materials checked");
+}
