@@ -1,8 +1,6 @@
 //! Textures: constants and bitmaps (bilinear, repeat), evaluated at surface uv.
 
-use std::cell::RefCell;
-use std::collections::HashMap;
-use std::sync::{Arc, OnceLock, Weak};
+use std::sync::{Arc, OnceLock};
 
 use glam::Vec2;
 use portal_sampling::cache::prefetch;
@@ -65,6 +63,8 @@ pub struct Bitmap {
     width: u32,
     height: u32,
     texels: Texels,
+    /// The mean texel luminance, computed on first use ([`Bitmap::mean_luminance`]).
+    mean_luminance: OnceLock<f32>,
 }
 
 /// The four texels of a bilinear lookup (indices, wrapped) and the weights between them.
@@ -87,7 +87,7 @@ impl Bitmap {
         } else {
             Texels::Rgb(texels)
         };
-        Self { width, height, texels }
+        Self { width, height, texels, mean_luminance: OnceLock::new() }
     }
 
     /// An image of 8-bit codes `[r, g, b, unused]`, decoded with `encoding` at lookup
@@ -103,7 +103,7 @@ impl Bitmap {
         } else {
             Texels::Rgb8(texels.into_iter().map(|[r, g, b, _]| [r, g, b, 0]).collect(), table)
         };
-        Self { width, height, texels }
+        Self { width, height, texels, mean_luminance: OnceLock::new() }
     }
 
     /// How the texels are stored, for a renderer that copies them elsewhere (a GPU).
@@ -114,6 +114,20 @@ impl Bitmap {
             Texels::Rgb8(t, table) => BitmapStorage::Rgb8(t, table),
             Texels::Grey8(t, table) => BitmapStorage::Grey8(t, table),
         }
+    }
+
+    /// The mean luminance of the texels (row-major sum in `f64`; 0 if not finite), computed
+    /// once on first use: plastic's lobe choice asks for it at every vertex.
+    pub fn mean_luminance(&self) -> f32 {
+        *self.mean_luminance.get_or_init(|| {
+            let n = self.len().max(1) as f64;
+            let mean = (self.texels().map(|t| luminance(t) as f64).sum::<f64>() / n) as f32;
+            if mean.is_finite() {
+                mean
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Width in texels.
@@ -311,38 +325,13 @@ impl Texture {
     }
 
     /// Mitsuba 3's `Texture::mean()`: the channel mean of a constant, the mean texel luminance
-    /// of a bitmap (computed once per bitmap and thread, then cached).
+    /// of a bitmap ([`Bitmap::mean_luminance`]).
     pub(crate) fn mean(&self) -> f32 {
         match self {
             Texture::Constant(c) => (c.x + c.y + c.z) / 3.0,
-            Texture::Bitmap(b) => cached_bitmap_mean(b),
+            Texture::Bitmap(b) => b.mean_luminance(),
         }
     }
-}
-
-thread_local! {
-    /// Mean luminance per bitmap, keyed by address. The `Weak` pins the allocation, so an
-    /// address cannot be reused by another bitmap while its entry exists.
-    static BITMAP_MEANS: RefCell<HashMap<usize, (Weak<Bitmap>, f32)>> = RefCell::new(HashMap::new());
-}
-
-/// The mean texel luminance of `bitmap`, from the per-thread cache.
-fn cached_bitmap_mean(bitmap: &Arc<Bitmap>) -> f32 {
-    let key = Arc::as_ptr(bitmap) as usize;
-    BITMAP_MEANS.with(|cell| {
-        let mut cache = cell.borrow_mut();
-        if let Some((_, mean)) = cache.get(&key) {
-            return *mean;
-        }
-        if cache.len() >= 256 {
-            cache.retain(|_, (weak, _)| weak.strong_count() > 0);
-        }
-        let n = bitmap.len().max(1) as f64;
-        let mean = (bitmap.texels().map(|t| luminance(t) as f64).sum::<f64>() / n) as f32;
-        let mean = if mean.is_finite() { mean } else { 0.0 };
-        cache.insert(key, (Arc::downgrade(bitmap), mean));
-        mean
-    })
 }
 
 #[cfg(test)]
@@ -374,7 +363,7 @@ mod tests {
                 let table = encoding.table();
                 let floats: Vec<Rgb> = bytes.iter().map(|c| Rgb::new(table[c[0] as usize], table[c[1] as usize], table[c[2] as usize])).collect();
                 let compact = Bitmap::from_bytes(w, h, bytes, encoding);
-                let plain = Bitmap { width: w, height: h, texels: Texels::Rgb(floats.clone()) };
+                let plain = Bitmap { width: w, height: h, texels: Texels::Rgb(floats.clone()), mean_luminance: OnceLock::new() };
                 let via_new = Bitmap::new(w, h, floats.clone());
                 assert_eq!(matches!(compact.texels, Texels::Grey8(..)), grey);
                 assert_eq!(matches!(via_new.texels, Texels::Grey(..)), grey);
