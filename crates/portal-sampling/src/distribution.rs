@@ -404,18 +404,20 @@ impl Distribution2D {
     /// [`prefetch`](Self::prefetch): no effect on any result).
     #[inline]
     pub fn prefetch_pdf(&self, uv: Vec2) {
-        if (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y) {
-            let row = &self.rows[cell_of(uv.y, self.height())];
-            prefetch(row.entries.as_ptr().wrapping_add(cell_of(uv.x, self.width())));
+        if let Some((row, column)) = self.cell(uv) {
+            prefetch(self.rows[row].entries.as_ptr().wrapping_add(column));
         }
     }
 
     /// Density at `uv` (0 outside `[0, 1]^2`).
     pub fn pdf(&self, uv: Vec2) -> f32 {
-        if !(0.0..=1.0).contains(&uv.x) || !(0.0..=1.0).contains(&uv.y) {
-            return 0.0;
-        }
-        self.density(cell_of(uv.y, self.height()), cell_of(uv.x, self.width()))
+        self.cell(uv).map_or(0.0, |(row, column)| self.density(row, column))
+    }
+
+    /// The cell `(row, column)` holding `uv`; `None` outside `[0, 1]^2`.
+    #[inline]
+    fn cell(&self, uv: Vec2) -> Option<(usize, usize)> {
+        ((0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y)).then(|| (cell_of(uv.y, self.height()), cell_of(uv.x, self.width())))
     }
 
     /// Density inside cell `(row, column)` (in range).

@@ -55,6 +55,18 @@ impl TriangleShading {
     fn uvs(&self) -> Option<[Vec2; 3]> {
         (self.tag & HAS_UVS != 0).then_some(self.uvs)
     }
+
+    /// Texture coordinates at barycentric weights `(b1, b2)` ([`TriangleSoup::uv`]).
+    #[inline(always)]
+    fn uv_at(&self, b1: f32, b2: f32) -> Vec2 {
+        let [uv0, uv1, uv2] = self.uvs().unwrap_or(DEFAULT_UVS);
+        uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2
+    }
+
+    #[inline(always)]
+    fn material(&self) -> MaterialId {
+        self.tag & (MATERIAL_LIMIT - 1)
+    }
 }
 
 /// Largest vertex coordinate magnitude a triangle may have (1e8: 100 000 km in metres, 1000 km
@@ -156,7 +168,7 @@ impl TriangleSoup {
     /// Material of triangle `i`.
     #[inline]
     pub fn material(&self, i: usize) -> MaterialId {
-        self.shading[i].tag & (MATERIAL_LIMIT - 1)
+        self.shading[i].material()
     }
 
     /// Materials of all triangles, in order.
@@ -167,7 +179,13 @@ impl TriangleSoup {
     /// Area light of triangle `i`, or [`NO_EMITTER`].
     #[inline]
     pub fn emitter(&self, i: usize) -> u32 {
-        if self.shading[i].tag & HAS_EMITTER != 0 {
+        self.emitter_of(i, &self.shading[i])
+    }
+
+    /// [`emitter`](Self::emitter) of triangle `i` whose shading record `sh` is at hand.
+    #[inline]
+    fn emitter_of(&self, i: usize, sh: &TriangleShading) -> u32 {
+        if sh.tag & HAS_EMITTER != 0 {
             self.emitters[i]
         } else {
             NO_EMITTER
@@ -178,8 +196,7 @@ impl TriangleSoup {
     /// and 2. Without UVs the vertices get (0, 0), (1, 0), (1, 1) (pbrt-v4's default).
     #[inline]
     pub fn uv(&self, i: usize, b1: f32, b2: f32) -> Vec2 {
-        let [uv0, uv1, uv2] = self.uvs(i).unwrap_or(DEFAULT_UVS);
-        uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2
+        self.shading[i].uv_at(b1, b2)
     }
 
     /// What a hit at barycentric weights `(b1, b2)` on triangle `i` reads for shading, from
@@ -188,14 +205,7 @@ impl TriangleSoup {
     #[inline]
     pub fn hit_attributes(&self, i: usize, b1: f32, b2: f32) -> HitAttributes {
         let sh = &self.shading[i];
-        let [uv0, uv1, uv2] = sh.uvs().unwrap_or(DEFAULT_UVS);
-        HitAttributes {
-            normals: sh.normals(),
-            uvs: sh.uvs(),
-            uv: uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2,
-            material: sh.tag & (MATERIAL_LIMIT - 1),
-            emitter: if sh.tag & HAS_EMITTER != 0 { self.emitters[i] } else { NO_EMITTER },
-        }
+        HitAttributes { normals: sh.normals(), uvs: sh.uvs(), uv: sh.uv_at(b1, b2), material: sh.material(), emitter: self.emitter_of(i, sh) }
     }
 
     /// The position's partial derivatives `(dp_du, dp_dv)` on triangle `i` (constant over
@@ -206,14 +216,7 @@ impl TriangleSoup {
     #[inline]
     pub fn partials(&self, i: usize) -> (Vec3, Vec3) {
         let [p0, p1, p2] = self.positions[i];
-        self.partials_with_normal(i, (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z))
-    }
-
-    /// [`TriangleSoup::partials`] given the triangle's unit face normal (by its winding),
-    /// which the hit has already computed.
-    #[inline]
-    pub fn partials_with_normal(&self, i: usize, face_normal: Vec3) -> (Vec3, Vec3) {
-        partials(self.positions[i], self.uvs(i), face_normal)
+        partials([p0, p1, p2], self.uvs(i), (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z))
     }
 
     /// Surface area of triangle `i`.
@@ -238,8 +241,8 @@ pub struct HitAttributes {
     pub emitter: u32,
 }
 
-/// [`TriangleSoup::partials_with_normal`] of a triangle with vertices `p` and texture
-/// coordinates `uvs`.
+/// [`TriangleSoup::partials`] of a triangle with vertices `p` and texture coordinates
+/// `uvs`, given its unit face normal (by its winding), which a hit has already computed.
 #[inline]
 pub fn partials([p0, p1, p2]: [Vec3; 3], uvs: Option<[Vec2; 3]>, face_normal: Vec3) -> (Vec3, Vec3) {
     let (dp0, dp1) = (p1 - p0, p2 - p0);

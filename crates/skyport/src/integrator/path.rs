@@ -247,12 +247,16 @@ impl PathIntegrator {
                     // zero below its surface), the ray goes first and the BSDF is read after
                     // it, by when the texels prefetched at the hit have arrived; otherwise
                     // the BSDF is evaluated first.
+                    // `early`: the BSDF evaluated before the shadow ray, `None` where it is read after.
                     let reflects_unperturbed = material.shading.is_none() && !material.has_transmission();
-                    let early = (!(consistent && reflects_unperturbed)).then(|| if consistent { material.eval_at(&sp, wo, wi) } else { Rgb::ZERO });
-                    let may_contribute = match early {
-                        Some(f) => f != Rgb::ZERO,
-                        None => wo.z * wi.z > 0.0,
+                    let early = if !consistent {
+                        Some(Rgb::ZERO)
+                    } else if reflects_unperturbed {
+                        None
+                    } else {
+                        Some(material.eval_at(&sp, wo, wi))
                     };
+                    let may_contribute = early.map_or(wo.z * wi.z > 0.0, |f| f != Rgb::ZERO);
                     if may_contribute {
                         counters.shadow_rays += 1;
                         let f = if scene.occluded(&ls.shadow, ls.t_max, mask_seed) { Rgb::ZERO } else { early.unwrap_or_else(|| material.eval_at(&sp, wo, wi)) };
